@@ -1,0 +1,30 @@
+// `mic` subcommands. Each lives in its own cmd_*.cpp and registers itself
+// with MIC_COMMAND; main.cpp dispatches on the first argument. A subcommand
+// parses its own options (Boost.Program_options) and returns the exit code.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace mic::cli {
+
+struct Command {
+  std::string name;     // "eval", "plugins", "data check" is "data"
+  std::string summary;  // one line for `mic --help`
+  std::function<int(const std::vector<std::string>& args)> run;  // args after the name
+};
+
+std::vector<Command>& commands();
+
+struct CommandRegistrar {
+  explicit CommandRegistrar(Command c) { commands().push_back(std::move(c)); }
+};
+
+}  // namespace mic::cli
+
+#define MIC_COMMAND_CAT2(a, b) a##b
+#define MIC_COMMAND_CAT(a, b) MIC_COMMAND_CAT2(a, b)
+// MIC_COMMAND("eval", "score a submission", run_eval);
+#define MIC_COMMAND(name, summary, fn) \
+  static ::mic::cli::CommandRegistrar MIC_COMMAND_CAT(mic_command_, __LINE__)({name, summary, fn})

@@ -1,0 +1,49 @@
+// mic: the command-line front end. Subcommands register in cmd_*.cpp.
+#include <algorithm>
+#include <exception>
+#include <iostream>
+
+#include "cli/command.hpp"
+
+namespace mic::cli {
+std::vector<Command>& commands() {
+  static std::vector<Command> all;
+  return all;
+}
+}  // namespace mic::cli
+
+namespace {
+void usage(std::ostream& os) {
+  auto cmds = mic::cli::commands();
+  std::sort(cmds.begin(), cmds.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
+  os << "mic " MIC_VERSION " - LLM-prompted navigation agents on REVERIE (March in Chat)\n\n"
+     << "usage: mic <command> [options]     mic <command> --help\n\ncommands:\n";
+  for (const auto& c : cmds) {
+    os << "  " << c.name << std::string(c.name.size() < 10 ? 10 - c.name.size() : 1, ' ') << c.summary << "\n";
+  }
+  os << "\noptions:\n  --help       this text\n  --version    print the version\n";
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    usage(std::cout);
+    return args.empty() ? 2 : 0;
+  }
+  if (args[0] == "--version") {
+    std::cout << "mic " MIC_VERSION "\n";
+    return 0;
+  }
+  for (const auto& c : mic::cli::commands()) {
+    if (c.name != args[0]) continue;
+    try {
+      return c.run(std::vector<std::string>(args.begin() + 1, args.end()));
+    } catch (const std::exception& e) {
+      std::cerr << "mic " << c.name << ": error: " << e.what() << "\n";
+      return 1;
+    }
+  }
+  std::cerr << "mic: unknown command '" << args[0] << "' (see mic --help)\n";
+  return 2;
+}

@@ -1,0 +1,167 @@
+// The value types that plugins and the core exchange. Plain structs, no
+// behaviour beyond small helpers, so that a reader sees the whole contract here.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mic/abi.hpp"
+
+namespace mic {
+MIC_ABI_NAMESPACE_BEGIN
+
+// An episode as a non-oracle plugin may see it: never the goal path or the
+// target object (those reach the oracle policy only, through mic::Oracle).
+struct EpisodeView {
+  std::string instr_id;         // "{path_id}_{objId}_{k}" as in REVERIE v2
+  std::string scan;             // Matterport3D scan id
+  std::string start_viewpoint;
+  double start_heading = 0.0;   // radians, as in the episode file
+  std::string instruction;      // the high-level instruction I (W_I)
+};
+
+// A 2-D box in one of the 36 discretised views (x, y, w, h in pixels).
+struct Box {
+  int x = 0, y = 0, w = 0, h = 0;
+};
+
+// An annotated object visible from the agent's viewpoint.
+struct VisibleObject {
+  int obj_id = -1;
+  std::string name;               // as annotated, '#' replaced by ' '
+  std::vector<int> view_indices;  // 0..35 (12 headings x 3 elevations)
+  std::vector<Box> boxes;         // parallel to view_indices
+};
+
+// A navigable neighbour (or, for global moves, an observed viewpoint).
+struct Candidate {
+  std::string viewpoint;
+  double rel_heading = 0.0;    // radians, relative to the agent's heading, in (-pi, pi]
+  double rel_elevation = 0.0;  // radians, relative to the agent's elevation
+  double distance = 0.0;       // metres
+  int view_index = 0;          // 0..35: the discretised view that faces it
+};
+
+// What the agent observes where it stands.
+struct Observation {
+  std::string scan;
+  std::string viewpoint;
+  double heading = 0.0;    // radians
+  double elevation = 0.0;  // radians
+  int step = 0;            // actions taken so far in this episode
+  std::vector<Candidate> candidates;
+  std::vector<VisibleObject> objects;
+};
+
+// A label with its score (a probability for CLIP-based perceivers).
+struct ScoredLabel {
+  std::string label;
+  double score = 0.0;
+};
+
+// ROASP output for the viewpoint the agent stands on.
+struct Perception {
+  std::string room;                  // empty when the perceiver cannot tell
+  double room_score = 0.0;
+  std::vector<ScoredLabel> objects;  // top-k, best first
+  // Objects perceived in the view facing each candidate, parallel to
+  // Observation::candidates; empty when the perceiver cannot tell per view.
+  std::vector<std::vector<ScoredLabel>> toward_candidates;
+};
+
+// The assembled instruction W = [W_I, W_G, W_S]; parts are kept apart so that
+// policies and tables can tell them apart. join() is the one way to flatten.
+struct Instruction {
+  std::string high_level;          // W_I
+  std::string goal;                // W_G ("Goal: The target object is ...")
+  std::vector<std::string> steps;  // W_S, each "Step k: ..."
+};
+
+inline std::string join(const Instruction& w) {
+  std::string out = w.high_level;
+  auto add = [&out](const std::string& part) {
+    if (part.empty()) return;
+    if (!out.empty()) out += '\n';
+    out += part;
+  };
+  add(w.goal);
+  for (const auto& s : w.steps) add(s);
+  return out;
+}
+
+// A policy's decision: move to a viewpoint it has observed (adjacent or not,
+// as in DUET's global action space), or stop and ground an object.
+struct Action {
+  enum class Kind { Move, Stop };
+  Kind kind = Kind::Stop;
+  std::string viewpoint;  // Move only
+  int obj_id = -1;        // Stop only; -1 = no object predicted
+
+  static Action move(std::string vp) { return {Kind::Move, std::move(vp), -1}; }
+  static Action stop(int obj) { return {Kind::Stop, {}, obj}; }
+};
+
+// One step-by-step demonstration from a pool.
+struct Demonstration {
+  std::string key;                 // what queries are compared against
+  std::vector<std::string> steps;  // "Step 1: ...", "Step 2: ..."
+  std::string origin;              // pool name and file, recorded with every selection
+  int index = -1;                  // position in the pool
+};
+
+inline std::string demonstration_text(const Demonstration& d) {
+  std::string out;
+  for (const auto& s : d.steps) {
+    if (!out.empty()) out += '\n';
+    out += s;
+  }
+  return out;
+}
+
+struct DemoMatch {
+  Demonstration demo;
+  double score = 0.0;
+};
+
+// Decoding parameters. temperature == 0 is greedy (deterministic).
+struct Decoding {
+  int max_new_tokens = 32;
+  double temperature = 0.0;
+  int top_k = 0;                  // 0 = no top-k filter
+  std::uint64_t seed = 0;         // used when sampling
+  std::vector<std::string> stop;  // completion is cut before the first stop string
+};
+
+struct LmRequest {
+  std::string prompt;
+  Decoding decoding;
+};
+
+struct LmCompletion {
+  std::string text;
+  std::string finish_reason;  // "stop", "length", ...
+  bool cached = false;        // answered by the response cache
+};
+
+// A prompt/completion pair kept with the episode result.
+struct PromptRecord {
+  std::string source;  // planner name, e.g. "gosp/object"
+  std::string prompt;
+  std::string completion;
+  bool cached = false;
+};
+
+// A deterministic per-episode seed: results do not depend on which worker
+// runs an episode or in what order.
+inline std::uint64_t episode_seed(std::uint64_t seed, const std::string& instr_id) {
+  std::uint64_t h = 1469598103934665603ull ^ seed;  // FNV-1a over the id
+  for (unsigned char c : instr_id) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+MIC_ABI_NAMESPACE_END
+}  // namespace mic

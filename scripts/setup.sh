@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs mic's Debian 12 build dependencies and builds it (Release).
+# Usage: scripts/setup.sh [--no-build]    (run as root, or with sudo available)
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+pkgs=(build-essential cmake pkg-config
+      libtorch-dev libopenblas0-pthread
+      libboost-dev libboost-program-options-dev libboost-filesystem-dev
+      libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
+      nlohmann-json3-dev libsqlite3-dev libcurl4-openssl-dev
+      python3-torch)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+[ "${1:-}" = "--no-build" ] && exit 0
+cmake -S "$here" -B "$here/build" -DCMAKE_BUILD_TYPE=Release
+cmake --build "$here/build" -j"$(nproc)"

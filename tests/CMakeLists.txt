@@ -1,0 +1,29 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# mic_test(<name> <sources...> [LIBS <libs...>]): one GoogleTest executable,
+# each TEST registered with ctest. Tests find the data in MIC_TEST_DATA
+# (../shared/data beside the source checkout) and built plugins in
+# MIC_TEST_PLUGIN_DIR.
+set(MIC_TEST_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
+function(mic_test name)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main ${T_LIBS})
+  target_compile_options(${name} PRIVATE ${MIC_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    MIC_TEST_DATA="${MIC_TEST_DATA}"
+    MIC_TEST_PLUGIN_DIR="${MIC_PLUGIN_OUTPUT_DIR}"
+    MIC_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MIC_TEST_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    MIC_TEST_CLI="$<TARGET_FILE:mic>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "MIC_DATA=${MIC_TEST_DATA}")
+endfunction()
+
+# Each area of the suite keeps its own folder tests/<area>/.
+file(GLOB test_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
+list(SORT test_lists)
+foreach(list_file ${test_lists})
+  get_filename_component(dir ${list_file} DIRECTORY)
+  add_subdirectory(${dir})
+endforeach()
