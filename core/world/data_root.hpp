@@ -1,0 +1,31 @@
+// Where the REVERIE data lives, and where each file sits under it. Defaults
+// follow ../shared/data's layout (the authors' releases, unmodified); every
+// sub-path can be overridden (YAML `data:` section, or set directly).
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+
+namespace mic::core {
+
+struct DataPaths {
+  std::filesystem::path root;
+  // Keys: connectivity, episodes (a pattern with {split}), bbox_dir, bbox_merged,
+  // roasp_room, roasp_objects, codebook, demonstrations, fgr2r, glove_npy,
+  // glove_vocab, gpt2_tokenizer. Relative values are resolved against root.
+  std::map<std::string, std::string> files;
+
+  // The default layout under `root`.
+  static DataPaths under(const std::filesystem::path& root);
+  // --data if given, else $MIC_DATA, else ../shared/data beside the source checkout.
+  static std::filesystem::path default_root(const std::string& cli_value = "");
+
+  // The resolved path for a key (InputError-free: it does not check existence).
+  std::filesystem::path get(const std::string& key) const;
+  std::filesystem::path episodes(const std::string& split) const;
+  // Any path: absolute stays, relative is taken under root.
+  std::filesystem::path resolve(const std::string& path) const;
+};
+
+}  // namespace mic::core

@@ -1,0 +1,29 @@
+// REVERIE v2 episodes, one record per instruction.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "mic/types.hpp"
+
+namespace mic::core {
+
+struct Episode {
+  std::string instr_id;  // "{id}_{k}"
+  std::string id;        // "{path_id}_{objId}" (test: path_id)
+  std::string scan;
+  std::vector<std::string> path;  // start .. goal; test: start only
+  int obj_id = -1;                // -1 on test
+  double heading = 0.0;
+  std::string instruction;
+
+  // What a non-oracle plugin may see.
+  mic::EpisodeView view() const { return {instr_id, scan, path.front(), heading, instruction}; }
+  bool has_goal() const { return obj_id >= 0 && path.size() >= 1; }
+};
+
+// Reads REVERIE_{split}.json; errors name the file and the JSON path.
+std::vector<Episode> load_episodes(const std::filesystem::path& file);
+
+}  // namespace mic::core

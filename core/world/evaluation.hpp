@@ -1,0 +1,53 @@
+// The official REVERIE metrics (eval_release.py), and the submission format
+// [{"instr_id", "trajectory": [[vp, heading, elevation], ...], "predObjId"}].
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "world/environment.hpp"
+#include "world/world.hpp"
+
+namespace mic::core {
+
+struct SubmissionEntry {
+  std::string instr_id;
+  std::vector<TrajectoryPoint> trajectory;
+  int pred_obj_id = -1;
+};
+
+struct Metrics {
+  double tl = 0, osr = 0, sr = 0, spl = 0, rgs = 0, rgspl = 0;  // TL in metres, rates in [0, 1]
+  size_t episodes = 0;
+  nlohmann::json to_json() const;  // exactly the six keys, full precision, rates in percent
+};
+
+struct EpisodeScore {
+  std::string instr_id;
+  double trajectory_length = 0;
+  bool success = false, oracle_success = false, rgs = false;
+  double spl = 0, rgspl = 0;
+};
+
+// Reads a submission file (errors name the file and entry index).
+std::vector<SubmissionEntry> read_submission(const std::filesystem::path& file);
+nlohmann::json submission_to_json(const std::vector<SubmissionEntry>& entries);
+
+// Scores one episode exactly as the official script.
+EpisodeScore score_episode(const World& world, const Episode& episode, const SubmissionEntry& entry);
+
+struct EvaluationReport {
+  Metrics metrics;
+  std::vector<EpisodeScore> per_episode;
+  std::vector<std::string> warnings;  // e.g. ids not in the split (ignored, as the official script does)
+};
+
+// Checks the submission against the split (missing or duplicate ids, unknown
+// viewpoints, wrong start: std::runtime_error saying how many and a few of
+// them) and scores it.
+EvaluationReport evaluate(const World& world, const std::string& split, const std::vector<SubmissionEntry>& entries);
+
+}  // namespace mic::core

@@ -1,0 +1,67 @@
+// A Matterport3D navigation graph (one scan) and its all-pairs shortest paths.
+// Built once per scan and shared read-only between worker threads.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace mic::core {
+
+struct Position {
+  double x = 0, y = 0, z = 0;
+};
+
+class NavGraph {
+ public:
+  struct Edge {
+    int to;
+    double length;  // metres
+  };
+
+  // Reads {scan}_connectivity.json: a viewpoint takes part when `included`;
+  // edge i-j when unobstructed[j] and both ends included; length = Euclidean
+  // distance of the pose translations. Asymmetric files are an InputError.
+  static NavGraph load(const std::filesystem::path& file, const std::string& scan);
+  // For tests: nodes and undirected edges given directly.
+  static NavGraph from_edges(std::string scan, std::vector<std::string> ids, std::vector<Position> positions,
+                             const std::vector<std::pair<int, int>>& edges);
+
+  const std::string& scan() const { return scan_; }
+  int size() const { return static_cast<int>(ids_.size()); }
+  int index(const std::string& viewpoint) const;  // -1 when not in this scan
+  bool contains(const std::string& viewpoint) const { return index(viewpoint) >= 0; }
+  const std::string& id(int i) const { return ids_[i]; }
+  const Position& position(int i) const { return positions_[i]; }
+  const std::vector<Edge>& neighbors(int i) const { return adj_[i]; }
+
+ private:
+  std::string scan_;
+  std::vector<std::string> ids_;
+  std::vector<Position> positions_;
+  std::vector<std::vector<Edge>> adj_;
+  std::unordered_map<std::string, int> index_;
+};
+
+class ShortestPaths {
+ public:
+  explicit ShortestPaths(const NavGraph& g);
+  double distance(int from, int to) const;              // +inf when unreachable
+  std::vector<int> path(int from, int to) const;        // from .. to inclusive; empty when unreachable
+  int next_hop(int from, int to) const;                 // -1 when from == to or unreachable
+
+ private:
+  int n_ = 0;
+  std::vector<double> dist_;  // n x n
+  std::vector<int> next_;     // n x n: first step on a shortest path
+};
+
+// A scan's graph with its shortest paths.
+struct Scan {
+  NavGraph graph;
+  ShortestPaths paths;
+  explicit Scan(NavGraph g) : graph(std::move(g)), paths(graph) {}
+};
+
+}  // namespace mic::core
