@@ -1,0 +1,1 @@
+mic_core_area(world DEPS mic_common)

@@ -1,0 +1,1 @@
+// (area under construction)
