@@ -9,7 +9,8 @@ set(MIC_TEST_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
 function(mic_test name)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main ${T_LIBS})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main mic_interfaces ${T_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
   target_compile_options(${name} PRIVATE ${MIC_WARNINGS})
   target_compile_definitions(${name} PRIVATE
     MIC_TEST_DATA="${MIC_TEST_DATA}"
