@@ -1,0 +1,86 @@
+// The response cache the core puts in front of every LanguageModel: one
+// SQLite file (WAL mode) shared by every run, cell and worker, so that
+// re-running a matrix makes no model call and two workers asking the same
+// prompt cause one call.
+//
+// Key = SHA-256 of the canonical JSON of (backend, model_id, decoding,
+// prompt); the full key text is stored too and compared on every hit, so a
+// hash collision can never return another prompt's answer.
+//
+//   auto lm = std::make_shared<mic::core::CachedLanguageModel>(
+//       inner, "gpt2", cache_dir / "lm_cache.sqlite");
+//   ctx.language_model() -> lm   // planners see only the mic::LanguageModel
+//
+// Concurrency: complete() is thread-safe. Within one process, concurrent
+// requests for the same key share one inner call (single-flight, across
+// every CachedLanguageModel of the process that uses the same file).
+// Across processes (shards on one machine) SQLite's WAL lets readers and
+// one writer work together; a key another process has already stored is
+// not asked again.
+//
+// A corrupt cache file (not a database, failed integrity check) is renamed
+// aside to "<file>.corrupt-<UTC timestamp>", a warning naming both paths is
+// printed on stderr, and a fresh file is started: never silently used.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mic/language_model.hpp"
+
+struct sqlite3;
+
+namespace mic::core {
+
+// The canonical JSON text that identifies one request (sorted keys, stop
+// strings in order, doubles printed exactly): what the cache hashes and stores.
+std::string lm_cache_key_text(const std::string& backend, const std::string& model_id,
+                              const mic::Decoding& decoding, const std::string& prompt);
+
+// Counters, for tests and for the runner's "a re-run makes no LM call".
+struct LmCacheStats {
+  std::uint64_t inner_calls = 0;     // complete() calls made on the wrapped model
+  std::uint64_t inner_requests = 0;  // prompts sent to the wrapped model
+  std::uint64_t hits = 0;            // requests answered from the cache file
+  std::uint64_t shared = 0;          // requests that waited on another thread's in-flight call
+};
+
+class CachedLanguageModel : public mic::LanguageModel {
+ public:
+  // `backend` is the LM plugin's name ("gpt2", "openai", ...); `cache_file`
+  // is created (with its folder) when missing. Throws std::runtime_error
+  // naming the file when it cannot be opened or created.
+  CachedLanguageModel(std::shared_ptr<mic::LanguageModel> inner, std::string backend,
+                      std::filesystem::path cache_file);
+  ~CachedLanguageModel() override;
+  CachedLanguageModel(const CachedLanguageModel&) = delete;
+  CachedLanguageModel& operator=(const CachedLanguageModel&) = delete;
+
+  // The inner model's id (the cache is transparent).
+  std::string model_id() const override;
+
+  // Looks every request up; sends only the misses to the inner model, as one
+  // batch, and stores their completions. Cached answers come back with
+  // LmCompletion::cached = true. Inner errors propagate (nothing is stored).
+  std::vector<mic::LmCompletion> complete(const std::vector<mic::LmRequest>& batch) override;
+
+  LmCacheStats stats() const;
+  const std::filesystem::path& file() const { return file_; }
+  const std::string& backend() const { return backend_; }
+  const std::shared_ptr<mic::LanguageModel>& inner() const { return inner_; }
+
+ private:
+  struct Db;
+  std::shared_ptr<mic::LanguageModel> inner_;
+  std::string backend_;
+  std::string model_id_;
+  std::filesystem::path file_;
+  std::unique_ptr<Db> db_;
+  std::atomic<std::uint64_t> inner_calls_{0}, inner_requests_{0}, hits_{0}, shared_{0};
+};
+
+}  // namespace mic::core
