@@ -32,7 +32,6 @@
 
 #include "mic/language_model.hpp"
 
-struct sqlite3;
 
 namespace mic::core {
 

@@ -1,0 +1,349 @@
+#include "lm/cached_language_model.hpp"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <ctime>
+#include <exception>
+#include <iostream>
+#include <algorithm>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "common/sha256.hpp"
+
+namespace mic::core {
+namespace fs = std::filesystem;
+
+namespace {
+
+// The decoding parameters that can change an answer. Greedy decoding ignores
+// top_k and the seed, so they are left out: cells that differ only by seed
+// share their greedy answers.
+nlohmann::json decoding_json(const mic::Decoding& d) {
+  nlohmann::json j = {{"max_new_tokens", d.max_new_tokens}, {"temperature", d.temperature}, {"stop", d.stop}};
+  if (d.temperature > 0) {
+    j["top_k"] = d.top_k;
+    j["seed"] = d.seed;
+  }
+  return j;
+}
+
+std::string utc_stamp() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
+  return buf;
+}
+
+// One in-flight inner request, shared by the threads that ask the same key.
+struct Flight {
+  std::mutex m;
+  std::condition_variable cv;
+  bool done = false;
+  mic::LmCompletion result;
+  std::exception_ptr error;
+};
+
+// Process-wide single-flight table, keyed by "<cache file>\n<sha256>".
+std::mutex g_flights_mutex;
+std::map<std::string, std::shared_ptr<Flight>> g_flights;
+
+}  // namespace
+
+std::string lm_cache_key_text(const std::string& backend, const std::string& model_id,
+                              const mic::Decoding& decoding, const std::string& prompt) {
+  // nlohmann::json objects keep keys sorted; dump() prints doubles round-trip.
+  nlohmann::json j = {{"backend", backend}, {"model", model_id}, {"decoding", decoding_json(decoding)},
+                      {"prompt", prompt}};
+  return j.dump();
+}
+
+// ---------------------------------------------------------------------------
+// The SQLite file.
+
+struct CachedLanguageModel::Db {
+  fs::path file;
+  sqlite3* handle = nullptr;
+  std::mutex m;  // one connection per model, used by one thread at a time
+
+  ~Db() { close(); }
+  void close() {
+    if (handle) sqlite3_close(handle);
+    handle = nullptr;
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw std::runtime_error("LM cache " + file.string() + ": " + what + ": " +
+                             (handle ? sqlite3_errmsg(handle) : "cannot open"));
+  }
+  void exec(const char* sql) {
+    char* err = nullptr;
+    if (sqlite3_exec(handle, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+      std::string msg = err ? err : "?";
+      sqlite3_free(err);
+      throw std::runtime_error("LM cache " + file.string() + ": " + sql + ": " + msg);
+    }
+  }
+
+  // Opens and checks the file; returns an empty string when it is usable,
+  // otherwise why it is not (a corrupt file or not a database).
+  std::string try_open() {
+    close();
+    if (sqlite3_open_v2(file.string().c_str(), &handle,
+                        SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX, nullptr) != SQLITE_OK) {
+      fail("cannot open");
+    }
+    sqlite3_busy_timeout(handle, 60000);
+    sqlite3_stmt* st = nullptr;
+    std::string problem;
+    // quick_check reads every page: a file that is not a database fails here.
+    if (sqlite3_prepare_v2(handle, "PRAGMA quick_check", -1, &st, nullptr) != SQLITE_OK) {
+      problem = sqlite3_errmsg(handle);
+    } else {
+      int rc = sqlite3_step(st);
+      if (rc == SQLITE_ROW) {
+        const char* r = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
+        if (!r || std::string(r) != "ok") problem = std::string("integrity check: ") + (r ? r : "?");
+      } else if (rc != SQLITE_DONE) {
+        problem = sqlite3_errmsg(handle);
+      }
+      sqlite3_finalize(st);
+    }
+    if (!problem.empty()) {
+      const int code = sqlite3_extended_errcode(handle) & 0xff;
+      if (code == SQLITE_BUSY || code == SQLITE_LOCKED) fail("database is busy");
+      return problem;
+    }
+    exec("PRAGMA journal_mode=WAL");
+    exec("PRAGMA synchronous=NORMAL");
+    exec(
+        "CREATE TABLE IF NOT EXISTS completions ("
+        " key TEXT PRIMARY KEY, backend TEXT NOT NULL, model TEXT NOT NULL, decoding TEXT NOT NULL,"
+        " prompt TEXT NOT NULL, completion TEXT NOT NULL, finish_reason TEXT NOT NULL,"
+        " created TEXT NOT NULL)");
+    return {};
+  }
+
+  void open() {
+    fs::create_directories(file.parent_path().empty() ? fs::path(".") : file.parent_path());
+    std::string problem = try_open();
+    if (problem.empty()) return;
+    close();
+    const fs::path aside = file.string() + ".corrupt-" + utc_stamp();
+    std::error_code ec;
+    fs::rename(file, aside, ec);
+    if (ec) throw std::runtime_error("LM cache " + file.string() + " is corrupt (" + problem +
+                                     ") and cannot be moved aside to " + aside.string() + ": " + ec.message());
+    for (const char* side : {"-wal", "-shm"}) {
+      fs::path p = file.string() + side;
+      if (fs::exists(p)) fs::rename(p, aside.string() + side, ec);
+    }
+    std::cerr << "warning: LM cache " << file.string() << " is corrupt (" << problem << "); moved it aside to "
+              << aside.string() << " and started a fresh cache\n";
+    problem = try_open();
+    if (!problem.empty()) fail("a fresh cache file is unusable: " + problem);
+  }
+
+  struct Row {
+    std::string backend, model, decoding, prompt, completion, finish_reason;
+  };
+
+  bool find(const std::string& key, Row& row) {
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(handle,
+                           "SELECT backend, model, decoding, prompt, completion, finish_reason FROM completions "
+                           "WHERE key = ?1",
+                           -1, &st, nullptr) != SQLITE_OK) {
+      fail("prepare lookup");
+    }
+    sqlite3_bind_text(st, 1, key.data(), static_cast<int>(key.size()), SQLITE_TRANSIENT);
+    const int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+      auto col = [st](int i) {
+        const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(st, i));
+        return std::string(p ? p : "", static_cast<std::size_t>(sqlite3_column_bytes(st, i)));
+      };
+      row = {col(0), col(1), col(2), col(3), col(4), col(5)};
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) fail("lookup");
+    return rc == SQLITE_ROW;
+  }
+
+  void store(const std::vector<std::pair<std::string, Row>>& rows) {
+    exec("BEGIN IMMEDIATE");
+    try {
+      sqlite3_stmt* st = nullptr;
+      if (sqlite3_prepare_v2(handle,
+                             "INSERT OR IGNORE INTO completions (key, backend, model, decoding, prompt, completion,"
+                             " finish_reason, created) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                             -1, &st, nullptr) != SQLITE_OK) {
+        fail("prepare insert");
+      }
+      const std::string created = utc_stamp();
+      for (const auto& [key, r] : rows) {
+        const std::string* fields[] = {&key, &r.backend, &r.model, &r.decoding, &r.prompt, &r.completion,
+                                       &r.finish_reason, &created};
+        for (int i = 0; i < 8; ++i) {
+          sqlite3_bind_text(st, i + 1, fields[i]->data(), static_cast<int>(fields[i]->size()), SQLITE_TRANSIENT);
+        }
+        if (sqlite3_step(st) != SQLITE_DONE) {
+          sqlite3_finalize(st);
+          fail("insert");
+        }
+        sqlite3_reset(st);
+      }
+      sqlite3_finalize(st);
+      exec("COMMIT");
+    } catch (...) {
+      sqlite3_exec(handle, "ROLLBACK", nullptr, nullptr, nullptr);
+      throw;
+    }
+  }
+};
+
+// ---------------------------------------------------------------------------
+
+CachedLanguageModel::CachedLanguageModel(std::shared_ptr<mic::LanguageModel> inner, std::string backend,
+                                         fs::path cache_file)
+    : inner_(std::move(inner)), backend_(std::move(backend)), file_(std::move(cache_file)), db_(new Db) {
+  if (!inner_) throw std::invalid_argument("CachedLanguageModel: no inner language model");
+  model_id_ = inner_->model_id();
+  db_->file = file_;
+  db_->open();
+}
+
+CachedLanguageModel::~CachedLanguageModel() = default;
+
+std::string CachedLanguageModel::model_id() const { return model_id_; }
+
+LmCacheStats CachedLanguageModel::stats() const {
+  return {inner_calls_.load(), inner_requests_.load(), hits_.load(), shared_.load()};
+}
+
+std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<mic::LmRequest>& batch) {
+  const std::size_t n = batch.size();
+  std::vector<mic::LmCompletion> out(n);
+  std::vector<Db::Row> rows(n);
+  std::vector<std::string> keys(n);
+  std::vector<bool> answered(n, false);
+
+  auto lookup = [&](std::size_t i) {
+    Db::Row found;
+    std::lock_guard<std::mutex> lock(db_->m);
+    if (!db_->find(keys[i], found)) return false;
+    const Db::Row& want = rows[i];
+    // The full key is compared: a hash collision is reported, never served.
+    if (found.backend != want.backend || found.model != want.model || found.decoding != want.decoding ||
+        found.prompt != want.prompt) {
+      throw std::runtime_error("LM cache " + file_.string() + ": SHA-256 collision on key " + keys[i]);
+    }
+    out[i] = {found.completion, found.finish_reason, true};
+    answered[i] = true;
+    return true;
+  };
+
+  for (std::size_t i = 0; i < n; ++i) {
+    rows[i] = {backend_, model_id_, decoding_json(batch[i].decoding).dump(), batch[i].prompt, {}, {}};
+    keys[i] = sha256_hex(lm_cache_key_text(backend_, model_id_, batch[i].decoding, batch[i].prompt));
+    if (lookup(i)) ++hits_;
+  }
+
+  // Claim each missing key, or join the thread that already asks it. A key
+  // repeated within this batch is asked once.
+  std::vector<std::shared_ptr<Flight>> flights(n);
+  std::vector<std::size_t> owned;  // indices this call asks the inner model
+  {
+    std::lock_guard<std::mutex> lock(g_flights_mutex);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (answered[i]) continue;
+      const std::string flight_key = file_.string() + '\n' + keys[i];
+      auto it = g_flights.find(flight_key);
+      if (it != g_flights.end()) {
+        flights[i] = it->second;
+        continue;
+      }
+      flights[i] = std::make_shared<Flight>();
+      g_flights.emplace(flight_key, flights[i]);
+      owned.push_back(i);
+    }
+  }
+  auto finish = [&](std::size_t i, const mic::LmCompletion* result, std::exception_ptr error) {
+    {
+      std::lock_guard<std::mutex> lock(flights[i]->m);
+      if (result) flights[i]->result = *result;
+      flights[i]->error = error;
+      flights[i]->done = true;
+    }
+    flights[i]->cv.notify_all();
+    std::lock_guard<std::mutex> lock(g_flights_mutex);
+    g_flights.erase(file_.string() + '\n' + keys[i]);
+  };
+
+  // A flight that ended between our lookup and our claim has stored its
+  // answer already (store happens before the flight is released); so has
+  // another process, possibly.
+  std::vector<std::size_t> ask;
+  for (std::size_t i : owned) {
+    if (lookup(i)) {
+      ++hits_;
+      finish(i, &out[i], nullptr);
+    } else {
+      ask.push_back(i);
+    }
+  }
+
+  if (!ask.empty()) {
+    std::vector<mic::LmRequest> misses;
+    misses.reserve(ask.size());
+    for (std::size_t i : ask) misses.push_back(batch[i]);
+    try {
+      ++inner_calls_;
+      inner_requests_ += misses.size();
+      std::vector<mic::LmCompletion> got = inner_->complete(misses);
+      if (got.size() != misses.size()) {
+        throw std::runtime_error("language model '" + backend_ + "' returned " + std::to_string(got.size()) +
+                                 " completions for " + std::to_string(misses.size()) + " prompts");
+      }
+      std::vector<std::pair<std::string, Db::Row>> to_store;
+      for (std::size_t j = 0; j < ask.size(); ++j) {
+        const std::size_t i = ask[j];
+        out[i] = {got[j].text, got[j].finish_reason, false};
+        Db::Row r = rows[i];
+        r.completion = got[j].text;
+        r.finish_reason = got[j].finish_reason;
+        to_store.emplace_back(keys[i], std::move(r));
+      }
+      {
+        std::lock_guard<std::mutex> lock(db_->m);
+        db_->store(to_store);
+      }
+      for (std::size_t i : ask) finish(i, &out[i], nullptr);
+    } catch (...) {
+      auto error = std::current_exception();
+      for (std::size_t i : ask) finish(i, nullptr, error);
+      throw;
+    }
+  }
+
+  // Requests another thread (or an earlier index of this batch) is asking.
+  for (std::size_t i = 0; i < n; ++i) {
+    if (answered[i] || !flights[i] || std::find(owned.begin(), owned.end(), i) != owned.end()) continue;
+    Flight& f = *flights[i];
+    std::unique_lock<std::mutex> lock(f.m);
+    f.cv.wait(lock, [&f] { return f.done; });
+    if (f.error) std::rethrow_exception(f.error);
+    out[i] = f.result;
+    out[i].cached = true;
+    ++shared_;
+  }
+  return out;
+}
+
+}  // namespace mic::core

@@ -1,0 +1,1 @@
+mic_test(test_lm_cache test_lm_cache.cpp LIBS mic_lm_cache)

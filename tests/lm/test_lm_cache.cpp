@@ -1,0 +1,230 @@
+// The SQLite response cache: hits, batches of misses, single-flight between
+// threads, sharing between connections, and corrupt files set aside.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include "common/sha256.hpp"
+#include "lm/cached_language_model.hpp"
+
+namespace fs = std::filesystem;
+using mic::core::CachedLanguageModel;
+
+namespace {
+
+// Answers "<prompt>!" and counts what it was asked.
+class CountingModel : public mic::LanguageModel {
+ public:
+  std::string model_id() const override { return "counting@1"; }
+  std::vector<mic::LmCompletion> complete(const std::vector<mic::LmRequest>& batch) override {
+    ++calls;
+    {
+      std::lock_guard<std::mutex> lock(m);
+      batch_sizes.push_back(batch.size());
+    }
+    if (delay.count() > 0) std::this_thread::sleep_for(delay);
+    if (fail) throw std::runtime_error("backend down");
+    std::vector<mic::LmCompletion> out;
+    for (const auto& r : batch) out.push_back({r.prompt + "!", "stop", false});
+    return out;
+  }
+  std::atomic<int> calls{0};
+  std::mutex m;
+  std::vector<std::size_t> batch_sizes;
+  std::chrono::milliseconds delay{0};
+  bool fail = false;
+};
+
+fs::path fresh_dir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("mic_lm_cache_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+mic::LmRequest req(const std::string& prompt, double temperature = 0.0, std::uint64_t seed = 0) {
+  mic::LmRequest r;
+  r.prompt = prompt;
+  r.decoding.temperature = temperature;
+  r.decoding.seed = seed;
+  return r;
+}
+
+}  // namespace
+
+TEST(Sha256, KnownDigests) {
+  EXPECT_EQ(mic::core::sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(mic::core::sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(mic::core::sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(mic::core::sha256_hex(std::string(1000000, 'a')),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(LmCache, SecondAskIsAHitAndSurvivesReopening) {
+  const fs::path file = fresh_dir("reopen") / "sub" / "lm.sqlite";
+  auto inner = std::make_shared<CountingModel>();
+  {
+    CachedLanguageModel lm(inner, "counting", file);
+    EXPECT_EQ(lm.model_id(), "counting@1");
+    auto a = lm.complete({req("hello")});
+    ASSERT_EQ(a.size(), 1u);
+    EXPECT_EQ(a[0].text, "hello!");
+    EXPECT_FALSE(a[0].cached);
+    auto b = lm.complete({req("hello")});
+    EXPECT_EQ(b[0].text, "hello!");
+    EXPECT_EQ(b[0].finish_reason, "stop");
+    EXPECT_TRUE(b[0].cached);
+    EXPECT_EQ(inner->calls, 1);
+    EXPECT_EQ(lm.stats().hits, 1u);
+  }
+  CachedLanguageModel again(inner, "counting", file);  // a re-run of the matrix
+  auto c = again.complete({req("hello")});
+  EXPECT_TRUE(c[0].cached);
+  EXPECT_EQ(inner->calls, 1);
+  EXPECT_EQ(again.stats().inner_calls, 0u);
+}
+
+TEST(LmCache, OnlyMissesGoToTheModelAsOneBatch) {
+  auto inner = std::make_shared<CountingModel>();
+  CachedLanguageModel lm(inner, "counting", fresh_dir("batch") / "lm.sqlite");
+  lm.complete({req("b")});
+  auto out = lm.complete({req("a"), req("b"), req("c"), req("a")});
+  ASSERT_EQ(out.size(), 4u);
+  EXPECT_EQ(out[0].text, "a!");
+  EXPECT_EQ(out[1].text, "b!");
+  EXPECT_TRUE(out[1].cached);
+  EXPECT_EQ(out[2].text, "c!");
+  EXPECT_EQ(out[3].text, "a!");
+  ASSERT_EQ(inner->batch_sizes.size(), 2u);
+  EXPECT_EQ(inner->batch_sizes[1], 2u);  // "a" and "c"; the repeated "a" asked once
+  EXPECT_EQ(lm.stats().inner_requests, 3u);
+}
+
+TEST(LmCache, KeyCoversBackendModelDecodingAndPrompt) {
+  using mic::core::lm_cache_key_text;
+  mic::Decoding greedy;
+  mic::Decoding sampled;
+  sampled.temperature = 0.7;
+  EXPECT_NE(lm_cache_key_text("gpt2", "m", greedy, "p"), lm_cache_key_text("openai", "m", greedy, "p"));
+  EXPECT_NE(lm_cache_key_text("gpt2", "m", greedy, "p"), lm_cache_key_text("gpt2", "m2", greedy, "p"));
+  EXPECT_NE(lm_cache_key_text("gpt2", "m", greedy, "p"), lm_cache_key_text("gpt2", "m", greedy, "p "));
+  EXPECT_NE(lm_cache_key_text("gpt2", "m", greedy, "p"), lm_cache_key_text("gpt2", "m", sampled, "p"));
+  mic::Decoding stop = greedy;
+  stop.stop = {"\n"};
+  EXPECT_NE(lm_cache_key_text("gpt2", "m", greedy, "p"), lm_cache_key_text("gpt2", "m", stop, "p"));
+  mic::Decoding longer = greedy;
+  longer.max_new_tokens = 33;
+  EXPECT_NE(lm_cache_key_text("gpt2", "m", greedy, "p"), lm_cache_key_text("gpt2", "m", longer, "p"));
+  // Greedy answers do not depend on the seed; sampled ones do.
+  mic::Decoding greedy_seeded = greedy;
+  greedy_seeded.seed = 7;
+  EXPECT_EQ(lm_cache_key_text("gpt2", "m", greedy, "p"), lm_cache_key_text("gpt2", "m", greedy_seeded, "p"));
+  mic::Decoding sampled_seeded = sampled;
+  sampled_seeded.seed = 7;
+  EXPECT_NE(lm_cache_key_text("gpt2", "m", sampled, "p"), lm_cache_key_text("gpt2", "m", sampled_seeded, "p"));
+
+  auto inner = std::make_shared<CountingModel>();
+  CachedLanguageModel lm(inner, "counting", fresh_dir("keys") / "lm.sqlite");
+  lm.complete({req("p", 0.7, 1)});
+  lm.complete({req("p", 0.7, 2)});
+  EXPECT_EQ(inner->calls, 2);
+  lm.complete({req("p", 0.0, 1)});
+  lm.complete({req("p", 0.0, 2)});
+  EXPECT_EQ(inner->calls, 3);
+}
+
+TEST(LmCache, TwoThreadsAskingTheSamePromptCauseOneCall) {
+  auto inner = std::make_shared<CountingModel>();
+  inner->delay = std::chrono::milliseconds(300);
+  auto lm = std::make_shared<CachedLanguageModel>(inner, "counting", fresh_dir("flight") / "lm.sqlite");
+  std::vector<std::thread> workers;
+  std::vector<std::string> got(4);
+  for (int t = 0; t < 4; ++t) {
+    workers.emplace_back([&, t] { got[t] = lm->complete({req("same prompt")})[0].text; });
+  }
+  for (auto& w : workers) w.join();
+  EXPECT_EQ(inner->calls, 1);
+  for (const auto& g : got) EXPECT_EQ(g, "same prompt!");
+  EXPECT_EQ(lm->stats().shared + lm->stats().hits, 3u);
+}
+
+TEST(LmCache, TwoConnectionsOnOneFileShareAnswers) {
+  // Shards of one run open the same file; what one stored the other reads.
+  const fs::path file = fresh_dir("shards") / "lm.sqlite";
+  auto inner_a = std::make_shared<CountingModel>();
+  auto inner_b = std::make_shared<CountingModel>();
+  CachedLanguageModel a(inner_a, "counting", file);
+  CachedLanguageModel b(inner_b, "counting", file);
+  a.complete({req("x"), req("y")});
+  auto out = b.complete({req("y"), req("x")});
+  EXPECT_TRUE(out[0].cached && out[1].cached);
+  EXPECT_EQ(inner_b->calls, 0);
+}
+
+TEST(LmCache, ErrorsPropagateAndNothingIsStored) {
+  auto inner = std::make_shared<CountingModel>();
+  CachedLanguageModel lm(inner, "counting", fresh_dir("error") / "lm.sqlite");
+  inner->fail = true;
+  EXPECT_THROW(lm.complete({req("q")}), std::runtime_error);
+  inner->fail = false;
+  auto out = lm.complete({req("q")});
+  EXPECT_FALSE(out[0].cached);
+  EXPECT_EQ(inner->calls, 2);
+}
+
+TEST(LmCache, CorruptFileIsSetAsideWithAWarning) {
+  const fs::path dir = fresh_dir("corrupt");
+  const fs::path file = dir / "lm.sqlite";
+  {
+    std::ofstream f(file, std::ios::binary);
+    f << "this is not an SQLite database, just text that a crash or a wrong path left here\n";
+    for (int i = 0; i < 200; ++i) f << "garbage garbage garbage garbage\n";
+  }
+  auto inner = std::make_shared<CountingModel>();
+  ::testing::internal::CaptureStderr();
+  CachedLanguageModel lm(inner, "counting", file);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("corrupt"), std::string::npos) << err;
+  EXPECT_NE(err.find(file.string()), std::string::npos) << err;
+  int aside = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().filename().string().rfind("lm.sqlite.corrupt-", 0) == 0) {
+      ++aside;
+      EXPECT_NE(err.find(e.path().string()), std::string::npos) << err;
+    }
+  }
+  EXPECT_EQ(aside, 1);
+  EXPECT_EQ(lm.complete({req("z")})[0].text, "z!");
+  EXPECT_TRUE(lm.complete({req("z")})[0].cached);
+}
+
+TEST(LmCache, DamagedDatabasePagesAreDetected) {
+  // A real cache whose pages were overwritten: the header is intact, so only
+  // the integrity check can tell.
+  const fs::path dir = fresh_dir("damaged");
+  const fs::path file = dir / "lm.sqlite";
+  auto inner = std::make_shared<CountingModel>();
+  {
+    CachedLanguageModel lm(inner, "counting", file);
+    std::vector<mic::LmRequest> many;
+    for (int i = 0; i < 300; ++i) many.push_back(req("prompt number " + std::to_string(i) + std::string(200, 'x')));
+    lm.complete(many);
+  }
+  {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(4096);  // pages 2 and 3: b-tree pages of the table and its key index
+    const std::string junk(8192, '\x5a');
+    f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+  }
+  ::testing::internal::CaptureStderr();
+  CachedLanguageModel lm(inner, "counting", file);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("corrupt"), std::string::npos) << err;
+  EXPECT_FALSE(lm.complete({req("prompt number 1" + std::string(200, 'x'))})[0].cached);
+}
