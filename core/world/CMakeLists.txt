@@ -1,1 +1,1 @@
-mic_core_area(world DEPS mic_common)
+mic_core_area(world DEPS mic_common yaml-cpp Threads::Threads)

@@ -6,6 +6,11 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
+
+namespace YAML {
+class Node;
+}
 
 namespace mic::core {
 
@@ -20,12 +25,21 @@ struct DataPaths {
   static DataPaths under(const std::filesystem::path& root);
   // --data if given, else $MIC_DATA, else ../shared/data beside the source checkout.
   static std::filesystem::path default_root(const std::string& cli_value = "");
+  // Every key the default layout defines, in a stable order.
+  static const std::vector<std::string>& keys();
 
   // The resolved path for a key (InputError-free: it does not check existence).
   std::filesystem::path get(const std::string& key) const;
   std::filesystem::path episodes(const std::string& split) const;
   // Any path: absolute stays, relative is taken under root.
   std::filesystem::path resolve(const std::string& path) const;
+
+  // Overrides one key; an unknown key is std::invalid_argument naming the known ones.
+  void set(const std::string& key, const std::string& value);
+  // Applies a YAML `data:` mapping: `root: DIR` (relative to the YAML file's
+  // folder) and any key above mapped to a path. Unknown keys and non-string
+  // values are an InputError naming `file` and the key.
+  void apply_yaml(const YAML::Node& data, const std::string& file);
 };
 
 }  // namespace mic::core

@@ -1,6 +1,13 @@
 // MatterSim-style discrete navigation over a World, with DUET's global action
 // space: a Move may name any viewpoint observed so far; the trajectory then
 // records every viewpoint of the shortest path there (and TL counts it).
+//
+// Conventions (MatterSim): heading is clockwise from +y, heading = atan2(dx, dy);
+// elevation = atan2(dz, horizontal distance). The 36 views are
+// 12 * elevation_level + heading_bin with levels -30, 0, +30 degrees (0, 1, 2)
+// and 30-degree heading bins. After a move the agent faces its last hop, at
+// elevation 0. STOP does not count as an action; every Move does, and at
+// max_actions the episode ends with no object predicted.
 #pragma once
 
 #include <set>
@@ -18,10 +25,19 @@ struct TrajectoryPoint {
   double elevation = 0.0;
 };
 
+// Absolute heading in [0, 2pi) and elevation of the direction a -> b.
+double heading_towards(const Position& a, const Position& b);
+double elevation_towards(const Position& a, const Position& b);
+// An angle in (-pi, pi].
+double normalize_angle(double radians);
+// The index 0..35 of the discretised view facing (absolute) heading and elevation.
+int view_index_facing(double heading, double elevation);
+
 class Environment {
  public:
   explicit Environment(const World& world, int max_actions = 15);
 
+  // Throws std::runtime_error when the episode's scan or start is not loaded.
   void reset(const Episode& episode);
   mic::Observation observe() const;
   // Applies one action. Returns an empty string when valid, else the reason
@@ -32,8 +48,14 @@ class Environment {
   int actions_taken() const { return actions_; }
   const std::vector<TrajectoryPoint>& trajectory() const { return trajectory_; }
   int predicted_obj_id() const { return predicted_obj_; }  // -1 unless a valid STOP grounded one
+  // Why the episode ended: "stop", "max_actions", or the refusal reason; empty while running.
+  const std::string& end_reason() const { return end_reason_; }
+  const std::string& viewpoint() const { return scan_->graph.id(current_); }
 
  private:
+  void observe_neighbours();
+  std::string finish(std::string reason);
+
   const World& world_;
   int max_actions_;
   const Episode* episode_ = nullptr;
@@ -45,6 +67,7 @@ class Environment {
   int actions_ = 0;
   bool done_ = false;
   int predicted_obj_ = -1;
+  std::string end_reason_;
 };
 
 }  // namespace mic::core

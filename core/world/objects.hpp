@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <set>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -12,21 +13,31 @@ namespace mic::core {
 
 class ObjectIndex {
  public:
-  // The per-viewpoint folder BBox/{scan}_{viewpoint}.json, as published.
-  static ObjectIndex load_dir(const std::filesystem::path& dir);
-  // One merged BBoxes.json of the same content (what DUET users have).
-  static ObjectIndex load_merged(const std::filesystem::path& file);
+  // The per-viewpoint folder BBox/{scan}_{viewpoint}.json, as published:
+  // {viewpoint: {objId: {name, visible_pos, bbox2d}}}. With only_scans
+  // non-empty, files of other scans are skipped (not parsed).
+  static ObjectIndex load_dir(const std::filesystem::path& dir, const std::set<std::string>& only_scans = {});
+  // One merged BBoxes.json of the same content (what DUET users have):
+  // {"{scan}_{viewpoint}": {objId: {...}}}.
+  static ObjectIndex load_merged(const std::filesystem::path& file, const std::set<std::string>& only_scans = {});
 
-  // Objects with non-empty visible_pos at (scan, viewpoint); empty when none.
+  // Objects with non-empty visible_pos at (scan, viewpoint), by objId; empty when none.
   const std::vector<mic::VisibleObject>& visible(const std::string& scan, const std::string& viewpoint) const;
   bool is_visible(const std::string& scan, const std::string& viewpoint, int obj_id) const;
+  // Viewpoints of `scan` from which obj_id is visible (sorted); empty when none.
+  const std::vector<std::string>& viewpoints_seeing(const std::string& scan, int obj_id) const;
+  // Annotated viewpoints (files, or entries of the merged file), with or without visible objects.
   size_t viewpoint_count() const { return by_key_.size(); }
+  // Visible (viewpoint, object) pairs over the whole index.
+  size_t visible_count() const;
 
-  // For tests and loaders: add one viewpoint's objects.
+  // For tests and loaders: add one viewpoint's objects (those with empty
+  // view_indices are dropped, as they are not visible).
   void add(const std::string& scan, const std::string& viewpoint, std::vector<mic::VisibleObject> objects);
 
  private:
   std::unordered_map<std::string, std::vector<mic::VisibleObject>> by_key_;  // "{scan}_{viewpoint}"
+  std::unordered_map<std::string, std::vector<std::string>> seen_from_;     // "{scan}_{objId}" -> viewpoints
 };
 
 }  // namespace mic::core

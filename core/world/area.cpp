@@ -1,1 +1,0 @@
-// (area under construction)

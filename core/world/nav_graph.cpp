@@ -1,0 +1,150 @@
+#include "world/nav_graph.hpp"
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <queue>
+
+#include "common/io.hpp"
+
+namespace mic::core {
+
+using json = nlohmann::json;
+
+namespace {
+double euclidean(const Position& a, const Position& b) {
+  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
+}
+
+std::string at(size_t i) { return "[" + std::to_string(i) + "]"; }
+}  // namespace
+
+NavGraph NavGraph::load(const std::filesystem::path& file, const std::string& scan) {
+  const json doc = read_json(file);
+  const std::string f = file.string();
+  if (!doc.is_array()) throw InputError(f, "$", "expected an array of viewpoint records");
+  const size_t n = doc.size();
+
+  // First pass: which records take part, and their positions.
+  std::vector<int> node_of(n, -1);
+  std::vector<std::string> ids;
+  std::vector<Position> positions;
+  for (size_t i = 0; i < n; ++i) {
+    const std::string where = at(i);
+    const auto& rec = doc[i];
+    const auto& id = require(rec, "image_id", json::value_t::string, file, where);
+    if (!require(rec, "included", json::value_t::boolean, file, where).get<bool>()) continue;
+    const auto& pose = require(rec, "pose", json::value_t::array, file, where);
+    if (pose.size() != 16) throw InputError(f, where + ".pose", "expected 16 numbers (a 4x4 row-major matrix)");
+    for (size_t k : {3, 7, 11})
+      if (!pose[k].is_number()) throw InputError(f, where + ".pose" + at(k), "expected a number");
+    node_of[i] = static_cast<int>(ids.size());
+    ids.push_back(id.get<std::string>());
+    positions.push_back({pose[3].get<double>(), pose[7].get<double>(), pose[11].get<double>()});
+  }
+
+  // Second pass: edges between included viewpoints, checked for symmetry.
+  auto unobstructed = [&](size_t i) -> const json& {
+    const auto& u = require(doc[i], "unobstructed", json::value_t::array, file, at(i));
+    if (u.size() != n)
+      throw InputError(f, at(i) + ".unobstructed",
+                       "expected " + std::to_string(n) + " booleans (one per record), found " + std::to_string(u.size()));
+    return u;
+  };
+  std::vector<std::pair<int, int>> edges;
+  for (size_t i = 0; i < n; ++i) {
+    if (node_of[i] < 0) continue;
+    const auto& ui = unobstructed(i);
+    for (size_t j = 0; j < n; ++j) {
+      if (!ui[j].is_boolean()) throw InputError(f, at(i) + ".unobstructed" + at(j), "expected a boolean");
+      if (!ui[j].get<bool>() || node_of[j] < 0 || i == j) continue;
+      const auto& back = unobstructed(j)[i];
+      if (!back.is_boolean() || !back.get<bool>())
+        throw InputError(f, at(j) + ".unobstructed" + at(i),
+                         "expected true: scan " + scan + " has an edge " + ids[node_of[i]] + " -> " + ids[node_of[j]] +
+                             " but not back; the navigation graph must be undirected");
+      if (i < j) edges.emplace_back(node_of[i], node_of[j]);
+    }
+  }
+  return from_edges(scan, std::move(ids), std::move(positions), edges);
+}
+
+NavGraph NavGraph::from_edges(std::string scan, std::vector<std::string> ids, std::vector<Position> positions,
+                              const std::vector<std::pair<int, int>>& edges) {
+  if (ids.size() != positions.size()) throw std::invalid_argument("NavGraph: ids and positions differ in length");
+  NavGraph g;
+  g.scan_ = std::move(scan);
+  g.ids_ = std::move(ids);
+  g.positions_ = std::move(positions);
+  g.adj_.resize(g.ids_.size());
+  for (size_t i = 0; i < g.ids_.size(); ++i) {
+    if (!g.index_.emplace(g.ids_[i], static_cast<int>(i)).second)
+      throw std::invalid_argument("NavGraph " + g.scan_ + ": viewpoint " + g.ids_[i] + " appears twice");
+  }
+  const int n = g.size();
+  for (auto [a, b] : edges) {
+    if (a < 0 || b < 0 || a >= n || b >= n || a == b)
+      throw std::invalid_argument("NavGraph " + g.scan_ + ": bad edge " + std::to_string(a) + "-" + std::to_string(b));
+    double len = euclidean(g.positions_[a], g.positions_[b]);
+    g.adj_[a].push_back({b, len});
+    g.adj_[b].push_back({a, len});
+  }
+  return g;
+}
+
+int NavGraph::index(const std::string& viewpoint) const {
+  auto it = index_.find(viewpoint);
+  return it == index_.end() ? -1 : it->second;
+}
+
+// One Dijkstra per target t over the undirected graph: the predecessor of v
+// in t's tree is v's first step towards t, which is exactly next_hop(v, t).
+ShortestPaths::ShortestPaths(const NavGraph& g) : n_(g.size()) {
+  const double inf = std::numeric_limits<double>::infinity();
+  dist_.assign(static_cast<size_t>(n_) * n_, inf);
+  next_.assign(static_cast<size_t>(n_) * n_, -1);
+  using Item = std::pair<double, int>;
+  std::vector<double> d(n_);
+  std::vector<int> toward(n_);
+  for (int t = 0; t < n_; ++t) {
+    std::fill(d.begin(), d.end(), inf);
+    std::fill(toward.begin(), toward.end(), -1);
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+    d[t] = 0;
+    queue.push({0.0, t});
+    while (!queue.empty()) {
+      auto [dv, v] = queue.top();
+      queue.pop();
+      if (dv > d[v]) continue;
+      for (const auto& e : g.neighbors(v)) {
+        double nd = dv + e.length;
+        if (nd < d[e.to]) {
+          d[e.to] = nd;
+          toward[e.to] = v;
+          queue.push({nd, e.to});
+        }
+      }
+    }
+    for (int v = 0; v < n_; ++v) {
+      dist_[static_cast<size_t>(v) * n_ + t] = d[v];
+      next_[static_cast<size_t>(v) * n_ + t] = toward[v];
+    }
+  }
+}
+
+double ShortestPaths::distance(int from, int to) const { return dist_[static_cast<size_t>(from) * n_ + to]; }
+
+int ShortestPaths::next_hop(int from, int to) const { return next_[static_cast<size_t>(from) * n_ + to]; }
+
+std::vector<int> ShortestPaths::path(int from, int to) const {
+  if (from == to) return {from};
+  if (next_hop(from, to) < 0) return {};
+  std::vector<int> out{from};
+  for (int v = from; v != to;) {
+    v = next_hop(v, to);
+    out.push_back(v);
+  }
+  return out;
+}
+
+}  // namespace mic::core

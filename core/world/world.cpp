@@ -1,0 +1,105 @@
+#include "world/world.hpp"
+
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "common/io.hpp"
+#include "world/parallel.hpp"
+
+namespace mic::core {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::vector<std::string> read_scan_list(const fs::path& file) {
+  std::istringstream in(read_text(file));
+  std::vector<std::string> scans;
+  for (std::string line; std::getline(in, line);) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (!line.empty()) scans.push_back(line);
+  }
+  if (scans.empty()) throw InputError(file.string(), "", "expected one scan id per line, found none");
+  return scans;
+}
+
+// Every viewpoint an episode names must be a node of its scan's graph.
+void check_episode_viewpoints(const std::vector<Episode>& episodes, const World& world, const fs::path& file) {
+  for (const auto& e : episodes) {
+    if (!world.has_scan(e.scan)) throw InputError(file.string(), e.id + ".scan", "scan " + e.scan + " has no navigation graph");
+    const auto& g = world.scan(e.scan).graph;
+    for (size_t k = 0; k < e.path.size(); ++k)
+      if (!g.contains(e.path[k]))
+        throw InputError(file.string(), e.id + ".path[" + std::to_string(k) + "]",
+                         "viewpoint " + e.path[k] + " is not in the navigation graph of " + e.scan);
+  }
+}
+}  // namespace
+
+std::shared_ptr<const World> World::load(const DataPaths& paths, const std::vector<std::string>& splits,
+                                         bool all_scans) {
+  std::map<std::string, std::vector<Episode>> episodes;
+  std::set<std::string> scan_names;
+  for (const auto& split : splits) {
+    auto& eps = episodes[split] = load_episodes(paths.episodes(split));
+    for (const auto& e : eps) scan_names.insert(e.scan);
+  }
+  if (all_scans)
+    for (auto& s : read_scan_list(paths.get("connectivity") / "scans.txt")) scan_names.insert(std::move(s));
+
+  std::vector<std::string> names(scan_names.begin(), scan_names.end());
+  std::vector<std::shared_ptr<const Scan>> built(names.size());
+  const fs::path connectivity = paths.get("connectivity");
+  parallel_for(names.size(), [&](size_t i) {
+    built[i] = std::make_shared<const Scan>(NavGraph::load(connectivity / (names[i] + "_connectivity.json"), names[i]));
+  });
+  std::map<std::string, std::shared_ptr<const Scan>> scans;
+  for (size_t i = 0; i < names.size(); ++i) scans.emplace(names[i], std::move(built[i]));
+
+  // The published per-viewpoint folder if present, else DUET's merged file.
+  const fs::path bbox_dir = paths.get("bbox_dir"), bbox_merged = paths.get("bbox_merged");
+  const std::set<std::string> only = all_scans ? std::set<std::string>{} : scan_names;
+  ObjectIndex objects;
+  if (fs::is_directory(bbox_dir))
+    objects = ObjectIndex::load_dir(bbox_dir, only);
+  else if (fs::is_regular_file(bbox_merged))
+    objects = ObjectIndex::load_merged(bbox_merged, only);
+  else
+    throw InputError(bbox_dir.string(), "", "no object annotations: neither this folder nor " + bbox_merged.string() + " exists");
+
+  auto world = std::make_shared<World>(std::move(scans), std::move(episodes), std::move(objects));
+  for (const auto& split : splits) check_episode_viewpoints(world->episodes(split), *world, paths.episodes(split));
+  return world;
+}
+
+World::World(std::map<std::string, std::shared_ptr<const Scan>> scans, std::map<std::string, std::vector<Episode>> splits,
+             ObjectIndex objects)
+    : scans_(std::move(scans)), splits_(std::move(splits)), objects_(std::move(objects)) {
+  for (const auto& [split, eps] : splits_) {
+    auto& index = instr_index_[split];
+    for (size_t i = 0; i < eps.size(); ++i)
+      if (!index.emplace(eps[i].instr_id, i).second)
+        throw std::invalid_argument("split " + split + ": instruction id " + eps[i].instr_id + " appears twice");
+  }
+}
+
+const Scan& World::scan(const std::string& name) const {
+  auto it = scans_.find(name);
+  if (it == scans_.end()) throw std::out_of_range("scan " + name + " is not loaded");
+  return *it->second;
+}
+
+const std::vector<Episode>& World::episodes(const std::string& split) const {
+  auto it = splits_.find(split);
+  if (it == splits_.end()) throw std::out_of_range("split " + split + " is not loaded");
+  return it->second;
+}
+
+const Episode* World::find_episode(const std::string& split, const std::string& instr_id) const {
+  auto s = instr_index_.find(split);
+  if (s == instr_index_.end()) return nullptr;
+  auto it = s->second.find(instr_id);
+  return it == s->second.end() ? nullptr : &splits_.at(split)[it->second];
+}
+
+}  // namespace mic::core
