@@ -1,0 +1,230 @@
+// Plugin discovery and loading. Nothing in a library is trusted before its
+// ABI hook has answered with our MIC_PLUGIN_ABI_VERSION: only then is the
+// descriptor (a C++ object whose layout depends on that version) read.
+#include "plugins/registry.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <exception>
+#include <system_error>
+
+#include <boost/dll/shared_library.hpp>
+
+namespace mic::core {
+namespace fs = std::filesystem;
+
+namespace {
+
+// The same file reached through two paths (a symlink, "a/../b") is one file.
+fs::path normal_path(const fs::path& p) {
+  std::error_code ec;
+  fs::path canonical = fs::weakly_canonical(p, ec);
+  return ec ? p.lexically_normal() : canonical;
+}
+
+bool is_inside(const fs::path& file, const fs::path& folder) {
+  const fs::path f = normal_path(file), d = normal_path(folder);
+  auto mismatch = std::mismatch(d.begin(), d.end(), f.begin(), f.end());
+  return mismatch.first == d.end();
+}
+
+bool valid_kind(mic::PluginKind kind) {
+  for (auto k : kAllPluginKinds) {
+    if (k == kind) return true;
+  }
+  return false;
+}
+
+std::size_t variant_index_of(mic::ParamType type) {
+  switch (type) {
+    case mic::ParamType::Bool: return 0;
+    case mic::ParamType::Int: return 1;
+    case mic::ParamType::Double: return 2;
+    case mic::ParamType::String: return 3;
+    case mic::ParamType::StringList: return 4;
+  }
+  return std::variant_npos;
+}
+
+// A schema the validator can rely on: unique names, defaults of the declared type.
+std::string schema_problem(const mic::PluginDescriptor& d) {
+  for (std::size_t i = 0; i < d.params.size(); ++i) {
+    const auto& spec = d.params[i];
+    if (spec.name.empty()) return "parameter " + std::to_string(i + 1) + " has no name";
+    if (variant_index_of(spec.type) == std::variant_npos) {
+      return "parameter '" + spec.name + "' has an unknown type";
+    }
+    if (spec.fallback && spec.fallback->index() != variant_index_of(spec.type)) {
+      return "parameter '" + spec.name + "' is declared " + mic::to_string(spec.type) +
+             " but its default is of another type";
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (d.params[j].name == spec.name) return "parameter '" + spec.name + "' is declared twice";
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+mic::PluginKind parse_plugin_kind(const std::string& text) {
+  if (text == "language_model") return mic::PluginKind::LanguageModel;
+  std::string known;
+  for (auto k : kAllPluginKinds) {
+    if (text == mic::to_string(k)) return k;
+    known += std::string(known.empty() ? "" : ", ") + mic::to_string(k);
+  }
+  throw std::runtime_error("unknown plugin kind '" + text + "' (expected one of: " + known + ")");
+}
+
+std::vector<fs::path> PluginRegistry::default_search_path() {
+  std::vector<fs::path> path;
+  const fs::path build_dir = MIC_BUILD_PLUGIN_DIR;  // <build>/plugins
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec || is_inside(exe, build_dir.parent_path())) {
+    path.push_back(build_dir);
+  } else {
+    // Installed: <prefix>/bin/mic finds <prefix>/<libdir>/mic/plugins.
+    path.push_back((exe.parent_path().parent_path() / MIC_INSTALL_PLUGIN_DIR).lexically_normal());
+  }
+  if (const char* env = std::getenv("MIC_PLUGIN_PATH")) {
+    std::string entries = env;
+    std::size_t start = 0;
+    while (start <= entries.size()) {
+      std::size_t end = entries.find(':', start);
+      if (end == std::string::npos) end = entries.size();
+      if (end > start) path.emplace_back(entries.substr(start, end - start));
+      start = end + 1;
+    }
+  }
+  return path;
+}
+
+void PluginRegistry::discover(const std::vector<fs::path>& folders) {
+  for (const auto& folder : folders) {
+    searched_.push_back(folder);
+    std::error_code ec;
+    if (!fs::is_directory(folder, ec)) continue;
+    std::vector<fs::path> files;
+    for (const auto& entry : fs::directory_iterator(folder, ec)) {
+      if (entry.path().extension() == ".so" && entry.is_regular_file(ec)) files.push_back(entry.path());
+    }
+    std::sort(files.begin(), files.end());  // deterministic: the first of two duplicates wins
+    for (const auto& file : files) {
+      const fs::path normal = normal_path(file);
+      auto same = [&normal](const auto& known) { return normal_path(known.file) == normal; };
+      if (std::any_of(plugins_.begin(), plugins_.end(), same) ||
+          std::any_of(refused_.begin(), refused_.end(), same)) {
+        continue;
+      }
+      add_library(file);
+    }
+  }
+}
+
+std::string PluginRegistry::add_library(const fs::path& file) {
+  auto refuse = [&](const std::string& why) {
+    std::string reason = file.string() + ": " + why;
+    refused_.push_back({file, reason});
+    return reason;
+  };
+
+  auto library = std::make_shared<boost::dll::shared_library>();
+  try {
+    library->load(file, boost::dll::load_mode::default_mode);
+  } catch (const std::exception& e) {
+    return refuse(std::string("cannot load: ") + e.what());
+  }
+
+  if (!library->has(mic::kAbiSymbol)) {
+    return refuse(std::string("not a mic plugin: no descriptor (missing ") + mic::kAbiSymbol +
+                  " export; was it registered with MIC_PLUGIN?)");
+  }
+  const std::uint32_t abi = library->get_alias<std::uint32_t()>(mic::kAbiSymbol)();
+  if (abi != MIC_PLUGIN_ABI_VERSION) {
+    return refuse("built against plugin ABI " + std::to_string(abi) + ", this mic loads ABI " +
+                  std::to_string(MIC_PLUGIN_ABI_VERSION) + ": rebuild the plugin");
+  }
+  for (const char* symbol : {mic::kDescriptorSymbol, mic::kFactorySymbol}) {
+    if (!library->has(symbol)) {
+      return refuse(std::string("incomplete mic plugin: exports ") + mic::kAbiSymbol + " but not " + symbol +
+                    " (register plugins with MIC_PLUGIN)");
+    }
+  }
+
+  PluginInfo info;
+  info.file = file;
+  info.library = library;
+  try {
+    const mic::PluginDescriptor& d =
+        library->get_alias<const mic::PluginDescriptor&()>(mic::kDescriptorSymbol)();
+    // Checked before any other field is read (a stale layout would garble them).
+    if (d.abi_version != MIC_PLUGIN_ABI_VERSION || d.descriptor_size != sizeof(mic::PluginDescriptor)) {
+      return refuse("descriptor of plugin ABI " + std::to_string(d.abi_version) + " and size " +
+                    std::to_string(d.descriptor_size) + ", this mic expects ABI " +
+                    std::to_string(MIC_PLUGIN_ABI_VERSION) + " and size " +
+                    std::to_string(sizeof(mic::PluginDescriptor)) + ": rebuild the plugin");
+    }
+    if (!valid_kind(d.kind)) {
+      return refuse("descriptor has an unknown plugin kind (" + std::to_string(static_cast<int>(d.kind)) + ")");
+    }
+    info.descriptor = d;
+  } catch (const std::exception& e) {
+    return refuse(std::string("its descriptor threw: ") + e.what());
+  }
+  info.factory = &library->get_alias<std::unique_ptr<mic::Plugin>(const mic::Params&, mic::PluginContext&)>(
+      mic::kFactorySymbol);
+
+  const auto& d = info.descriptor;
+  const std::string label = std::string(mic::to_string(d.kind)) + " plugin '" + d.name + "'";
+  if (d.name.empty()) return refuse(std::string(mic::to_string(d.kind)) + " plugin without a name");
+  if (std::string problem = schema_problem(d); !problem.empty()) return refuse(label + ": " + problem);
+  if (const PluginInfo* other = try_find(d.kind, d.name)) {
+    return refuse("duplicate " + label + ": already provided by " + other->file.string());
+  }
+  plugins_.push_back(std::move(info));
+  return "";
+}
+
+const PluginInfo* PluginRegistry::try_find(mic::PluginKind kind, const std::string& name) const {
+  for (const auto& info : plugins_) {
+    if (info.descriptor.kind == kind && info.descriptor.name == name) return &info;
+  }
+  return nullptr;
+}
+
+const PluginInfo& PluginRegistry::find(mic::PluginKind kind, const std::string& name) const {
+  if (const PluginInfo* info = try_find(kind, name)) return *info;
+  const std::string wanted = std::string(mic::to_string(kind));
+  for (const auto& info : plugins_) {
+    if (info.descriptor.name == name) {
+      throw std::runtime_error("'" + name + "' is a " + mic::to_string(info.descriptor.kind) + " plugin (" +
+                               info.file.string() + "), not a " + wanted);
+    }
+  }
+  std::string message = "no " + wanted + " plugin '" + name + "'";
+  std::string known;
+  for (const auto& info : plugins_) {
+    if (info.descriptor.kind == kind) known += (known.empty() ? "" : ", ") + info.descriptor.name;
+  }
+  message += known.empty() ? "; no " + wanted + " plugins were found" : "; known " + wanted + " plugins: " + known;
+  // mic_plugin() names files mic_<kind>_<name>.so: a refused one may be it.
+  std::string stem_suffix = "_" + name;
+  std::replace(stem_suffix.begin(), stem_suffix.end(), '-', '_');
+  for (const auto& r : refused_) {
+    const std::string stem = r.file.stem().string();
+    if (stem.size() >= stem_suffix.size() &&
+        stem.compare(stem.size() - stem_suffix.size(), stem_suffix.size(), stem_suffix) == 0) {
+      message += "; refused: " + r.reason;
+    }
+  }
+  if (!searched_.empty()) {
+    message += " (searched:";
+    for (const auto& folder : searched_) message += " " + folder.string();
+    message += "; add folders with MIC_PLUGIN_PATH)";
+  }
+  throw std::runtime_error(message);
+}
+
+}  // namespace mic::core

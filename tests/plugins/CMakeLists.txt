@@ -1,0 +1,30 @@
+# The plugin registry, parameter validation and `mic plugins`, tested on
+# fixture plugins built into this folder's own output (never into the real
+# plugin folder, so that `mic plugins` in the build tree stays clean).
+set(MIC_FIXTURE_DIR ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+set(fixture_targets)
+# mic_fixture_plugin(<folder> <file stem> <source>): fixtures/<folder>/<stem>.so
+function(mic_fixture_plugin folder stem source)
+  set(target fixture_${folder}_${stem})
+  add_library(${target} MODULE fixtures/${source})
+  target_link_libraries(${target} PRIVATE mic_interfaces)
+  target_compile_options(${target} PRIVATE ${MIC_WARNINGS})
+  set_target_properties(${target} PROPERTIES PREFIX "" OUTPUT_NAME ${stem} CXX_VISIBILITY_PRESET hidden
+                        VISIBILITY_INLINES_HIDDEN ON LIBRARY_OUTPUT_DIRECTORY ${MIC_FIXTURE_DIR}/${folder})
+  set(fixture_targets ${fixture_targets} ${target} PARENT_SCOPE)
+endfunction()
+mic_fixture_plugin(good mic_planner_fixture_good good_planner.cpp)
+mic_fixture_plugin(good mic_policy_fixture_policy fixture_policy.cpp)
+mic_fixture_plugin(duplicate mic_planner_fixture_good_copy duplicate_planner.cpp)
+mic_fixture_plugin(refused mic_planner_fixture_future wrong_abi.cpp)
+mic_fixture_plugin(refused libnot_a_plugin no_descriptor.cpp)
+mic_fixture_plugin(refused mic_planner_fixture_incomplete incomplete.cpp)
+mic_fixture_plugin(refused mic_planner_fixture_bad_schema bad_schema.cpp)
+
+mic_test(test_plugin_registry test_registry.cpp test_params.cpp LIBS mic_plugin_registry GTest::gmock)
+target_compile_definitions(test_plugin_registry PRIVATE MIC_FIXTURE_DIR="${MIC_FIXTURE_DIR}")
+add_dependencies(test_plugin_registry ${fixture_targets} mic_planner_hli)
+
+mic_test(test_cli_plugins test_cli_plugins.cpp LIBS GTest::gmock nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_plugins PRIVATE MIC_FIXTURE_DIR="${MIC_FIXTURE_DIR}")
+add_dependencies(test_cli_plugins ${fixture_targets} mic mic_planner_hli)

@@ -1,0 +1,223 @@
+// The registry on fixture plugins: what it accepts, what it refuses and why,
+// lookups across kinds, and objects that keep their library loaded.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <unistd.h>
+#include <filesystem>
+
+#include "plugin_loader.hpp"
+#include "test_context.hpp"
+
+namespace fs = std::filesystem;
+using mic::core::PluginRegistry;
+using ::testing::HasSubstr;
+
+namespace {
+const fs::path kFixtures = MIC_FIXTURE_DIR;
+
+std::string reason_for(const PluginRegistry& registry, const std::string& stem) {
+  for (const auto& r : registry.refused()) {
+    if (r.file.stem() == stem) return r.reason;
+  }
+  return "(not refused)";
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+}  // namespace
+
+TEST(PluginRegistry, LoadsTheGoodFixtureWithItsDescriptor) {
+  PluginRegistry registry;
+  registry.discover({kFixtures / "good"});
+  EXPECT_TRUE(registry.refused().empty());
+  ASSERT_EQ(registry.plugins().size(), 2u);
+  const auto& info = registry.find(mic::PluginKind::Planner, "fixture_good");
+  EXPECT_EQ(info.descriptor.version, "2.3.4");
+  EXPECT_EQ(info.descriptor.abi_version, MIC_PLUGIN_ABI_VERSION);
+  EXPECT_EQ(info.file.filename(), "mic_planner_fixture_good.so");
+  ASSERT_EQ(info.descriptor.params.size(), 5u);
+  EXPECT_EQ(info.descriptor.params[0].name, "target");
+  EXPECT_FALSE(info.descriptor.params[0].fallback.has_value());
+  EXPECT_TRUE(registry.find(mic::PluginKind::Policy, "fixture_policy").descriptor.uses_oracle());
+}
+
+TEST(PluginRegistry, CreatesWithValidatedAndDefaultedParameters) {
+  PluginRegistry registry;
+  registry.discover({kFixtures / "good"});
+  const auto& info = registry.find(mic::PluginKind::Planner, "fixture_good");
+  mic::testing::TestContext ctx;
+  auto params = mic::core::validate_params(info.descriptor, YAML::Load("{target: sofa, weight: 2}"), "t.yaml");
+  auto planner = registry.create<mic::Planner>("fixture_good", params, ctx);
+  mic::Instruction w;
+  std::vector<mic::PromptRecord> prompts;
+  planner->begin_episode({}, w, prompts);
+  EXPECT_EQ(w.goal, "Goal: sofa x2 weight 2 quiet rooms kitchen hallway");
+}
+
+TEST(PluginRegistry, ObjectsKeepTheirLibraryLoaded) {
+  std::shared_ptr<mic::Planner> planner;
+  mic::testing::TestContext ctx;
+  {
+    PluginRegistry registry;
+    registry.discover({kFixtures / "good"});
+    const auto& info = registry.find(mic::PluginKind::Planner, "fixture_good");
+    planner = registry.create<mic::Planner>(
+        "fixture_good", mic::core::validate_params(info.descriptor, YAML::Load("target: lamp"), "t.yaml"), ctx);
+  }  // the registry and its handle are gone; the object's vtable must still be mapped
+  mic::Instruction w;
+  std::vector<mic::PromptRecord> prompts;
+  planner->begin_episode({}, w, prompts);
+  EXPECT_EQ(w.goal.rfind("Goal: lamp", 0), 0u);
+}
+
+TEST(PluginRegistry, RefusesAWrongAbiVersion) {
+  PluginRegistry registry;
+  const fs::path file = kFixtures / "refused" / "mic_planner_fixture_future.so";
+  const std::string reason = registry.add_library(file);
+  EXPECT_EQ(reason, file.string() + ": built against plugin ABI 999, this mic loads ABI " +
+                        std::to_string(MIC_PLUGIN_ABI_VERSION) + ": rebuild the plugin");
+  EXPECT_TRUE(registry.plugins().empty());
+  ASSERT_EQ(registry.refused().size(), 1u);
+  EXPECT_EQ(registry.refused()[0].reason, reason);
+}
+
+TEST(PluginRegistry, RefusesALibraryWithoutDescriptor) {
+  PluginRegistry registry;
+  const fs::path file = kFixtures / "refused" / "libnot_a_plugin.so";
+  EXPECT_EQ(registry.add_library(file),
+            file.string() + ": not a mic plugin: no descriptor (missing mic_plugin_abi_version export; "
+                            "was it registered with MIC_PLUGIN?)");
+}
+
+TEST(PluginRegistry, RefusesAnIncompleteRegistration) {
+  PluginRegistry registry;
+  const fs::path file = kFixtures / "refused" / "mic_planner_fixture_incomplete.so";
+  EXPECT_EQ(registry.add_library(file), file.string() +
+                                            ": incomplete mic plugin: exports mic_plugin_abi_version but not "
+                                            "mic_plugin_descriptor (register plugins with MIC_PLUGIN)");
+}
+
+TEST(PluginRegistry, RefusesADefaultOfTheWrongType) {
+  PluginRegistry registry;
+  const fs::path file = kFixtures / "refused" / "mic_planner_fixture_bad_schema.so";
+  EXPECT_EQ(registry.add_library(file),
+            file.string() + ": planner plugin 'fixture_bad_schema': parameter 'k' is declared int but its "
+                            "default is of another type");
+}
+
+TEST(PluginRegistry, RefusesAFileThatDoesNotLoad) {
+  const fs::path dir = fs::temp_directory_path() / ("mic_test_registry_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path file = dir / "mic_planner_garbage.so";
+  { std::ofstream(file) << "not an ELF file\n"; }
+  PluginRegistry registry;
+  const std::string reason = registry.add_library(file);
+  fs::remove_all(dir);
+  EXPECT_EQ(reason.rfind(file.string() + ": cannot load: ", 0), 0u) << reason;
+  EXPECT_THAT(reason, HasSubstr("dlerror"));
+}
+
+TEST(PluginRegistry, RefusesADuplicateNamingBothFiles) {
+  PluginRegistry registry;
+  registry.discover({kFixtures / "good", kFixtures / "duplicate"});
+  ASSERT_EQ(registry.plugins().size(), 2u);
+  const fs::path first = kFixtures / "good" / "mic_planner_fixture_good.so";
+  const fs::path second = kFixtures / "duplicate" / "mic_planner_fixture_good_copy.so";
+  EXPECT_EQ(reason_for(registry, "mic_planner_fixture_good_copy"),
+            second.string() + ": duplicate planner plugin 'fixture_good': already provided by " + first.string());
+  // The first one found stays the one in use.
+  EXPECT_EQ(registry.find(mic::PluginKind::Planner, "fixture_good").descriptor.version, "2.3.4");
+}
+
+TEST(PluginRegistry, DiscoverSkipsMissingFoldersAndFilesItAlreadyLoaded) {
+  PluginRegistry registry;
+  registry.discover({kFixtures / "no_such_folder", kFixtures / "good", kFixtures / "good" / "." });
+  EXPECT_EQ(registry.plugins().size(), 2u);
+  EXPECT_TRUE(registry.refused().empty());
+  EXPECT_EQ(registry.searched().size(), 3u);
+}
+
+TEST(PluginRegistry, DiscoverReportsEveryRefusedFileOfAFolder) {
+  PluginRegistry registry;
+  registry.discover({kFixtures / "refused"});
+  EXPECT_TRUE(registry.plugins().empty());
+  EXPECT_EQ(registry.refused().size(), 4u);
+}
+
+TEST(PluginRegistry, FindUnderTheWrongKindSaysWhatItIs) {
+  PluginRegistry registry;
+  registry.discover({kFixtures / "good"});
+  const fs::path file = kFixtures / "good" / "mic_planner_fixture_good.so";
+  EXPECT_EQ(error_of([&] { registry.find(mic::PluginKind::Policy, "fixture_good"); }),
+            "'fixture_good' is a planner plugin (" + file.string() + "), not a policy");
+  mic::testing::TestContext ctx;
+  EXPECT_THAT(error_of([&] { registry.create<mic::Policy>("fixture_good", mic::Params{}, ctx); }),
+              HasSubstr("is a planner plugin"));
+}
+
+TEST(PluginRegistry, FindUnknownListsKnownNamesAndRelatedRefusals) {
+  PluginRegistry registry;
+  registry.discover({kFixtures / "good", kFixtures / "refused"});
+  const std::string missing = error_of([&] { registry.find(mic::PluginKind::Planner, "gosp"); });
+  EXPECT_THAT(missing, HasSubstr("no planner plugin 'gosp'; known planner plugins: fixture_good"));
+  EXPECT_THAT(missing, HasSubstr("(searched: " + (kFixtures / "good").string()));
+  const std::string refused = error_of([&] { registry.find(mic::PluginKind::Planner, "fixture_future"); });
+  EXPECT_THAT(refused, HasSubstr("refused: " + (kFixtures / "refused" / "mic_planner_fixture_future.so").string() +
+                                 ": built against plugin ABI 999"));
+  EXPECT_THAT(error_of([&] { registry.find(mic::PluginKind::LanguageModel, "gpt2"); }),
+              HasSubstr("no lm plugins were found"));
+}
+
+TEST(PluginRegistry, ParsesKindNames) {
+  EXPECT_EQ(mic::core::parse_plugin_kind("planner"), mic::PluginKind::Planner);
+  EXPECT_EQ(mic::core::parse_plugin_kind("demo_selector"), mic::PluginKind::DemoSelector);
+  EXPECT_EQ(mic::core::parse_plugin_kind("lm"), mic::PluginKind::LanguageModel);
+  EXPECT_EQ(mic::core::parse_plugin_kind("language_model"), mic::PluginKind::LanguageModel);
+  EXPECT_EQ(error_of([] { mic::core::parse_plugin_kind("planers"); }),
+            "unknown plugin kind 'planers' (expected one of: planner, perceiver, demo_selector, policy, lm)");
+}
+
+TEST(PluginRegistry, SearchPathIsTheBuildFolderThenMicPluginPath) {
+  ::setenv("MIC_PLUGIN_PATH", "/opt/a::/opt/b", 1);
+  const auto path = PluginRegistry::default_search_path();
+  ::unsetenv("MIC_PLUGIN_PATH");
+  // This test runs inside the build tree, so the build's plugin folder comes first.
+  ASSERT_EQ(path.size(), 3u);
+  EXPECT_EQ(path[0], fs::path(MIC_TEST_PLUGIN_DIR));
+  EXPECT_EQ(path[1], "/opt/a");
+  EXPECT_EQ(path[2], "/opt/b");
+}
+
+TEST(PluginLoader, LoadsABuiltPluginByKindAndName) {
+  mic::testing::TestContext ctx;
+  auto hli = mic::testing::load_plugin<mic::Planner>("hli", "", ctx);
+  mic::Instruction w{"Empty the washing machine", "", {}};
+  std::vector<mic::PromptRecord> prompts;
+  hli->begin_episode({}, w, prompts);
+  EXPECT_EQ(w.goal, "");
+  EXPECT_TRUE(prompts.empty());
+}
+
+TEST(PluginLoader, ValidatesParametersAndExplainsWhatIsMissing) {
+  mic::testing::TestContext ctx;
+  const fs::path dir = kFixtures / "good";
+  auto planner = mic::testing::load_plugin<mic::Planner>("fixture_good", "{target: bed, loud: true}", ctx, dir);
+  mic::Instruction w;
+  std::vector<mic::PromptRecord> prompts;
+  planner->begin_episode({}, w, prompts);
+  EXPECT_EQ(w.goal, "Goal: bed x2 weight 0.5 loud rooms kitchen hallway");
+  EXPECT_THAT(error_of([&] { mic::testing::load_plugin<mic::Planner>("fixture_good", "{}", ctx, dir); }),
+              HasSubstr("parameter 'target': required"));
+  EXPECT_THAT(error_of([&] { mic::testing::load_plugin<mic::Planner>("nope", "", ctx, dir); }),
+              HasSubstr("no planner plugin 'nope'"));
+}
