@@ -1,0 +1,1 @@
+mic_test(test_perception_support test_support.cpp LIBS mic_plugin_support)
