@@ -1,0 +1,1 @@
+mic_plugin(gosp_prior.cpp LIBS mic_plugin_support)

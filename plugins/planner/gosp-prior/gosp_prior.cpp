@@ -1,0 +1,242 @@
+// gosp-prior: a no-model GOSP baseline. W_G has gosp's form, "Goal: The
+// target object is a {object}. It is usually in a {room}", with
+//   object = the longest name of the object codebook C_obj
+//            (mic/ROASP/reverie_label_name_clean.json) found in the
+//            instruction: whole words, after mic_support::normalize_name and
+//            words(), singular forms on both sides ("washing machines" finds
+//            "washing machine"); ties go to the earlier position in the
+//            instruction, then to codebook order;
+//   room   = the room most often predicted (mic/ROASP/room-VitB32.json, the
+//            MiC authors' CLIP room per viewpoint, class names as written
+//            there, e.g. "laundryroom") at the goal viewpoints of the
+//            REVERIE train episodes whose target object has that clean name
+//            (the target's name read from reverie/BBox/{scan}_{goal}.json).
+//            One count per train episode (path), not per instruction; ties
+//            go to the alphabetically first room.
+// An object name that is the target of no train episode gets the most common
+// goal room over all train episodes: a documented fallback, recorded as
+// "gosp-prior/room-fallback" (otherwise "gosp-prior/room"). An instruction
+// with no codebook name gets no W_G (recorded as an empty "gosp-prior/object").
+//
+// Only REVERIE_train.json feeds the prior (never val_seen/test). Run on the
+// train split itself, an episode's own goal is in the prior: use it there
+// only as a sanity check. Train episodes whose target is not listed at its
+// goal viewpoint (27 on the release) or whose goal has no room prediction are
+// skipped and counted. The prior is computed once (a few seconds) and cached
+// as JSON in ctx.cache_dir(), keyed by the size and mtime of the input files
+// (and of the BBox folder); workers of one process share it in memory.
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+
+#include "mic/mic.hpp"
+#include "mic_support/codebook.hpp"
+#include "mic_support/files.hpp"
+#include "mic_support/prompting.hpp"
+#include "mic_support/text.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr const char* kTrainEpisodesFile = "reverie/REVERIE_train.json";
+constexpr const char* kBoxFolder = "reverie/BBox";
+constexpr int kPriorFormat = 1;  // bump when the computation changes
+
+using RoomCounts = std::map<std::string, int>;
+
+struct RoomPrior {
+  std::map<std::string, RoomCounts> by_target;  // target clean name -> goal room -> train episodes
+  RoomCounts overall;
+  int goals_used = 0, goals_skipped = 0;
+};
+
+// The most common room; ties to the alphabetically first (map order).
+std::pair<std::string, int> most_common(const RoomCounts& counts) {
+  std::pair<std::string, int> best{"", 0};
+  for (const auto& [room, n] : counts)
+    if (n > best.second) best = {room, n};
+  return best;
+}
+
+std::string describe(const RoomCounts& counts, std::size_t limit = 4) {
+  std::vector<std::pair<std::string, int>> sorted(counts.begin(), counts.end());
+  std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  std::string out;
+  for (std::size_t i = 0; i < sorted.size() && i < limit; ++i)
+    out += (i ? ", " : "") + sorted[i].first + " " + std::to_string(sorted[i].second);
+  if (sorted.size() > limit) out += ", ...";
+  return out;
+}
+
+RoomPrior compute_prior(const std::string& episodes_file, const std::string& box_folder,
+                        const std::string& rooms_file, const mic_support::ObjectCodebook& codebook) {
+  using mic_support::FileError;
+  const json episodes = mic_support::read_json_file(episodes_file);
+  if (!episodes.is_array()) throw FileError(episodes_file, "", "expected a list of episodes");
+  const mic_support::ViewpointLabels rooms = mic_support::read_viewpoint_labels(rooms_file);
+  RoomPrior prior;
+  for (std::size_t i = 0; i < episodes.size(); ++i) {
+    const json& e = episodes[i];
+    const std::string where = "[" + std::to_string(i) + "]";
+    if (!e.is_object() || !e.contains("scan") || !e["scan"].is_string() || !e.contains("path") ||
+        !e["path"].is_array() || e["path"].empty() || !e["path"].back().is_string() || !e.contains("objId") ||
+        !e["objId"].is_number_integer()) {
+      throw FileError(episodes_file, where, "expected an episode with \"scan\", a non-empty \"path\" and \"objId\"");
+    }
+    const std::string scan = e["scan"], goal = e["path"].back();
+    const std::string box_file = (fs::path(box_folder) / (scan + "_" + goal + ".json")).string();
+    const json boxes = mic_support::read_json_file(box_file);
+    if (!boxes.is_object() || !boxes.contains(goal) || !boxes[goal].is_object())
+      throw FileError(box_file, goal, "expected the objects visible from viewpoint " + goal);
+    const std::string obj = std::to_string(e["objId"].get<long long>());
+    const json& at_goal = boxes[goal];
+    const auto room = rooms.find(mic_support::viewpoint_key(scan, goal));
+    if (!at_goal.contains(obj) || !at_goal[obj].contains("name") || !at_goal[obj]["name"].is_string() ||
+        room == rooms.end() || room->second.empty()) {
+      ++prior.goals_skipped;
+      continue;
+    }
+    const std::string& goal_room = room->second.front();
+    ++prior.by_target[codebook.clean(at_goal[obj]["name"].get<std::string>())][goal_room];
+    ++prior.overall[goal_room];
+    ++prior.goals_used;
+  }
+  if (prior.goals_used == 0) throw FileError(episodes_file, "", "no train episode gave a goal room");
+  return prior;
+}
+
+json to_json(const RoomPrior& p, const json& inputs) {
+  return {{"format", kPriorFormat}, {"inputs", inputs},           {"goals_used", p.goals_used},
+          {"goals_skipped", p.goals_skipped}, {"overall", p.overall}, {"by_target", p.by_target}};
+}
+
+RoomPrior from_json(const json& j) {
+  RoomPrior p;
+  p.by_target = j.at("by_target").get<std::map<std::string, RoomCounts>>();
+  p.overall = j.at("overall").get<RoomCounts>();
+  p.goals_used = j.at("goals_used").get<int>();
+  p.goals_skipped = j.at("goals_skipped").get<int>();
+  return p;
+}
+
+json file_stamp(const std::string& path) {
+  std::error_code ec;
+  const auto mtime = fs::last_write_time(path, ec);
+  if (ec) throw mic_support::FileError(path, "", "missing (" + ec.message() + ")");
+  const auto size = fs::is_regular_file(path) ? fs::file_size(path) : 0;
+  return {{"file", path}, {"size", size}, {"mtime", static_cast<long long>(mtime.time_since_epoch().count())}};
+}
+
+// The prior for these inputs: from this process's memory, else from the
+// cache file whose name carries the inputs' key, else computed and cached.
+std::shared_ptr<const RoomPrior> load_prior(mic::PluginContext& ctx, const mic_support::ObjectCodebook& codebook,
+                                            const std::string& codebook_file) {
+  const std::string episodes = ctx.data_path(kTrainEpisodesFile), boxes = ctx.data_path(kBoxFolder),
+                    rooms = ctx.data_path(mic_support::kRoomLabelsFile);
+  const json inputs = json::array({file_stamp(episodes), file_stamp(boxes), file_stamp(rooms), file_stamp(codebook_file)});
+  const std::string key = mic_support::hex64(mic_support::fnv1a(std::to_string(kPriorFormat) + inputs.dump()));
+
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const RoomPrior>> memo;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (auto it = memo.find(key); it != memo.end()) return it->second;
+
+  const std::string cache_file = (fs::path(ctx.cache_dir()) / "gosp-prior" / ("room_prior-" + key + ".json")).string();
+  std::shared_ptr<const RoomPrior> prior;
+  if (fs::exists(cache_file)) {
+    try {
+      const json cached = mic_support::read_json_file(cache_file);
+      if (cached.value("format", 0) == kPriorFormat && cached.value("inputs", json()) == inputs)
+        prior = std::make_shared<RoomPrior>(from_json(cached));
+    } catch (const std::exception&) {
+      prior.reset();  // an unreadable cache is recomputed and replaced
+    }
+  }
+  if (!prior) {
+    auto fresh = std::make_shared<RoomPrior>(compute_prior(episodes, boxes, rooms, codebook));
+    mic_support::write_file_atomic(cache_file, to_json(*fresh, inputs).dump(1));
+    prior = std::move(fresh);
+  }
+  memo.emplace(key, prior);
+  return prior;
+}
+
+std::vector<std::string> singular_words(const std::string& text) {
+  std::vector<std::string> out = mic_support::words(mic_support::normalize_name(text));
+  for (auto& w : out) w = mic_support::singular(w);
+  return out;
+}
+
+class GoalPriorPlanner : public mic::Planner {
+ public:
+  GoalPriorPlanner(const mic::Params&, mic::PluginContext& ctx) {
+    const std::string codebook_file = ctx.data_path(mic_support::kObjectCodebookFile);
+    const auto codebook = mic_support::ObjectCodebook::load(codebook_file);
+    for (const auto& name : codebook.class_names()) {
+      auto w = singular_words(name);
+      if (!w.empty()) names_.push_back({name, std::move(w)});
+    }
+    prior_ = load_prior(ctx, codebook, codebook_file);
+    overall_ = most_common(prior_->overall);
+  }
+
+  // The longest codebook name in the instruction ("" when none).
+  std::string target_object(const std::string& instruction) const {
+    const std::vector<std::string> words = singular_words(instruction);
+    const Name* best = nullptr;
+    std::size_t best_pos = 0;
+    for (const Name& n : names_) {
+      if (best && n.text.size() < best->text.size()) continue;
+      const auto hit = std::search(words.begin(), words.end(), n.words.begin(), n.words.end());
+      if (hit == words.end()) continue;
+      const auto pos = static_cast<std::size_t>(hit - words.begin());
+      if (!best || n.text.size() > best->text.size() || pos < best_pos) best = &n, best_pos = pos;
+    }
+    return best ? best->text : "";
+  }
+
+  void begin_episode(const mic::EpisodeView& episode, mic::Instruction& w,
+                     std::vector<mic::PromptRecord>& prompts) override {
+    const std::string object = target_object(episode.instruction);
+    prompts.push_back({"gosp-prior/object", episode.instruction, object, false});
+    if (object.empty()) return;
+    const auto it = prior_->by_target.find(object);
+    std::string room;
+    if (it != prior_->by_target.end()) {
+      const auto [best, n] = most_common(it->second);
+      room = best;
+      int total = 0;
+      for (const auto& [r, k] : it->second) total += k;
+      prompts.push_back({"gosp-prior/room",
+                         "room prior for '" + object + "': " + std::to_string(total) + " train goals (" +
+                             describe(it->second) + ")",
+                         room, false});
+    } else {
+      room = overall_.first;
+      prompts.push_back({"gosp-prior/room-fallback",
+                         "room prior for '" + object + "': no train episode has this target; fallback: the most "
+                         "common room of all " + std::to_string(prior_->goals_used) + " train goals (" +
+                             describe(prior_->overall) + ")",
+                         room, false});
+    }
+    w.goal = mic_support::goal_sentence(object, room);
+  }
+
+ private:
+  struct Name {
+    std::string text;                // the clean name
+    std::vector<std::string> words;  // its singular words
+  };
+  std::vector<Name> names_;  // codebook order
+  std::shared_ptr<const RoomPrior> prior_;
+  std::pair<std::string, int> overall_;
+};
+
+}  // namespace
+
+MIC_PLUGIN(GoalPriorPlanner, "gosp-prior", "1.0.0",
+           "no-model GOSP baseline: object = longest codebook name in the instruction, room = its most common "
+           "goal room in REVERIE train");
