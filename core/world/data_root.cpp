@@ -61,6 +61,24 @@ fs::path DataPaths::default_root(const std::string& cli_value) {
   return (fs::path(MIC_SOURCE_DIR) / ".." / "shared" / "data").lexically_normal();
 }
 
+DataPaths DataPaths::from_cli(const std::string& cli_root, const std::string& config_file) {
+  DataPaths p = under(default_root());
+  if (!config_file.empty()) {
+    YAML::Node doc;
+    try {
+      doc = YAML::LoadFile(config_file);
+    } catch (const YAML::BadFile&) {
+      throw InputError(config_file, "", "cannot open file");
+    } catch (const YAML::Exception& e) {
+      throw InputError(config_file, "", std::string("not valid YAML: ") + e.what());
+    }
+    if (doc.IsMap()) p.apply_yaml(doc["data"], config_file);
+    else if (!doc.IsNull()) throw InputError(config_file, "$", "expected a mapping (with an optional `data:` section)");
+  }
+  if (!cli_root.empty()) p.root = cli_root;
+  return p;
+}
+
 fs::path DataPaths::resolve(const std::string& path) const {
   fs::path p(path);
   return p.is_absolute() ? p : root / p;

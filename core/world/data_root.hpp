@@ -25,6 +25,9 @@ struct DataPaths {
   static DataPaths under(const std::filesystem::path& root);
   // --data if given, else $MIC_DATA, else ../shared/data beside the source checkout.
   static std::filesystem::path default_root(const std::string& cli_value = "");
+  // What the CLI uses: the default layout under default_root(), then the
+  // `data:` section of config_file if given (YAML), then --data (cli_root) if given.
+  static DataPaths from_cli(const std::string& cli_root, const std::string& config_file = "");
   // Every key the default layout defines, in a stable order.
   static const std::vector<std::string>& keys();
 

@@ -1,5 +1,15 @@
 // The official REVERIE metrics (eval_release.py), and the submission format
 // [{"instr_id", "trajectory": [[vp, heading, elevation], ...], "predObjId"}].
+//
+// Per episode, with d = shortest distance start -> last viewpoint of the
+// ground-truth path and TL = sum of shortest distances between consecutive
+// trajectory viewpoints (they need not be adjacent, as in the official script):
+//   success  = target objId visible (non-empty visible_pos) at the final viewpoint
+//   oracle   = visible at any trajectory viewpoint
+//   SPL      = success * d / max(TL, d)
+//   RGS      = predObjId == objId          RGSPL = RGS * d / max(TL, d)
+// Under this definition even the shortest-path oracle misses a few val_seen
+// episodes: some goal viewpoints do not list their object.
 #pragma once
 
 #include <filesystem>
@@ -22,7 +32,8 @@ struct SubmissionEntry {
 struct Metrics {
   double tl = 0, osr = 0, sr = 0, spl = 0, rgs = 0, rgspl = 0;  // TL in metres, rates in [0, 1]
   size_t episodes = 0;
-  nlohmann::json to_json() const;  // exactly the six keys, full precision, rates in percent
+  // {"TL", "OSR", "SR", "SPL", "RGS", "RGSPL"}: exactly these keys, full precision, rates in percent.
+  nlohmann::json to_json() const;
 };
 
 struct EpisodeScore {
@@ -32,9 +43,13 @@ struct EpisodeScore {
   double spl = 0, rgspl = 0;
 };
 
-// Reads a submission file (errors name the file and entry index).
+// Reads a submission file (errors name the file and entry index): a list or,
+// as the official script also takes, a dict whose values are entries.
+// predObjId must be present; null means no object predicted (-1).
 std::vector<SubmissionEntry> read_submission(const std::filesystem::path& file);
-nlohmann::json submission_to_json(const std::vector<SubmissionEntry>& entries);
+nlohmann::json submission_to_json(const std::vector<SubmissionEntry>& entries);  // predObjId -1 -> null
+// [{instr_id, trajectory_length, success, oracle_success, rgs, spl, rgspl}]
+nlohmann::json per_episode_to_json(const std::vector<EpisodeScore>& scores);
 
 // Scores one episode exactly as the official script.
 EpisodeScore score_episode(const World& world, const Episode& episode, const SubmissionEntry& entry);

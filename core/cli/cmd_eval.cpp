@@ -1,0 +1,64 @@
+// `mic eval`: scores a REVERIE submission exactly as the official
+// eval_release.py (plus RGS/RGSPL as the leaderboard reports them).
+#include <cstdio>
+#include <iostream>
+
+#include <boost/program_options.hpp>
+
+#include "cli/command.hpp"
+#include "common/io.hpp"
+#include "world/evaluation.hpp"
+
+namespace po = boost::program_options;
+
+namespace {
+int run_eval(const std::vector<std::string>& args) {
+  std::string data, config, split, submission, per_episode;
+  po::options_description opts(
+      "mic eval --submission FILE [options]\n\n"
+      "Scores [{\"instr_id\", \"trajectory\": [[viewpoint, heading, elevation], ...], \"predObjId\"}]\n"
+      "with the official REVERIE metrics: TL (metres), OSR, SR, SPL, RGS, RGSPL (percent).\n"
+      "As in the official script, consecutive trajectory viewpoints need not be adjacent:\n"
+      "each hop counts its shortest-path distance. Ids not in the split are ignored with a\n"
+      "warning; missing or duplicate ids, unknown viewpoints and a wrong start are errors.\n\n"
+      "options");
+  opts.add_options()("help,h", "this text")
+      ("data", po::value(&data), "data root (default: $MIC_DATA, else ../shared/data beside the source checkout)")
+      ("config", po::value(&config), "YAML file whose `data:` section overrides data paths")
+      ("split", po::value(&split)->default_value("val_seen"), "split to score against (train, val_seen, ...)")
+      ("submission", po::value(&submission), "the submission JSON file")
+      ("json", "print one JSON object {TL, OSR, SR, SPL, RGS, RGSPL} at full precision")
+      ("per-episode", po::value(&per_episode), "write per-episode scores (JSON) to this file");
+  po::positional_options_description positional;
+  positional.add("submission", 1);
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
+  if (vm.count("help")) {
+    std::cout << opts << "\n";
+    return 0;
+  }
+  po::notify(vm);
+  if (submission.empty()) {
+    std::cerr << "mic eval: --submission FILE is required (see mic eval --help)\n";
+    return 2;
+  }
+
+  using namespace mic::core;
+  const auto entries = read_submission(submission);  // before loading the world: fail fast on bad JSON
+  const auto paths = DataPaths::from_cli(data, config);
+  const auto world = World::load(paths, {split});
+  const EvaluationReport report = evaluate(*world, split, entries);
+  for (const auto& w : report.warnings) std::cerr << "mic eval: warning: " << w << "\n";
+  if (!per_episode.empty()) write_atomic(per_episode, per_episode_to_json(report.per_episode).dump(1) + "\n");
+
+  const Metrics& m = report.metrics;
+  if (vm.count("json")) {
+    std::cout << m.to_json().dump() << "\n";
+    return 0;
+  }
+  std::printf("%s: %zu episodes\nTL %.2f  OSR %.2f  SR %.2f  SPL %.2f  RGS %.2f  RGSPL %.2f\n", split.c_str(), m.episodes,
+              m.tl, 100 * m.osr, 100 * m.sr, 100 * m.spl, 100 * m.rgs, 100 * m.rgspl);
+  return 0;
+}
+}  // namespace
+MIC_COMMAND("eval", "score a REVERIE submission with the official metrics", run_eval);
