@@ -24,7 +24,8 @@
 // goal viewpoint (27 on the release) or whose goal has no room prediction are
 // skipped and counted. The prior is computed once (a few seconds) and cached
 // as JSON in ctx.cache_dir(), keyed by the size and mtime of the input files
-// (and of the BBox folder); workers of one process share it in memory.
+// (and of the BBox folder), so each worker's planner only reads that file.
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -130,38 +131,33 @@ json file_stamp(const std::string& path) {
   return {{"file", path}, {"size", size}, {"mtime", static_cast<long long>(mtime.time_since_epoch().count())}};
 }
 
-// The prior for these inputs: from this process's memory, else from the
-// cache file whose name carries the inputs' key, else computed and cached.
+// The prior for these inputs: from the cache file whose name carries the
+// inputs' key, else computed and cached. One plugin library serves all
+// workers of a process, so the lock makes concurrent constructions compute
+// once and read the file after.
 std::shared_ptr<const RoomPrior> load_prior(mic::PluginContext& ctx, const mic_support::ObjectCodebook& codebook,
                                             const std::string& codebook_file) {
   const std::string episodes = ctx.data_path(kTrainEpisodesFile), boxes = ctx.data_path(kBoxFolder),
                     rooms = ctx.data_path(mic_support::kRoomLabelsFile);
-  const json inputs = json::array({file_stamp(episodes), file_stamp(boxes), file_stamp(rooms), file_stamp(codebook_file)});
+  const json inputs =
+      json::array({file_stamp(episodes), file_stamp(boxes), file_stamp(rooms), file_stamp(codebook_file)});
   const std::string key = mic_support::hex64(mic_support::fnv1a(std::to_string(kPriorFormat) + inputs.dump()));
+  const std::string cache_file = (fs::path(ctx.cache_dir()) / "gosp-prior" / ("room_prior-" + key + ".json")).string();
 
   static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const RoomPrior>> memo;
   std::lock_guard<std::mutex> lock(mutex);
-  if (auto it = memo.find(key); it != memo.end()) return it->second;
-
-  const std::string cache_file = (fs::path(ctx.cache_dir()) / "gosp-prior" / ("room_prior-" + key + ".json")).string();
-  std::shared_ptr<const RoomPrior> prior;
   if (fs::exists(cache_file)) {
     try {
       const json cached = mic_support::read_json_file(cache_file);
       if (cached.value("format", 0) == kPriorFormat && cached.value("inputs", json()) == inputs)
-        prior = std::make_shared<RoomPrior>(from_json(cached));
+        return std::make_shared<RoomPrior>(from_json(cached));
     } catch (const std::exception&) {
-      prior.reset();  // an unreadable cache is recomputed and replaced
+      // An unreadable cache file is recomputed and replaced below.
     }
   }
-  if (!prior) {
-    auto fresh = std::make_shared<RoomPrior>(compute_prior(episodes, boxes, rooms, codebook));
-    mic_support::write_file_atomic(cache_file, to_json(*fresh, inputs).dump(1));
-    prior = std::move(fresh);
-  }
-  memo.emplace(key, prior);
-  return prior;
+  auto fresh = std::make_shared<RoomPrior>(compute_prior(episodes, boxes, rooms, codebook));
+  mic_support::write_file_atomic(cache_file, to_json(*fresh, inputs).dump(1));
+  return fresh;
 }
 
 std::vector<std::string> singular_words(const std::string& text) {
