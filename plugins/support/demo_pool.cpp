@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cmath>
-#include <numeric>
 #include <sstream>
 #include <unordered_set>
 
 #include "mic_support/files.hpp"
 #include "mic_support/pyliteral.hpp"
+#include "mic_support/ranking.hpp"
 
 namespace mic_support {
 
@@ -157,20 +156,8 @@ DemoPool load_pool(const mic::Params& params, const mic::PluginContext& ctx) {
 std::vector<mic::DemoMatch> best_matches(const DemoPool& pool, const Eigen::VectorXd& scores, std::size_t n) {
   if (static_cast<std::size_t>(scores.size()) != pool.demos.size())
     throw std::logic_error("best_matches: one score per demonstration expected");
-  n = std::min(n, pool.demos.size());
-  std::vector<int> order(pool.demos.size());
-  std::iota(order.begin(), order.end(), 0);
-  auto better = [&scores](int a, int b) {
-    const double sa = scores[a], sb = scores[b];
-    const bool na = std::isnan(sa), nb = std::isnan(sb);
-    if (na != nb) return nb;  // NaN last
-    if (!na && sa != sb) return sa > sb;
-    return a < b;
-  };
-  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n), order.end(), better);
   std::vector<mic::DemoMatch> out;
-  out.reserve(n);
-  for (std::size_t k = 0; k < n; ++k) out.push_back({pool.demos[order[k]], scores[order[k]]});
+  for (int i : top_indices(scores, n)) out.push_back({pool.demos[i], scores[i]});
   return out;
 }
 

@@ -7,7 +7,7 @@
 //            list or a string); key = the full instruction; steps = its
 //            sub-instructions as "Step k: ...".
 // Every demonstration records its origin "<pool>:<file>" and its index in
-// the pool. Also the ranking every selector uses, with deterministic ties.
+// the pool. best_matches ranks a pool by the rule of ranking.hpp.
 #pragma once
 
 #include <cstdint>
