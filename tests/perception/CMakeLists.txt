@@ -2,3 +2,6 @@ mic_test(test_perception_support test_support.cpp LIBS mic_plugin_support)
 mic_test(test_perceivers test_perceivers.cpp LIBS mic_plugin_registry mic_plugin_support)
 add_dependencies(test_perceivers mic_perceiver_none mic_perceiver_roasp_clip_labels mic_perceiver_annotations
                  mic_perceiver_roasp_clip)
+mic_test(test_selectors test_selectors.cpp LIBS mic_plugin_registry mic_plugin_support)
+add_dependencies(test_selectors mic_demo_selector_tfidf mic_demo_selector_glove mic_demo_selector_fixed
+                 mic_demo_selector_random)

@@ -1,0 +1,1 @@
+mic_plugin(glove.cpp LIBS mic_plugin_support)

@@ -1,0 +1,58 @@
+// Shared by the selector tests: small pools written to disk, the real
+// val_seen instructions, and episodes built from a text.
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "mic/mic.hpp"
+
+namespace mic::testing {
+
+inline std::filesystem::path selector_scratch(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / "mic_test_selectors";
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
+// A MiC-format pool file of the given step lists; returns its path.
+inline std::string write_mic_pool(const std::string& name, const std::vector<std::vector<std::string>>& demos) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& steps : demos) {
+    std::string s;
+    for (std::size_t k = 0; k < steps.size(); ++k) s += "\nStep " + std::to_string(k + 1) + ": " + steps[k];
+    list.push_back(s);
+  }
+  const auto path = selector_scratch(name);
+  std::ofstream(path) << list.dump();
+  return path.string();
+}
+
+inline mic::EpisodeView episode(const std::string& instruction, const std::string& id = "1_2_0") {
+  mic::EpisodeView e;
+  e.instr_id = id;
+  e.instruction = instruction;
+  return e;
+}
+
+// The 1,384 val_seen instructions as episodes (instr_id "{id}_{k}").
+inline std::vector<mic::EpisodeView> val_seen_episodes() {
+  const auto j = nlohmann::json::parse(std::ifstream(std::string(MIC_TEST_DATA) + "/reverie/REVERIE_val_seen.json"));
+  std::vector<mic::EpisodeView> out;
+  for (const auto& ep : j) {
+    for (std::size_t k = 0; k < ep.at("instructions").size(); ++k) {
+      mic::EpisodeView e;
+      e.instr_id = ep.at("id").get<std::string>() + "_" + std::to_string(k);
+      e.scan = ep.at("scan").get<std::string>();
+      e.instruction = ep.at("instructions")[k].get<std::string>();
+      out.push_back(e);
+    }
+  }
+  return out;
+}
+
+}  // namespace mic::testing
