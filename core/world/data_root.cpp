@@ -25,6 +25,7 @@ const std::vector<std::pair<std::string, std::string>>& default_layout() {
       {"codebook", "mic/ROASP/reverie_label_name_clean.json"},
       {"demonstrations", "mic/Demonstration Set.json"},
       {"fgr2r", "fgr2r/FGR2R_val_seen.json"},
+      {"r2r_train", "fgr2r/R2R_train.json"},
       {"glove_npy", "glove/train_glove.npy"},
       {"glove_vocab", "glove/train_vocab.txt"},
       {"gpt2_tokenizer", "tokenizers/gpt2"},

@@ -17,8 +17,8 @@ namespace mic::core {
 struct DataPaths {
   std::filesystem::path root;
   // Keys: connectivity, episodes (a pattern with {split}), bbox_dir, bbox_merged,
-  // roasp_room, roasp_objects, codebook, demonstrations, fgr2r, glove_npy,
-  // glove_vocab, gpt2_tokenizer. Relative values are resolved against root.
+  // roasp_room, roasp_objects, codebook, demonstrations, fgr2r, r2r_train,
+  // glove_npy, glove_vocab, gpt2_tokenizer. Relative values are resolved against root.
   std::map<std::string, std::string> files;
 
   // The default layout under `root`.
