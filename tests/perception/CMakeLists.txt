@@ -5,3 +5,8 @@ add_dependencies(test_perceivers mic_perceiver_none mic_perceiver_roasp_clip_lab
 mic_test(test_selectors test_selectors.cpp LIBS mic_plugin_registry mic_plugin_support)
 add_dependencies(test_selectors mic_demo_selector_tfidf mic_demo_selector_glove mic_demo_selector_fixed
                  mic_demo_selector_random)
+if(MIC_WITH_TORCH)
+  mic_test(test_sentence_embedding test_sentence_embedding.cpp LIBS mic_plugin_registry mic_plugin_support
+           ${TORCH_LIBRARIES})
+  add_dependencies(test_sentence_embedding mic_demo_selector_sentence_embedding)
+endif()

@@ -1,0 +1,1 @@
+mic_plugin(sentence_embedding.cpp TORCH LIBS mic_plugin_support)
