@@ -31,6 +31,9 @@ std::vector<CodePoint> decode_utf8(const std::string& s) {
       ok = (c >> 6) == 2;
       cp = (cp << 6) | (c & 0x3f);
     }
+    // Overlong forms, surrogates and values past U+10FFFF are not UTF-8 either.
+    static const std::uint32_t kMin[5] = {0, 0, 0x80, 0x800, 0x10000};
+    ok = ok && cp >= kMin[len] && (cp < 0xd800 || cp > 0xdfff) && cp <= 0x10ffff;
     if (!ok) {  // a stray byte: one unit of its own
       out.push_back({b, i, i + 1, false});
       ++i;
@@ -279,4 +282,16 @@ std::string Gpt2Tokenizer::decode(const std::vector<int>& ids) const {
   return out;
 }
 
+}  // namespace mic_support
+
+namespace mic_support {
+std::string valid_utf8(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const CodePoint& p : decode_utf8(text)) {
+    if (p.valid) out.append(text, p.begin, p.end - p.begin);
+    else out += "\xef\xbf\xbd";
+  }
+  return out;
+}
 }  // namespace mic_support

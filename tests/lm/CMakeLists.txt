@@ -1,2 +1,11 @@
 mic_test(test_lm_cache test_lm_cache.cpp LIBS mic_lm_cache)
 mic_test(test_gpt2_tokenizer test_gpt2_tokenizer.cpp LIBS mic_plugin_support)
+if(MIC_WITH_TORCH)
+  mic_test(test_gpt2_model test_gpt2_model.cpp ${PROJECT_SOURCE_DIR}/plugins/lm/gpt2/gpt2_model.cpp
+           LIBS mic_plugin_support ${TORCH_LIBRARIES})
+  target_include_directories(test_gpt2_model PRIVATE ${PROJECT_SOURCE_DIR}/plugins/lm/gpt2)
+endif()
+if(MIC_WITH_TORCH)
+  mic_test(test_gpt2_plugin test_gpt2_plugin.cpp LIBS mic_plugin_registry mic_plugin_support)
+  add_dependencies(test_gpt2_plugin mic_lm_gpt2)
+endif()

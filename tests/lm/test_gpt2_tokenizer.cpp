@@ -85,3 +85,10 @@ TEST(Gpt2Tokenizer, BadFilesAreNamed) {
     EXPECT_NE(std::string(e.what()).find(bad + ":3"), std::string::npos) << e.what();
   }
 }
+
+TEST(Gpt2Tokenizer, ValidUtf8ReplacesBrokenSequences) {
+  EXPECT_EQ(mic_support::valid_utf8("caf\xc3\xa9"), "caf\xc3\xa9");
+  EXPECT_EQ(mic_support::valid_utf8("caf\xc3"), "caf\xef\xbf\xbd");             // cut inside a character
+  EXPECT_EQ(mic_support::valid_utf8("a\xc0\x80z"), "a\xef\xbf\xbd\xef\xbf\xbdz");  // overlong NUL
+  EXPECT_EQ(mic_support::valid_utf8("\xed\xa0\x80"), "\xef\xbf\xbd\xef\xbf\xbd\xef\xbf\xbd");  // a surrogate
+}

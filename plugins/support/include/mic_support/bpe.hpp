@@ -49,3 +49,10 @@ class Gpt2Tokenizer {
 };
 
 }  // namespace mic_support
+
+namespace mic_support {
+// `text` with every invalid UTF-8 sequence replaced by U+FFFD, as Hugging
+// Face's decode(errors="replace") does: model output can end inside a
+// character, and JSON writers need valid UTF-8.
+std::string valid_utf8(const std::string& text);
+}  // namespace mic_support

@@ -1,0 +1,210 @@
+#include "gpt2_model.hpp"
+
+#include <dlfcn.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "mic_support/safetensors.hpp"
+
+namespace mic_gpt2 {
+
+Gpt2Config Gpt2Config::from_file(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot open the GPT-2 config (config.json)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(f);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": not valid JSON: " + e.what());
+  }
+  Gpt2Config c;
+  auto get_int = [&](const char* key, int& out) {
+    if (!j.contains(key)) throw std::runtime_error(path + ": " + key + ": missing (expected a positive integer)");
+    if (!j[key].is_number_integer() || j[key].get<long long>() <= 0) {
+      throw std::runtime_error(path + ": " + key + ": expected a positive integer, got " + j[key].dump());
+    }
+    out = j[key].get<int>();
+  };
+  get_int("n_layer", c.n_layer);
+  get_int("n_head", c.n_head);
+  get_int("n_embd", c.n_embd);
+  get_int("n_positions", c.n_positions);
+  get_int("vocab_size", c.vocab_size);
+  if (j.contains("layer_norm_epsilon")) {
+    if (!j["layer_norm_epsilon"].is_number()) throw std::runtime_error(path + ": layer_norm_epsilon: expected a number");
+    c.layer_norm_epsilon = j["layer_norm_epsilon"].get<double>();
+  }
+  if (j.contains("activation_function") && j["activation_function"] != "gelu_new") {
+    throw std::runtime_error(path + ": activation_function: only \"gelu_new\" (GPT-2's) is supported, got " +
+                             j["activation_function"].dump());
+  }
+  if (c.n_embd % c.n_head != 0) {
+    throw std::runtime_error(path + ": n_embd (" + std::to_string(c.n_embd) + ") is not a multiple of n_head (" +
+                             std::to_string(c.n_head) + ")");
+  }
+  return c;
+}
+
+namespace {
+
+// A float32 tensor from the file: F32 data is used in place (the mapping
+// stays alive while the tensor does), other float types are converted.
+torch::Tensor load(const std::shared_ptr<mic_support::SafetensorsFile>& file, const std::string& prefix,
+                   const std::string& name, const std::vector<std::int64_t>& shape, torch::Device device) {
+  const std::string full = file->contains(prefix + name) ? prefix + name : name;
+  const auto& t = file->tensor(full);
+  if (t.shape != shape) {
+    std::string want, got;
+    for (auto d : shape) want += (want.empty() ? "" : ", ") + std::to_string(d);
+    for (auto d : t.shape) got += (got.empty() ? "" : ", ") + std::to_string(d);
+    throw std::runtime_error(file->path() + ": tensor '" + full + "': shape [" + got + "], config.json implies [" +
+                             want + "]");
+  }
+  torch::Tensor out;
+  if (t.dtype == "F32" && reinterpret_cast<std::uintptr_t>(t.data) % alignof(float) == 0) {
+    auto keep = file;
+    out = torch::from_blob(const_cast<unsigned char*>(t.data), shape, [keep](void*) {},
+                           torch::TensorOptions().dtype(torch::kFloat32));
+  } else {
+    std::vector<float> values = file->to_float32(t);
+    out = torch::from_blob(values.data(), shape, torch::kFloat32).clone();
+  }
+  // Contiguous owned copies on the device: the mapping is read once, pages
+  // are not faulted in lazily during the first prompts.
+  return out.to(device, /*non_blocking=*/false, /*copy=*/true).contiguous();
+}
+
+}  // namespace
+
+Gpt2Model::Gpt2Model(const std::string& folder, torch::Device device)
+    : config_(Gpt2Config::from_file(folder + "/config.json")), device_(device) {
+  torch::NoGradGuard no_grad;
+  auto file = std::make_shared<mic_support::SafetensorsFile>(folder + "/model.safetensors");
+  const std::string prefix = file->contains("transformer.wte.weight") ? "transformer." : "";
+  const std::int64_t E = config_.n_embd, V = config_.vocab_size;
+  wte_ = load(file, prefix, "wte.weight", {V, E}, device);
+  wpe_ = load(file, prefix, "wpe.weight", {config_.n_positions, E}, device);
+  lnf_w_ = load(file, prefix, "ln_f.weight", {E}, device);
+  lnf_b_ = load(file, prefix, "ln_f.bias", {E}, device);
+  for (int i = 0; i < config_.n_layer; ++i) {
+    const std::string h = "h." + std::to_string(i) + ".";
+    Layer l;
+    l.ln1_w = load(file, prefix, h + "ln_1.weight", {E}, device);
+    l.ln1_b = load(file, prefix, h + "ln_1.bias", {E}, device);
+    l.attn_w = load(file, prefix, h + "attn.c_attn.weight", {E, 3 * E}, device);  // Conv1D: [in, out]
+    l.attn_b = load(file, prefix, h + "attn.c_attn.bias", {3 * E}, device);
+    l.proj_w = load(file, prefix, h + "attn.c_proj.weight", {E, E}, device);
+    l.proj_b = load(file, prefix, h + "attn.c_proj.bias", {E}, device);
+    l.ln2_w = load(file, prefix, h + "ln_2.weight", {E}, device);
+    l.ln2_b = load(file, prefix, h + "ln_2.bias", {E}, device);
+    l.fc_w = load(file, prefix, h + "mlp.c_fc.weight", {E, 4 * E}, device);
+    l.fc_b = load(file, prefix, h + "mlp.c_fc.bias", {4 * E}, device);
+    l.fc2_w = load(file, prefix, h + "mlp.c_proj.weight", {4 * E, E}, device);
+    l.fc2_b = load(file, prefix, h + "mlp.c_proj.bias", {E}, device);
+    layers_.push_back(std::move(l));
+  }
+}
+
+KvCache Gpt2Model::new_cache(std::int64_t batch, std::int64_t capacity) const {
+  if (capacity > config_.n_positions) {
+    throw std::invalid_argument("GPT-2: " + std::to_string(capacity) + " positions exceed the model's n_positions " +
+                                std::to_string(config_.n_positions));
+  }
+  const std::int64_t H = config_.n_head, D = config_.n_embd / config_.n_head;
+  auto opts = torch::TensorOptions().dtype(torch::kFloat32).device(device_);
+  KvCache c;
+  for (int i = 0; i < config_.n_layer; ++i) {
+    c.keys.push_back(torch::empty({batch, H, capacity, D}, opts));
+    c.values.push_back(torch::empty({batch, H, capacity, D}, opts));
+  }
+  c.real = torch::zeros({batch, capacity}, opts.dtype(torch::kBool));
+  c.seen = torch::zeros({batch}, opts.dtype(torch::kInt64));
+  return c;
+}
+
+torch::Tensor Gpt2Model::linear(const torch::Tensor& x2d, const torch::Tensor& w, const torch::Tensor& b) const {
+  // One row (batch-1 decoding): a matrix-vector product streams the weight
+  // once, where BLAS's GEMM would pack it first.
+  if (x2d.size(0) == 1) return torch::addmv(b, w.t(), x2d[0]).unsqueeze(0);
+  return torch::addmm(b, x2d, w);
+}
+
+torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tensor& real_in, KvCache& cache,
+                                 bool last_only) const {
+  torch::InferenceMode inference;
+  const std::int64_t B = ids_in.size(0), T = ids_in.size(1);
+  const std::int64_t E = config_.n_embd, H = config_.n_head, D = E / H;
+  const std::int64_t past = cache.length, S = past + T;
+  if (S > cache.real.size(1)) {
+    throw std::invalid_argument("GPT-2: " + std::to_string(S) + " positions exceed the cache's capacity " +
+                                std::to_string(cache.real.size(1)));
+  }
+  const torch::Tensor ids = ids_in.to(device_);
+  const torch::Tensor real = real_in.to(device_).to(torch::kBool);
+  cache.padded = cache.padded || !real.all().item<bool>();
+
+  // Position ids count real tokens only, so a left-padded row sees 0, 1, ...
+  // exactly as it would alone.
+  torch::Tensor positions = (cache.seen.unsqueeze(1) + real.to(torch::kInt64).cumsum(1) - 1).clamp_min(0);
+  cache.seen += real.to(torch::kInt64).sum(1);
+  cache.real.narrow(1, past, T).copy_(real);
+  cache.length = S;
+
+  torch::Tensor x = wte_.index_select(0, ids.reshape({-1})).view({B, T, E}) +
+                    wpe_.index_select(0, positions.reshape({-1})).view({B, T, E});
+
+  // Additive mask [B, 1, T, S]: causal, and no attention to padding. Padded
+  // query rows attend to nothing real; the finite minimum keeps them finite.
+  torch::Tensor mask;
+  if (cache.padded || T > 1) {
+    auto opts = torch::TensorOptions().dtype(torch::kInt64).device(device_);
+    torch::Tensor causal = torch::arange(S, opts).unsqueeze(0) <= (torch::arange(T, opts) + past).unsqueeze(1);
+    torch::Tensor allowed = causal.unsqueeze(0) & cache.real.narrow(1, 0, S).unsqueeze(1);
+    mask = torch::zeros({B, 1, T, S}, x.options())
+               .masked_fill_(allowed.logical_not().unsqueeze(1), std::numeric_limits<float>::lowest());
+  }
+  const double scale = 1.0 / std::sqrt(static_cast<double>(D));
+
+  for (std::size_t l = 0; l < layers_.size(); ++l) {
+    const Layer& L = layers_[l];
+    torch::Tensor h = torch::layer_norm(x, {E}, L.ln1_w, L.ln1_b, config_.layer_norm_epsilon);
+    torch::Tensor qkv = linear(h.view({B * T, E}), L.attn_w, L.attn_b).view({B, T, 3, H, D});
+    torch::Tensor q = qkv.select(2, 0).transpose(1, 2);  // [B, H, T, D]
+    cache.keys[l].narrow(2, past, T).copy_(qkv.select(2, 1).transpose(1, 2));
+    cache.values[l].narrow(2, past, T).copy_(qkv.select(2, 2).transpose(1, 2));
+    torch::Tensor k = cache.keys[l].narrow(2, 0, S), v = cache.values[l].narrow(2, 0, S);
+    torch::Tensor scores = torch::matmul(q, k.transpose(2, 3)).mul_(scale);
+    if (mask.defined()) scores.add_(mask);
+    torch::Tensor att = torch::matmul(scores.softmax(-1), v);  // [B, H, T, D]
+    x = x + linear(att.transpose(1, 2).reshape({B * T, E}), L.proj_w, L.proj_b).view({B, T, E});
+    h = torch::layer_norm(x, {E}, L.ln2_w, L.ln2_b, config_.layer_norm_epsilon);
+    torch::Tensor m = torch::gelu(linear(h.view({B * T, E}), L.fc_w, L.fc_b), "tanh");
+    x = x + linear(m, L.fc2_w, L.fc2_b).view({B, T, E});
+  }
+  if (last_only) x = x.narrow(1, T - 1, 1);
+  x = torch::layer_norm(x, {E}, lnf_w_, lnf_b_, config_.layer_norm_epsilon);
+  const std::int64_t rows = x.size(0) * x.size(1);
+  torch::Tensor x2d = x.reshape({rows, E});
+  torch::Tensor logits = rows == 1 ? torch::mv(wte_, x2d[0]).unsqueeze(0) : torch::matmul(x2d, wte_.t());
+  return logits.view({x.size(0), x.size(1), config_.vocab_size});
+}
+
+void set_cpu_threads(int threads) {
+  if (threads < 1) throw std::invalid_argument("GPT-2: threads must be >= 1, got " + std::to_string(threads));
+  at::set_num_threads(threads);
+  // libtorch (Debian) calls the system BLAS; OpenBLAS keeps its own pool.
+  for (const char* lib : {"libopenblas.so.0", "libblas.so.3"}) {
+    if (void* h = dlopen(lib, RTLD_NOW | RTLD_NOLOAD)) {
+      using SetThreads = void (*)(int);
+      if (auto set = reinterpret_cast<SetThreads>(dlsym(h, "openblas_set_num_threads"))) set(threads);
+      dlclose(h);
+    }
+  }
+}
+
+}  // namespace mic_gpt2

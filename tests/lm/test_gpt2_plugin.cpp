@@ -1,0 +1,130 @@
+// The gpt2 plugin as `mic` loads it, on a tiny random GPT-2 with GPT-2's real
+// vocabulary: greedy determinism, batches equal single prompts, stop strings,
+// seeded sampling, and clear errors.
+#include <gtest/gtest.h>
+
+#include "mic_support/bpe.hpp"
+#include "plugin_loader.hpp"
+#include "random_gpt2.hpp"
+#include "test_context.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path make_model(const std::string& name, unsigned seed) {
+  fs::path d = fs::temp_directory_path() / ("mic_gpt2_plugin_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  mic_test_gpt2::RandomGpt2 c;
+  c.vocab_size = 50257;
+  c.n_positions = 128;
+  c.weight_std = 0.5f;  // peaked enough that greedy text is not all one token
+  c.seed = seed;
+  mic_test_gpt2::write_random_gpt2(d, c);
+  return d;
+}
+
+const fs::path& model_a() {
+  static const fs::path d = make_model("a", 1);
+  return d;
+}
+
+std::shared_ptr<mic::LanguageModel> load(mic::testing::TestContext& ctx, const fs::path& dir,
+                                         const std::string& extra = "") {
+  return mic::testing::load_plugin<mic::LanguageModel>("gpt2", "{model_dir: " + dir.string() + extra + "}", ctx);
+}
+
+mic::LmRequest req(const std::string& prompt, int max_new = 8) {
+  mic::LmRequest r;
+  r.prompt = prompt;
+  r.decoding.max_new_tokens = max_new;
+  return r;
+}
+
+}  // namespace
+
+TEST(Gpt2Plugin, GreedyIsDeterministicAndBatchesEqualSinglePrompts) {
+  mic::testing::TestContext ctx;
+  auto lm = load(ctx, model_a());
+  EXPECT_EQ(lm->model_id().rfind("gpt2-2x32@", 0), 0u) << lm->model_id();
+  const std::vector<mic::LmRequest> prompts = {req("Go to the kitchen"), req("Hi"),
+                                               req("Walk past the sofa and stop at the door", 5)};
+  auto batch = lm->complete(prompts);
+  ASSERT_EQ(batch.size(), 3u);
+  EXPECT_EQ(lm->complete(prompts)[0].text, batch[0].text);
+  for (std::size_t i = 0; i < prompts.size(); ++i) {
+    auto single = lm->complete({prompts[i]});
+    EXPECT_EQ(single[0].text, batch[i].text) << prompts[i].prompt;
+    EXPECT_EQ(single[0].finish_reason, batch[i].finish_reason);
+    EXPECT_FALSE(single[0].cached);
+  }
+  EXPECT_FALSE(batch[0].text.empty());
+  // max_new_tokens bounds the tokens generated (a "length" finish).
+  mic_support::Gpt2Tokenizer tok(std::string(MIC_TEST_DATA) + "/tokenizers/gpt2/encoder.json",
+                                 std::string(MIC_TEST_DATA) + "/tokenizers/gpt2/vocab.bpe");
+  if (batch[2].finish_reason == "length") {
+    EXPECT_LE(tok.encode(batch[2].text).size(), 6u);
+  }
+  auto none = lm->complete({req("anything", 0)});
+  EXPECT_EQ(none[0].text, "");
+  EXPECT_EQ(none[0].finish_reason, "length");
+  EXPECT_EQ(lm->complete({req("", 3)}).size(), 1u);  // an empty prompt starts from <|endoftext|>
+}
+
+TEST(Gpt2Plugin, StopStringsCutTheCompletion) {
+  mic::testing::TestContext ctx;
+  auto lm = load(ctx, model_a());
+  const std::string full = lm->complete({req("The bedroom is", 12)})[0].text;
+  ASSERT_GE(full.size(), 4u) << full;
+  const std::string stop = full.substr(full.size() / 2, 2);
+  mic::LmRequest r = req("The bedroom is", 12);
+  r.decoding.stop = {"never appears in any output \x01", stop};
+  auto cut = lm->complete({r})[0];
+  EXPECT_EQ(cut.text, full.substr(0, full.find(stop)));
+  EXPECT_EQ(cut.finish_reason, "stop");
+}
+
+TEST(Gpt2Plugin, SamplingIsSeededAndIndependentOfTheBatch) {
+  mic::testing::TestContext ctx;
+  auto lm = load(ctx, model_a());
+  auto sampled = [](std::uint64_t seed, int top_k) {
+    mic::LmRequest r = req("Turn left at the stairs", 10);
+    r.decoding.temperature = 1.5;
+    r.decoding.top_k = top_k;
+    r.decoding.seed = seed;
+    return r;
+  };
+  const std::string a = lm->complete({sampled(5, 50)})[0].text;
+  EXPECT_EQ(lm->complete({sampled(5, 50)})[0].text, a);
+  EXPECT_EQ(lm->complete({req("Other prompt"), sampled(5, 50)})[1].text, a);
+  EXPECT_NE(lm->complete({sampled(6, 50)})[0].text, a);
+  // top_k = 1 is greedy whatever the temperature.
+  EXPECT_EQ(lm->complete({sampled(9, 1)})[0].text, lm->complete({req("Turn left at the stairs", 10)})[0].text);
+}
+
+TEST(Gpt2Plugin, ModelIdFollowsTheWeights) {
+  mic::testing::TestContext ctx;
+  const fs::path b = make_model("b", 2);
+  EXPECT_NE(load(ctx, model_a())->model_id(), load(ctx, b)->model_id());
+}
+
+TEST(Gpt2Plugin, ClearErrors) {
+  mic::testing::TestContext ctx;
+  try {
+    load(ctx, "/nonexistent/gpt2-xl");
+    FAIL() << "a missing checkpoint was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/gpt2-xl"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("config.json"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(load(ctx, model_a(), ", device: tpu"), std::exception);
+  auto lm = load(ctx, model_a());
+  std::string long_prompt;
+  for (int i = 0; i < 200; ++i) long_prompt += " word";
+  try {
+    lm->complete({req(long_prompt, 8)});
+    FAIL() << "a prompt past the context was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("context of 128 tokens"), std::string::npos) << e.what();
+  }
+}
