@@ -1,0 +1,1 @@
+mic_plugin(explorer.cpp LIBS mic_plugin_support)

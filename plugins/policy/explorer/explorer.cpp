@@ -1,0 +1,297 @@
+// explorer: a training-free, language-grounded frontier explorer. It acts on
+// W and on what the perceiver reports, nothing else (no ground truth).
+//
+// What it reads from W (mic_support/navigation_goal.hpp):
+//   target object  W_G's "The target object is a X" when a planner gave one,
+//                  else the head of the first noun phrase after the action
+//                  verb of W_I, matched against the object codebook C_obj.
+//   target room    W_G's "It is usually in a Y", else the first room phrase
+//                  of W_I (synonyms onto the MiC room classes).
+//   context        the other codebook names of W_I ("the bathroom WITH THE
+//                  SHOWER CURTAIN"): what should be seen near the target.
+//   current step   the newest step of W_S; when a planner adds several steps
+//                  at once, the explorer moves to the next one each time the
+//                  perceived room changes. Cues: up/down the stairs (prefer
+//                  candidates of positive/negative elevation), exit/leave X
+//                  (prefer frontiers seen from outside X), enter/into X
+//                  (prefer frontiers seen from inside X).
+//
+// Memory: a graph of every viewpoint visited or observed (DUET's global
+// map, mic_support::GraphMemory) with the edge lengths seen
+// (Candidate::distance); for each frontier viewpoint, every sighting: the
+// node it was seen from, the objects perceived in the view toward it
+// (Perception::toward_candidates) and the edge's elevation.
+//
+// Name match m(target, label) in [0, 1]: 1 for the same words up to plural
+// and '#', 0.5 + 0.5 Jaccard for the same head noun, 0.5 Jaccard otherwise.
+//
+// Where it stands, c (after perceiving):
+//   here(c)  = max over perceived objects of m(target, label)
+//   stop(c)  = here(c) + room_weight * [room(c) in target rooms]
+//                      + context_weight * (share of context names perceived)
+// It STOPs when here(c) >= stop_match and stop(c) >= stop_score.
+//
+// Otherwise it moves to the frontier viewpoint f maximising
+//   toward_weight  * max over sightings of m(target, objects toward f)
+// + near_weight    * max over sightings of here(observer)
+// + room_weight    * max over sightings of [room(observer) in target rooms]
+// + context_weight * max over sightings of share of context names toward f
+// + step_weight    * the current step's cue for that sighting
+// - distance_weight * d(c, f)
+// where d is the Dijkstra distance over the observed edges (metres): the
+// environment walks the shortest path and TL counts it. Ties keep the
+// frontier observed first.
+//
+// Budget: the environment ends an episode at max_actions moves with no object
+// predicted, so with two actions left the explorer goes back to the visited
+// viewpoint with the best stop(c) among those where the target was
+// perceived (if not there already) and stops there on its last action.
+//
+// Grounding (STOP): among the annotated objects visible here
+// (Observation::objects, the boxes REVERIE gives the agent, as in DUET) the
+// one whose name best matches the target, ties to the larger total box area;
+// when no name shares a word with the target, the largest object. The STOP
+// decision itself reads only the Perception, so with roasp-clip-labels it
+// comes from CLIP's labels, and only the `annotations` perceiver (an upper
+// bound) lets the annotated names decide where to stop.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <set>
+
+#include "mic/mic.hpp"
+#include "mic_support/codebook.hpp"
+#include "mic_support/graph_memory.hpp"
+#include "mic_support/navigation_goal.hpp"
+
+namespace {
+
+using mic_support::name_match;
+
+double best_match(const std::string& target, const std::vector<mic::ScoredLabel>& labels) {
+  double best = 0.0;
+  for (const auto& l : labels) best = std::max(best, name_match(target, l.label));
+  return best;
+}
+
+// The share of `context` names that some label matches well (same head noun).
+double context_share(const std::vector<std::string>& context, const std::vector<mic::ScoredLabel>& labels) {
+  if (context.empty()) return 0.0;
+  int seen = 0;
+  for (const auto& name : context) seen += best_match(name, labels) >= 0.75 ? 1 : 0;
+  return static_cast<double>(seen) / static_cast<double>(context.size());
+}
+
+class ExplorerPolicy : public mic::Policy {
+ public:
+  ExplorerPolicy(const mic::Params& p, mic::PluginContext& ctx)
+      : lexicon_(mic_support::ObjectCodebook::load(ctx.data_path(p.get_string("codebook"))).class_names()),
+        max_actions_(static_cast<int>(p.get_int("max_actions"))),
+        stop_match_(p.get_double("stop_match")),
+        stop_score_(p.get_double("stop_score")),
+        toward_weight_(p.get_double("toward_weight")),
+        near_weight_(p.get_double("near_weight")),
+        room_weight_(p.get_double("room_weight")),
+        context_weight_(p.get_double("context_weight")),
+        step_weight_(p.get_double("step_weight")),
+        distance_weight_(p.get_double("distance_weight")) {
+    if (max_actions_ < 1) throw std::runtime_error("explorer: max_actions must be at least 1");
+  }
+
+  void begin_episode(const mic::EpisodeView&, const mic::Instruction& w) override {
+    memory_.clear();
+    nodes_.clear();
+    seen_steps_ = 0;
+    step_cursor_ = 0;
+    last_room_.clear();
+    read_goal(w);
+  }
+
+  mic::Action act(const mic::Observation& obs, const mic::Perception& perception, const mic::Instruction& w) override {
+    const int here = memory_.observe(obs);
+    nodes_.resize(memory_.size());
+    record(here, obs, perception);
+    follow_steps(w, perception);
+
+    const NodeInfo& at = nodes_[here];
+    const int left = max_actions_ - obs.step;  // moves the environment still allows
+    if (at.here >= stop_match_ && at.stop >= stop_score_) return ground(obs);
+    if (left <= 1) return ground(obs);
+    if (left <= 2) {
+      const int best = best_stop_node();
+      if (best >= 0 && best != here && nodes_[best].stop > at.stop) return mic::Action::move(memory_.node(best).viewpoint);
+      if (best == here) return ground(obs);
+    }
+    const int next = best_frontier(here);
+    if (next >= 0) return mic::Action::move(memory_.node(next).viewpoint);
+    // Nothing left to explore: the best place seen, else here.
+    const int best = best_stop_node();
+    if (best >= 0 && best != here) return mic::Action::move(memory_.node(best).viewpoint);
+    return ground(obs);
+  }
+
+ private:
+  struct Sighting {
+    int from;                                  // the visited node it was seen from
+    std::vector<mic::ScoredLabel> toward;      // perceived in the view toward it
+    double elevation;                          // of the edge, radians
+  };
+  struct NodeInfo {
+    bool perceived = false;
+    std::string room;  // room key
+    double here = 0.0, stop = 0.0;
+    bool room_match = false;
+    std::vector<Sighting> sightings;
+  };
+
+  void read_goal(const mic::Instruction& w) {
+    const auto goal = mic_support::parse_goal_sentence(w.goal);
+    target_ = !goal.object.empty() ? goal.object : lexicon_.target_in_instruction(w.high_level);
+    target_rooms_.clear();
+    if (!goal.room.empty()) {
+      target_rooms_ = mic_support::first_room_in_text(goal.room);
+      if (target_rooms_.empty()) target_rooms_ = {mic_support::room_key(goal.room)};
+    }
+    if (target_rooms_.empty()) target_rooms_ = mic_support::first_room_in_text(w.high_level);
+    context_.clear();
+    for (const auto& name : lexicon_.names_in_text(w.high_level)) {
+      if (name_match(target_, name) < 1.0 && mic_support::first_room_in_text(name).empty() &&
+          std::find(context_.begin(), context_.end(), name) == context_.end())
+        context_.push_back(name);
+    }
+  }
+
+  bool in_target_room(const std::string& room) const {
+    return !room.empty() && std::find(target_rooms_.begin(), target_rooms_.end(), room) != target_rooms_.end();
+  }
+
+  void record(int here, const mic::Observation& obs, const mic::Perception& perception) {
+    NodeInfo& n = nodes_[here];
+    if (!n.perceived) {
+      n.perceived = true;
+      n.room = mic_support::room_key(perception.room);
+      n.room_match = in_target_room(n.room);
+      n.here = target_.empty() ? 0.0 : best_match(target_, perception.objects);
+      n.stop = n.here + room_weight_ * (n.room_match ? 1.0 : 0.0) +
+               context_weight_ * context_share(context_, perception.objects);
+      for (std::size_t i = 0; i < obs.candidates.size(); ++i) {
+        const int to = memory_.index(obs.candidates[i].viewpoint);
+        Sighting s{here, {}, obs.candidates[i].rel_elevation};
+        if (i < perception.toward_candidates.size()) s.toward = perception.toward_candidates[i];
+        nodes_[to].sightings.push_back(std::move(s));
+      }
+    }
+  }
+
+  // Moves the step cursor: onto the first new step when W_S grew, else one
+  // step on when the perceived room changed (the cue of a static plan).
+  void follow_steps(const mic::Instruction& w, const mic::Perception& perception) {
+    const std::string room = mic_support::room_key(perception.room);
+    if (w.steps.size() > seen_steps_) {
+      step_cursor_ = seen_steps_;
+      seen_steps_ = w.steps.size();
+      cue_ = mic_support::parse_step(w.steps[step_cursor_]);
+    } else if (!last_room_.empty() && room != last_room_ && step_cursor_ + 1 < w.steps.size()) {
+      ++step_cursor_;
+      cue_ = mic_support::parse_step(w.steps[step_cursor_]);
+    } else if (w.steps.empty()) {
+      cue_ = {};
+    }
+    last_room_ = room;
+  }
+
+  double step_score(const Sighting& s) const {
+    double score = 0.0;
+    if (cue_.vertical > 0 && s.elevation > 0.1) score += 1.0;
+    if (cue_.vertical < 0 && s.elevation < -0.1) score += 1.0;
+    const std::string& room = nodes_[s.from].room;
+    const auto has = [&room](const std::vector<std::string>& keys) {
+      return !room.empty() && std::find(keys.begin(), keys.end(), room) != keys.end();
+    };
+    if (!cue_.exit_rooms.empty() && !has(cue_.exit_rooms)) score += 1.0;
+    if (!cue_.enter_rooms.empty() && has(cue_.enter_rooms)) score += 1.0;
+    return score;
+  }
+
+  int best_frontier(int here) const {
+    const auto dist = memory_.distances_from(here);
+    int best = -1;
+    double best_score = -std::numeric_limits<double>::infinity();
+    for (int f : memory_.frontier()) {
+      if (!std::isfinite(dist[f])) continue;
+      double toward = 0, near = 0, room = 0, context = 0, step = 0;
+      for (const auto& s : nodes_[f].sightings) {
+        toward = std::max(toward, target_.empty() ? 0.0 : best_match(target_, s.toward));
+        near = std::max(near, nodes_[s.from].here);
+        room = std::max(room, nodes_[s.from].room_match ? 1.0 : 0.0);
+        context = std::max(context, context_share(context_, s.toward));
+        step = std::max(step, step_score(s));
+      }
+      const double score = toward_weight_ * toward + near_weight_ * near + room_weight_ * room +
+                           context_weight_ * context + step_weight_ * step - distance_weight_ * dist[f];
+      if (score > best_score) {
+        best_score = score;
+        best = f;
+      }
+    }
+    return best;
+  }
+
+  // The visited node with the best stop score among those where the target
+  // was perceived at all; -1 when it was perceived nowhere.
+  int best_stop_node() const {
+    int best = -1;
+    for (int v : memory_.visit_order()) {
+      if (nodes_[v].here <= 0.0) continue;
+      if (best < 0 || nodes_[v].stop > nodes_[best].stop) best = v;
+    }
+    return best;
+  }
+
+  mic::Action ground(const mic::Observation& obs) const {
+    int best = -1;
+    double best_match_score = -1.0, best_area = -1.0;
+    for (const auto& o : obs.objects) {
+      const double m = target_.empty() ? 0.0 : name_match(target_, o.name);
+      double area = 0.0;
+      for (const auto& b : o.boxes) area += static_cast<double>(b.w) * b.h;
+      if (m > best_match_score || (m == best_match_score && area > best_area)) {
+        best = o.obj_id;
+        best_match_score = m;
+        best_area = area;
+      }
+    }
+    return mic::Action::stop(best);
+  }
+
+  mic_support::ObjectLexicon lexicon_;
+  int max_actions_;
+  double stop_match_, stop_score_, toward_weight_, near_weight_, room_weight_, context_weight_, step_weight_,
+      distance_weight_;
+
+  // Per episode.
+  std::string target_;
+  std::vector<std::string> target_rooms_, context_;
+  mic_support::GraphMemory memory_;
+  std::vector<NodeInfo> nodes_;  // parallel to memory_'s nodes
+  std::size_t seen_steps_ = 0, step_cursor_ = 0;
+  std::string last_room_;
+  mic_support::StepCue cue_;
+};
+
+}  // namespace
+
+MIC_PLUGIN(ExplorerPolicy, "explorer", "1.0.0",
+           "training-free frontier explorer over a graph memory, scored by W's target, room and steps",
+           mic::param("codebook", mic_support::kObjectCodebookFile, "object codebook C_obj (label -> clean name)"),
+           mic::param("max_actions", 15, "the environment's action limit (commit to the best place before it)"),
+           mic::param("stop_match", 1.0, "stop only where the target's name matches a perceived object this well"),
+           mic::param("stop_score", 1.0, "and where the stop score (match + room + context) reaches this"),
+           mic::param("toward_weight", 1.0, "frontier: target perceived in the view toward it"),
+           mic::param("near_weight", 0.5, "frontier: target perceived where it was seen from"),
+           mic::param("room_weight", 0.5, "frontier and stop: perceived room is the target room"),
+           mic::param("context_weight", 0.5, "frontier and stop: share of W_I's other objects perceived"),
+           mic::param("step_weight", 0.5, "frontier: agrees with the current step's cue"),
+           mic::param("distance_weight", 0.1, "frontier: cost per metre of the path there"));

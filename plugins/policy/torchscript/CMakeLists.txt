@@ -1,0 +1,1 @@
+mic_plugin(torchscript.cpp TORCH LIBS mic_plugin_support)

@@ -1,0 +1,228 @@
+// random, oracle and explorer policies, loaded as users run them (registry,
+// parameter validation) and driven through the real Environment.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "plugin_loader.hpp"
+#include "policy_harness.hpp"
+#include "runner/cell_context.hpp"
+#include "test_context.hpp"
+#include "world/world.hpp"
+
+namespace {
+
+using mic::core::Environment;
+using mic::core::Episode;
+using mic::testing::run_episode;
+
+const mic::core::World& val_seen() {
+  static const auto world = mic::core::World::load(mic::core::DataPaths::under(MIC_TEST_DATA), {"val_seen"});
+  return *world;
+}
+
+// Every 23rd val_seen episode: a spread over scans, quick to run.
+std::vector<const Episode*> sample_episodes(std::size_t n) {
+  std::vector<const Episode*> out;
+  const auto& eps = val_seen().episodes("val_seen");
+  for (std::size_t i = 0; i < eps.size() && out.size() < n; i += 23) out.push_back(&eps[i]);
+  return out;
+}
+
+mic::Instruction instruction_of(const Episode& e) { return {e.instruction, "", {}}; }
+
+// ---- random -----------------------------------------------------------
+
+std::vector<mic::testing::EpisodeRun> random_runs(std::uint64_t seed) {
+  mic::testing::TestContext ctx;
+  ctx.seed_ = seed;
+  auto policy = mic::testing::load_plugin<mic::Policy>("random", "", ctx);
+  Environment env(val_seen());
+  std::vector<mic::testing::EpisodeRun> runs;
+  for (const Episode* e : sample_episodes(30)) runs.push_back(run_episode(env, *e, *policy, instruction_of(*e)));
+  return runs;
+}
+
+TEST(RandomPolicy, SeededReproducibleAndValid) {
+  const auto a = random_runs(7), b = random_runs(7), c = random_runs(8);
+  ASSERT_EQ(a.size(), 30u);
+  bool differs = false;
+  std::size_t lengths = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].viewpoints, b[i].viewpoints);
+    EXPECT_EQ(a[i].predicted_obj_id, b[i].predicted_obj_id);
+    EXPECT_EQ(a[i].end_reason, "stop");  // never runs into the action limit
+    differs = differs || a[i].viewpoints != c[i].viewpoints;
+    lengths += a[i].viewpoints.size();
+  }
+  EXPECT_TRUE(differs) << "another seed should walk elsewhere";
+  EXPECT_GT(lengths, 3 * a.size()) << "walks of random length up to 14 moves";
+}
+
+TEST(RandomPolicy, RejectsNegativeLength) {
+  mic::testing::TestContext ctx;
+  EXPECT_THROW(mic::testing::load_plugin<mic::Policy>("random", "max_moves: -1", ctx), std::runtime_error);
+}
+
+// ---- oracle -----------------------------------------------------------
+
+TEST(OraclePolicy, DescriptorSaysOracle) {
+  EXPECT_TRUE(mic::testing::find_plugin(mic::PluginKind::Policy, "oracle").descriptor.uses_oracle());
+  EXPECT_FALSE(mic::testing::find_plugin(mic::PluginKind::Policy, "explorer").descriptor.uses_oracle());
+  EXPECT_FALSE(mic::testing::find_plugin(mic::PluginKind::Policy, "random").descriptor.uses_oracle());
+}
+
+TEST(OraclePolicy, RefusesWithoutOracle) {
+  mic::testing::TestContext ctx;  // no oracle set
+  try {
+    mic::testing::load_plugin<mic::Policy>("oracle", "", ctx);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("Oracle"), std::string::npos) << e.what();
+  }
+}
+
+TEST(OraclePolicy, ReachesTheGoalOnValSeen) {
+  mic::core::WorldOracle oracle(val_seen(), "val_seen");
+  mic::testing::TestContext ctx;
+  ctx.oracle_ = &oracle;
+  auto policy = mic::testing::load_plugin<mic::Policy>("oracle", "", ctx);
+  Environment env(val_seen());
+  for (const Episode* e : sample_episodes(60)) {
+    const auto run = run_episode(env, *e, *policy, instruction_of(*e));
+    ASSERT_EQ(run.end_reason, "stop") << e->instr_id;
+    EXPECT_EQ(run.viewpoints.back(), e->path.back()) << e->instr_id;
+    // One hop per action along a shortest path: as many moves as the shortest path has hops.
+    const auto& scan = val_seen().scan(e->scan);
+    const auto hops = scan.paths.path(scan.graph.index(e->path.front()), scan.graph.index(e->path.back())).size();
+    EXPECT_EQ(run.viewpoints.size(), hops) << e->instr_id;
+    if (val_seen().objects().is_visible(e->scan, e->path.back(), e->obj_id)) {
+      EXPECT_EQ(run.predicted_obj_id, e->obj_id) << e->instr_id;
+    }
+  }
+}
+
+// ---- explorer on a hand-made house ------------------------------------
+//
+//        C2 --- C ---- S ---- B            S: start, sees a sink toward B and
+//                      |                   a bed toward C; U is up a stair
+//                      U (z = +1.5)
+
+struct TinyHouse {
+  std::shared_ptr<mic::core::World> world;
+  Episode episode;
+  std::map<std::string, mic::Perception> perception;  // by viewpoint, toward by candidate order
+
+  TinyHouse() {
+    using mic::core::Position;
+    const std::vector<std::string> ids = {"S", "B", "C", "C2", "U"};
+    const std::vector<Position> pos = {{0, 0, 0}, {2, 0, 0}, {-2, 0, 0}, {-4, 0, 0}, {0, 2, 1.5}};
+    auto graph = mic::core::NavGraph::from_edges("tiny", ids, pos, {{0, 1}, {0, 2}, {2, 3}, {0, 4}});
+    std::map<std::string, std::shared_ptr<const mic::core::Scan>> scans;
+    scans["tiny"] = std::make_shared<const mic::core::Scan>(std::move(graph));
+    mic::core::ObjectIndex objects;
+    auto obj = [](int id, const char* name) {
+      mic::VisibleObject o;
+      o.obj_id = id;
+      o.name = name;
+      o.view_indices = {13};
+      o.boxes = {{0, 0, 10, 10}};
+      return o;
+    };
+    objects.add("tiny", "B", {obj(12, "mirror"), obj(10, "kitchen#sink")});
+    objects.add("tiny", "C", {obj(13, "lamp"), obj(11, "bed")});
+    episode.instr_id = "1_10_0";
+    episode.id = "1_10";
+    episode.scan = "tiny";
+    episode.path = {"S", "B"};
+    episode.obj_id = 10;
+    episode.heading = 1.5708;  // facing B (+x)
+    episode.instruction = "Go to the room and clean it";
+    world = std::make_shared<mic::core::World>(scans, std::map<std::string, std::vector<Episode>>{{"t", {episode}}},
+                                               std::move(objects));
+  }
+
+  // S sees the sink toward B and the bed toward C; B perceives "sinks",
+  // C perceives "beds" (plural on purpose); nothing elsewhere.
+  mic::Perception perceive(const mic::Observation& obs) const {
+    mic::Perception p;
+    if (obs.viewpoint == "B") p.objects = {{"sinks", 0.9}};
+    if (obs.viewpoint == "C") p.objects = {{"beds", 0.9}};
+    for (const auto& c : obs.candidates) {
+      std::vector<mic::ScoredLabel> toward;
+      if (obs.viewpoint == "S" && c.viewpoint == "B") toward = {{"sink", 0.8}};
+      if (obs.viewpoint == "S" && c.viewpoint == "C") toward = {{"bed", 0.8}};
+      p.toward_candidates.push_back(toward);
+    }
+    return p;
+  }
+
+  mic::testing::EpisodeRun run(mic::Policy& policy, const mic::Instruction& w) const {
+    Environment env(*world);
+    return run_episode(env, episode, policy, w, [this](const mic::Observation& o) { return perceive(o); });
+  }
+};
+
+std::shared_ptr<mic::Policy> explorer(mic::testing::TestContext& ctx, const std::string& params = "") {
+  return mic::testing::load_plugin<mic::Policy>("explorer", params, ctx);
+}
+
+TEST(ExplorerPolicy, GoalChangesTheTrajectoryAndGroundsTheMatchingName) {
+  TinyHouse house;
+  mic::testing::TestContext ctx;
+  auto policy = explorer(ctx);
+  mic::Instruction w{house.episode.instruction, "Goal: The target object is a sink. It is usually in a kitchen", {}};
+  const auto to_sink = house.run(*policy, w);
+  EXPECT_EQ(to_sink.viewpoints, (std::vector<std::string>{"S", "B"}));
+  EXPECT_EQ(to_sink.end_reason, "stop");
+  EXPECT_EQ(to_sink.predicted_obj_id, 10);  // "kitchen sink" over "mirror"
+
+  w.goal = "Goal: The target object is a bed. It is usually in a bedroom";
+  const auto to_bed = house.run(*policy, w);
+  EXPECT_EQ(to_bed.viewpoints, (std::vector<std::string>{"S", "C"}));
+  EXPECT_EQ(to_bed.predicted_obj_id, 11);  // perceived "beds" matched the target "bed"
+}
+
+TEST(ExplorerPolicy, FallsBackToTheInstructionWithoutGoal) {
+  TinyHouse house;
+  mic::testing::TestContext ctx;
+  auto policy = explorer(ctx);
+  const auto run = house.run(*policy, {"Go to the bedroom and make the bed", "", {}});
+  EXPECT_EQ(run.viewpoints, (std::vector<std::string>{"S", "C"}));
+  EXPECT_EQ(run.predicted_obj_id, 11);
+}
+
+TEST(ExplorerPolicy, StepCueChoosesTheStairs) {
+  TinyHouse house;
+  mic::testing::TestContext ctx;
+  auto policy = explorer(ctx);
+  // A target perceived nowhere: only the step (and distance) decide.
+  mic::Instruction w{house.episode.instruction, "Goal: The target object is a piano.", {"Step 1: Walk up the stairs"}};
+  const auto up = house.run(*policy, w);
+  ASSERT_GE(up.viewpoints.size(), 2u);
+  EXPECT_EQ(up.viewpoints[1], "U");
+  w.steps = {"Step 1: Walk straight ahead"};
+  const auto flat = house.run(*policy, w);
+  ASSERT_GE(flat.viewpoints.size(), 2u);
+  EXPECT_NE(flat.viewpoints[1], "U");  // the nearest frontier (B or C, both 2 m) instead of U (2.5 m)
+  EXPECT_EQ(flat.end_reason, "stop");  // explored the whole house, then stopped before the limit
+}
+
+// ---- explorer on val_seen, with annotation perception ----------------
+
+TEST(ExplorerPolicy, ValidActionsOnValSeenAndSometimesRight) {
+  mic::testing::TestContext ctx;
+  auto policy = explorer(ctx);
+  Environment env(val_seen());
+  int success = 0, stops = 0, n = 0;
+  for (const Episode* e : sample_episodes(40)) {
+    const auto run = run_episode(env, *e, *policy, instruction_of(*e));
+    ++n;
+    stops += run.end_reason == "stop";
+    success += val_seen().objects().is_visible(e->scan, run.viewpoints.back(), e->obj_id);
+  }
+  EXPECT_EQ(stops, n) << "the explorer stops before the action limit";
+  EXPECT_GT(success, n / 10) << "with annotated names the explorer should find some targets";
+}
+
+}  // namespace
