@@ -1,1 +1,2 @@
 mic_test(test_world_unit test_world_unit.cpp LIBS mic_world)
+mic_test(test_world_real test_world_real.cpp LIBS mic_world)
