@@ -1,0 +1,1 @@
+mic_plugin(replay.cpp)

@@ -1,0 +1,80 @@
+// replay: answers from a JSONL file of {"prompt": ..., "completion": ...}
+// lines recorded by an earlier run (other fields, such as "finish_reason",
+// "source" or "cached", are kept or ignored). A prompt that is not in the
+// file is an error, never a guess: replaying reproduces a run exactly or
+// says where it diverged.
+#include <fstream>
+#include <unordered_map>
+
+#include <nlohmann/json.hpp>
+
+#include "mic/mic.hpp"
+
+namespace {
+
+class ReplayLanguageModel : public mic::LanguageModel {
+ public:
+  ReplayLanguageModel(const mic::Params& p, mic::PluginContext&) : file_(p.get_string("file")) {
+    std::ifstream in(file_, std::ios::binary);
+    if (!in) throw std::runtime_error("replay: " + file_ + ": cannot open the recorded prompts (file)");
+    std::string line;
+    int line_no = 0;
+    std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the file, for model_id()
+    while (std::getline(in, line)) {
+      ++line_no;
+      for (unsigned char c : line) h = (h ^ c) * 1099511628211ull;
+      h = (h ^ '\n') * 1099511628211ull;
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      const std::string where = file_ + ":" + std::to_string(line_no) + ": ";
+      nlohmann::json j;
+      try {
+        j = nlohmann::json::parse(line);
+      } catch (const std::exception& e) {
+        throw std::runtime_error("replay: " + where + "not valid JSON: " + e.what());
+      }
+      if (!j.is_object() || !j.contains("prompt") || !j["prompt"].is_string() || !j.contains("completion") ||
+          !j["completion"].is_string()) {
+        throw std::runtime_error("replay: " + where + "expected {\"prompt\": string, \"completion\": string}");
+      }
+      mic::LmCompletion c{j["completion"].get<std::string>(),
+                          j.value("finish_reason", std::string("stop")), false};
+      const std::string prompt = j["prompt"].get<std::string>();
+      auto [it, added] = answers_.emplace(prompt, std::make_pair(c, line_no));
+      if (!added && it->second.first.text != c.text) {
+        throw std::runtime_error("replay: " + where + "this prompt was recorded on line " +
+                                 std::to_string(it->second.second) + " with another completion");
+      }
+    }
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+    model_id_ = "replay@" + std::string(hex);
+  }
+
+  std::string model_id() const override { return model_id_; }
+
+  std::vector<mic::LmCompletion> complete(const std::vector<mic::LmRequest>& batch) override {
+    std::vector<mic::LmCompletion> out;
+    for (const auto& r : batch) {
+      auto it = answers_.find(r.prompt);
+      if (it == answers_.end()) {
+        const bool cut = r.prompt.size() > 80;
+        throw std::runtime_error("replay: " + file_ + " has no completion for the prompt \"" +
+                                 r.prompt.substr(0, 80) + (cut ? "...\"" : "\"") + " (" +
+                                 std::to_string(answers_.size()) + " prompts recorded)");
+      }
+      out.push_back(it->second.first);
+    }
+    return out;
+  }
+
+ private:
+  std::string file_;
+  std::string model_id_;
+  std::unordered_map<std::string, std::pair<mic::LmCompletion, int>> answers_;  // prompt -> answer, line
+};
+
+}  // namespace
+
+MIC_PLUGIN(ReplayLanguageModel, "replay", "1.0.0",
+           "answers from a JSONL file of {prompt, completion} recorded by an earlier run; unknown prompts are errors",
+           mic::required("file", mic::ParamType::String, "the JSONL file (relative paths: to the working directory)"));
