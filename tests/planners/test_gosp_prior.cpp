@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mic_support/text.hpp"
 #include "planner_fakes.hpp"
 
 namespace {
@@ -25,7 +26,14 @@ json read(const fs::path& file) {
   return json::parse(in);
 }
 
-// The test's own count: target clean name -> goal room -> train episodes.
+// Number does not make another object: "pictures" counts as "picture".
+std::string singular_key(const std::string& clean_name) {
+  std::string key;
+  for (const auto& w : mic_support::words(clean_name)) key += (key.empty() ? "" : " ") + mic_support::singular(w);
+  return key;
+}
+
+// The test's own count: target (singular clean name) -> goal room -> train episodes.
 struct TrainGoals {
   std::map<std::string, std::map<std::string, int>> rooms_by_target;
   std::map<std::string, int> overall;
@@ -47,7 +55,7 @@ const TrainGoals& train_goals() {
       const std::string label = boxes[goal][obj]["name"];
       const std::string name = codebook.contains(label) ? codebook[label].get<std::string>() : label;
       const std::string room = rooms[scan + "_" + goal][0];
-      ++g.rooms_by_target[name][room];
+      ++g.rooms_by_target[singular_key(name)][room];
       ++g.overall[room];
       ++g.used;
     }
@@ -150,8 +158,13 @@ struct GospPriorFixtureTest : ::testing::Test {
   }
   void SetUp() override {
     write(root / "mic/ROASP/reverie_label_name_clean.json",
-          R"({"washing#machine": "washing machine", "sofa": "sofa", "washing#machine#door": "washing machine door"})");
-    write(root / "mic/ROASP/room-VitB32.json", R"({"s1_g1": ["laundryroom"], "s1_g2": ["lounge"], "s1_g3": ["lounge"]})");
+          R"({"washing#machine": "washing machine", "sofa": "sofa", "washing#machine#door": "washing machine door",
+              "pictures": "pictures", "picture": "picture"})");
+    write(root / "mic/ROASP/room-VitB32.json",
+          R"({"s1_g1": ["laundryroom"], "s1_g2": ["lounge"], "s1_g3": ["lounge"], "s1_g4": ["bedroom"],
+              "s1_g5": ["bedroom"]})");
+    write(root / "reverie/BBox/s1_g4.json", R"({"g4": {"8": {"name": "pictures", "visible_pos": [1]}}})");
+    write(root / "reverie/BBox/s1_g5.json", R"({"g5": {"9": {"name": "picture", "visible_pos": [1]}}})");
     write(root / "reverie/BBox/s1_g1.json", R"({"g1": {"5": {"name": "washing#machine", "visible_pos": [1]}}})");
     write(root / "reverie/BBox/s1_g2.json", R"({"g2": {"6": {"name": "sofa", "visible_pos": [1]}}})");
     write(root / "reverie/BBox/s1_g3.json", R"({"g3": {"7": {"name": "sofa", "visible_pos": [1]}}})");
@@ -159,7 +172,9 @@ struct GospPriorFixtureTest : ::testing::Test {
       {"id": "1_5", "scan": "s1", "path": ["a", "g1"], "objId": 5, "instructions": ["x"]},
       {"id": "2_6", "scan": "s1", "path": ["a", "g2"], "objId": 6, "instructions": ["x"]},
       {"id": "3_7", "scan": "s1", "path": ["a", "g3"], "objId": 7, "instructions": ["x"]},
-      {"id": "4_9", "scan": "s1", "path": ["a", "g3"], "objId": 9, "instructions": ["target not at its goal"]}])");
+      {"id": "4_9", "scan": "s1", "path": ["a", "g3"], "objId": 9, "instructions": ["target not at its goal"]},
+      {"id": "5_8", "scan": "s1", "path": ["a", "g4"], "objId": 8, "instructions": ["x"]},
+      {"id": "6_9", "scan": "s1", "path": ["a", "g5"], "objId": 9, "instructions": ["x"]}])");
   }
   void TearDown() override { fs::remove_all(root); }
 
@@ -176,14 +191,22 @@ struct GospPriorFixtureTest : ::testing::Test {
 };
 
 TEST_F(GospPriorFixtureTest, ComputesThePriorAndPrefersTheLongestName) {
+  // Never a train target: the most common goal room (lounge 2, bedroom 2: the alphabetically first).
   EXPECT_EQ(goal("Open the washing machine door"),
-            "Goal: The target object is a washing machine door. It is usually in a lounge");  // unseen: fallback
+            "Goal: The target object is a washing machine door. It is usually in a bedroom");
   EXPECT_EQ(prompts.back().source, "gosp-prior/room-fallback");
   EXPECT_EQ(goal("Empty the WASHING MACHINES"),
             "Goal: The target object is a washing machine. It is usually in a laundryroom");
   const json cached = read(cache_file());
-  EXPECT_EQ(cached["goals_used"], 3);
+  EXPECT_EQ(cached["goals_used"], 5);
   EXPECT_EQ(cached["goals_skipped"], 1);
+}
+
+TEST_F(GospPriorFixtureTest, PluralCodebookNamesAreOneObjectNamedInTheSingular) {
+  EXPECT_EQ(goal("Straighten the Pictures"), "Goal: The target object is a picture. It is usually in a bedroom");
+  EXPECT_EQ(prompts.front().completion, "picture");
+  EXPECT_EQ(read(cache_file())["by_target"]["picture"]["bedroom"], 2);
+  EXPECT_FALSE(read(cache_file())["by_target"].contains("pictures"));
 }
 
 TEST_F(GospPriorFixtureTest, TheCacheFileIsReadAndARottenOneIsReplaced) {

@@ -4,13 +4,17 @@
 //            (mic/ROASP/reverie_label_name_clean.json) found in the
 //            instruction: whole words, after mic_support::normalize_name and
 //            words(), singular forms on both sides ("washing machines" finds
-//            "washing machine"); ties go to the earlier position in the
+//            "washing machine"). Codebook names that differ only in number
+//            ("picture", "pictures") are one object, written as its singular
+//            codebook name when there is one; length is measured on that
+//            singular form; ties go to the earlier position in the
 //            instruction, then to codebook order;
 //   room   = the room most often predicted (mic/ROASP/room-VitB32.json, the
 //            MiC authors' CLIP room per viewpoint, class names as written
 //            there, e.g. "laundryroom") at the goal viewpoints of the
 //            REVERIE train episodes whose target object has that clean name
-//            (the target's name read from reverie/BBox/{scan}_{goal}.json).
+//            (the target's name read from reverie/BBox/{scan}_{goal}.json,
+//            made clean by the codebook, counted under its singular form).
 //            One count per train episode (path), not per instruction; ties
 //            go to the alphabetically first room.
 // An object name that is the target of no train episode gets the most common
@@ -44,12 +48,12 @@ using nlohmann::json;
 
 constexpr const char* kTrainEpisodesFile = "reverie/REVERIE_train.json";
 constexpr const char* kBoxFolder = "reverie/BBox";
-constexpr int kPriorFormat = 1;  // bump when the computation changes
+constexpr int kPriorFormat = 2;  // bump when the computation changes
 
 using RoomCounts = std::map<std::string, int>;
 
 struct RoomPrior {
-  std::map<std::string, RoomCounts> by_target;  // target clean name -> goal room -> train episodes
+  std::map<std::string, RoomCounts> by_target;  // object key (object_key) -> goal room -> train episodes
   RoomCounts overall;
   int goals_used = 0, goals_skipped = 0;
 };
@@ -70,6 +74,20 @@ std::string describe(const RoomCounts& counts, std::size_t limit = 4) {
     out += (i ? ", " : "") + sorted[i].first + " " + std::to_string(sorted[i].second);
   if (sorted.size() > limit) out += ", ...";
   return out;
+}
+
+// A codebook or instruction text as singular words ("Washing#Machines" ->
+// washing, machine); object_key joins them ("washing machine").
+std::vector<std::string> singular_words(const std::string& text) {
+  std::vector<std::string> out = mic_support::words(mic_support::normalize_name(text));
+  for (auto& w : out) w = mic_support::singular(w);
+  return out;
+}
+
+std::string object_key(const std::string& name) {
+  std::string key;
+  for (const auto& w : singular_words(name)) key += (key.empty() ? "" : " ") + w;
+  return key;
 }
 
 RoomPrior compute_prior(const std::string& episodes_file, const std::string& box_folder,
@@ -101,7 +119,7 @@ RoomPrior compute_prior(const std::string& episodes_file, const std::string& box
       continue;
     }
     const std::string& goal_room = room->second.front();
-    ++prior.by_target[codebook.clean(at_goal[obj]["name"].get<std::string>())][goal_room];
+    ++prior.by_target[object_key(codebook.clean(at_goal[obj]["name"].get<std::string>()))][goal_room];
     ++prior.overall[goal_room];
     ++prior.goals_used;
   }
@@ -160,46 +178,54 @@ std::shared_ptr<const RoomPrior> load_prior(mic::PluginContext& ctx, const mic_s
   return fresh;
 }
 
-std::vector<std::string> singular_words(const std::string& text) {
-  std::vector<std::string> out = mic_support::words(mic_support::normalize_name(text));
-  for (auto& w : out) w = mic_support::singular(w);
-  return out;
-}
+// A codebook object: the clean name W_G shows, its key and the key's words.
+struct Name {
+  std::string text, key;
+  std::vector<std::string> words;
+};
 
 class GoalPriorPlanner : public mic::Planner {
  public:
   GoalPriorPlanner(const mic::Params&, mic::PluginContext& ctx) {
     const std::string codebook_file = ctx.data_path(mic_support::kObjectCodebookFile);
     const auto codebook = mic_support::ObjectCodebook::load(codebook_file);
+    std::map<std::string, std::size_t> by_key;  // object key -> index in names_
     for (const auto& name : codebook.class_names()) {
-      auto w = singular_words(name);
-      if (!w.empty()) names_.push_back({name, std::move(w)});
+      const std::string key = object_key(name);
+      if (key.empty()) continue;
+      auto [it, fresh] = by_key.emplace(key, names_.size());
+      if (fresh) {
+        names_.push_back({name, key, singular_words(name)});
+      } else if (mic_support::normalize_name(name) == key) {
+        names_[it->second].text = name;  // the singular spelling names the object
+      }
     }
     prior_ = load_prior(ctx, codebook, codebook_file);
     overall_ = most_common(prior_->overall);
   }
 
-  // The longest codebook name in the instruction ("" when none).
-  std::string target_object(const std::string& instruction) const {
+  // The longest codebook object in the instruction (nullptr when none).
+  const Name* target_object(const std::string& instruction) const {
     const std::vector<std::string> words = singular_words(instruction);
     const Name* best = nullptr;
     std::size_t best_pos = 0;
     for (const Name& n : names_) {
-      if (best && n.text.size() < best->text.size()) continue;
+      if (best && n.key.size() < best->key.size()) continue;
       const auto hit = std::search(words.begin(), words.end(), n.words.begin(), n.words.end());
       if (hit == words.end()) continue;
       const auto pos = static_cast<std::size_t>(hit - words.begin());
-      if (!best || n.text.size() > best->text.size() || pos < best_pos) best = &n, best_pos = pos;
+      if (!best || n.key.size() > best->key.size() || pos < best_pos) best = &n, best_pos = pos;
     }
-    return best ? best->text : "";
+    return best;
   }
 
   void begin_episode(const mic::EpisodeView& episode, mic::Instruction& w,
                      std::vector<mic::PromptRecord>& prompts) override {
-    const std::string object = target_object(episode.instruction);
+    const Name* found = target_object(episode.instruction);
+    const std::string object = found ? found->text : "";
     prompts.push_back({"gosp-prior/object", episode.instruction, object, false});
-    if (object.empty()) return;
-    const auto it = prior_->by_target.find(object);
+    if (!found) return;
+    const auto it = prior_->by_target.find(found->key);
     std::string room;
     if (it != prior_->by_target.end()) {
       const auto [best, n] = most_common(it->second);
@@ -222,11 +248,7 @@ class GoalPriorPlanner : public mic::Planner {
   }
 
  private:
-  struct Name {
-    std::string text;                // the clean name
-    std::vector<std::string> words;  // its singular words
-  };
-  std::vector<Name> names_;  // codebook order
+  std::vector<Name> names_;  // one per object key, codebook order
   std::shared_ptr<const RoomPrior> prior_;
   std::pair<std::string, int> overall_;
 };
