@@ -1,0 +1,81 @@
+// `mic run EXPERIMENT.yaml`: runs an ablation matrix (see docs/experiments.md).
+#include <csignal>
+#include <iostream>
+
+#include <boost/program_options.hpp>
+
+#include "cli/command.hpp"
+#include "runner/runner.hpp"
+
+namespace po = boost::program_options;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+// First Ctrl-C: finish the episodes in flight, write them, exit 130. Second:
+// leave at once (finished episodes are already on disk).
+extern "C" void on_signal(int) {
+  if (g_stop.exchange(true)) std::_Exit(130);
+}
+
+int run_run(const std::vector<std::string>& args) {
+  std::string experiment, out, shard, data, cache_dir, lm_cache;
+  int jobs = 0;
+  po::options_description opts(
+      "mic run EXPERIMENT.yaml [options]\n\n"
+      "Expands the experiment's matrix into cells, validates every plugin and parameter,\n"
+      "then runs each cell's episodes on a thread pool and writes, per cell, the official\n"
+      "submission, per-episode records and metrics, and the matrix table (table.md, table.csv).\n"
+      "Finished episodes are kept: running the same command again resumes where it stopped,\n"
+      "and a finished cell is never recomputed. Ctrl-C stops after the episodes in flight.\n\n"
+      "options");
+  opts.add_options()("help,h", "this text")
+      ("experiment", po::value(&experiment), "the experiment YAML file")
+      ("jobs,j", po::value(&jobs)->default_value(0), "worker threads (0: one per hardware thread); results do not depend on it")
+      ("out,o", po::value(&out), "output folder (default: results/<experiment name>, shards: .../shard-K-of-N)")
+      ("resume", "require that the output folder holds this experiment already (resuming is otherwise automatic)")
+      ("dry-run", "validate the file and the data, list the cells and what is left to run; run nothing")
+      ("shard", po::value(&shard), "K/N: run only the K-th of N slices of the (cell, episode) list; join with `mic merge`")
+      ("data", po::value(&data), "data root (default: the file's data.root, $MIC_DATA, else ../shared/data)")
+      ("cache-dir", po::value(&cache_dir), "plugins' cache folder (default: $MIC_CACHE_DIR, else ~/.cache/mic)")
+      ("lm-cache", po::value(&lm_cache), "the SQLite LM response cache (default: the file's lm_cache, else <cache-dir>/lm_cache.sqlite)");
+  po::positional_options_description positional;
+  positional.add("experiment", 1);
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
+  if (vm.count("help")) {
+    std::cout << opts << "\n";
+    return 0;
+  }
+  po::notify(vm);
+  if (experiment.empty()) {
+    std::cerr << "mic run: an experiment file is required (see mic run --help; ready ones are in configs/)\n";
+    return 2;
+  }
+  mic::core::RunOptions o;
+  o.experiment = experiment;
+  o.out = out;
+  o.jobs = jobs;
+  o.require_resume = vm.count("resume") > 0;
+  o.dry_run = vm.count("dry-run") > 0;
+  if (!shard.empty()) o.shard = mic::core::parse_shard(shard);
+  o.data_root = data;
+  o.cache_root = cache_dir;
+  o.lm_cache = lm_cache;
+  o.stop = &g_stop;
+
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  mic::core::PluginRegistry registry;
+  const mic::core::RunResult result = mic::core::run_experiment(o, registry);
+  if (!result.table.empty()) std::cout << result.table;
+  return result.exit_code();
+}
+
+}  // namespace
+MIC_COMMAND("run", "run an experiment matrix (YAML): episodes, submissions, metrics, table", run_run);

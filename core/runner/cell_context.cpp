@@ -1,0 +1,176 @@
+#include "runner/cell_context.hpp"
+
+#include <cstdlib>
+#include <stdexcept>
+
+namespace mic::core {
+namespace fs = std::filesystem;
+
+mic::GroundTruth WorldOracle::ground_truth(const std::string& instr_id) const {
+  const Episode* e = world_.find_episode(split_, instr_id);
+  if (!e) throw std::runtime_error("oracle: no episode '" + instr_id + "' in split " + split_);
+  if (!e->has_goal()) throw std::runtime_error("oracle: split " + split_ + " has no ground truth (episode " + instr_id + ")");
+  return {e->path, e->obj_id};
+}
+
+std::vector<std::string> WorldOracle::shortest_path(const std::string& scan, const std::string& from,
+                                                    const std::string& to) const {
+  const Scan& s = world_.scan(scan);
+  const int a = s.graph.index(from), b = s.graph.index(to);
+  if (a < 0 || b < 0) {
+    throw std::runtime_error("oracle: viewpoint " + (a < 0 ? from : to) + " is not in scan " + scan);
+  }
+  std::vector<std::string> out;
+  for (int i : s.paths.path(a, b)) out.push_back(s.graph.id(i));
+  return out;
+}
+
+fs::path default_cache_root() {
+  if (const char* v = std::getenv("MIC_CACHE_DIR"); v && *v) return v;
+  if (const char* v = std::getenv("XDG_CACHE_HOME"); v && *v) return fs::path(v) / "mic";
+  if (const char* v = std::getenv("HOME"); v && *v) return fs::path(v) / ".cache" / "mic";
+  return fs::temp_directory_path() / "mic-cache";
+}
+
+namespace {
+// "<root>/<kind>-<name>", created on demand: each plugin its own folder.
+std::string plugin_cache_dir(const fs::path& root, const PluginChoice& c) {
+  fs::path dir = root / (std::string(mic::to_string(c.info->descriptor.kind)) + "-" + folder_safe(c.name));
+  fs::create_directories(dir);
+  return dir.string();
+}
+}  // namespace
+
+// The run-level context LMs are created with.
+class LanguageModelPool::Context : public mic::PluginContext {
+ public:
+  Context(const DataPaths& data, fs::path cache) : data_(data), cache_(std::move(cache)) {}
+  std::string data_path(const std::string& path) const override { return data_.resolve(path).string(); }
+  std::string cache_dir() const override {
+    fs::create_directories(cache_);
+    return cache_.string();
+  }
+  std::uint64_t seed() const override { return 0; }
+  std::shared_ptr<mic::LanguageModel> language_model() override {
+    throw std::runtime_error("a language model plugin cannot ask for a language model");
+  }
+  std::shared_ptr<mic::DemoSelector> demo_selector() override {
+    throw std::runtime_error("a language model plugin cannot ask for a demonstration selector");
+  }
+  const mic::Oracle* oracle() const override { return nullptr; }
+
+ private:
+  const DataPaths& data_;
+  fs::path cache_;
+};
+
+LanguageModelPool::LanguageModelPool(PluginRegistry& registry, DataPaths data, fs::path cache_root,
+                                     fs::path cache_file)
+    : registry_(registry),
+      data_(std::move(data)),
+      cache_root_(std::move(cache_root)),
+      cache_file_(cache_file.empty() ? cache_root_ / "lm_cache.sqlite" : std::move(cache_file)) {}
+
+LanguageModelPool::~LanguageModelPool() = default;
+
+std::shared_ptr<CachedLanguageModel> LanguageModelPool::get(const PluginChoice& lm) {
+  const std::string key = lm.to_json().dump();
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = models_.find(key); it != models_.end()) return it->second;
+  if (auto it = failures_.find(key); it != failures_.end()) throw std::runtime_error(it->second);
+  try {
+    contexts_.push_back(std::make_unique<Context>(data_, plugin_cache_dir(cache_root_, lm)));
+    auto inner = registry_.create<mic::LanguageModel>(lm.name, lm.params, *contexts_.back());
+    auto cached = std::make_shared<CachedLanguageModel>(std::move(inner), lm.name, cache_file_);
+    models_[key] = cached;
+    return cached;
+  } catch (const std::exception& e) {
+    failures_[key] = std::string("lm ") + lm.label() + ": " + e.what();
+    throw std::runtime_error(failures_[key]);
+  }
+}
+
+LmCacheStats LanguageModelPool::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  LmCacheStats total;
+  for (const auto& [key, m] : models_) {
+    const LmCacheStats s = m->stats();
+    total.inner_calls += s.inner_calls;
+    total.inner_requests += s.inner_requests;
+    total.hits += s.hits;
+    total.shared += s.shared;
+  }
+  return total;
+}
+
+// One plugin's view of its cell: its own cache folder, and the oracle only
+// when its descriptor carries kUsesOracle.
+class CellContext::Scoped : public mic::PluginContext {
+ public:
+  Scoped(CellContext& cell, std::string cache, bool oracle) : cell_(cell), cache_(std::move(cache)), oracle_(oracle) {}
+  std::string data_path(const std::string& path) const override { return cell_.data_path(path); }
+  std::string cache_dir() const override { return cache_; }
+  std::uint64_t seed() const override { return cell_.seed(); }
+  std::shared_ptr<mic::LanguageModel> language_model() override { return cell_.language_model(); }
+  std::shared_ptr<mic::DemoSelector> demo_selector() override { return cell_.demo_selector(); }
+  const mic::Oracle* oracle() const override { return oracle_ ? &cell_.oracle_ : nullptr; }
+
+ private:
+  CellContext& cell_;
+  std::string cache_;
+  bool oracle_;
+};
+
+CellContext::CellContext(const CellConfig& cell, const World& world, const DataPaths& data, fs::path cache_root,
+                         LanguageModelPool& lms, PluginRegistry& registry)
+    : cell_(cell), data_(data), cache_root_(std::move(cache_root)), lms_(lms), registry_(registry),
+      oracle_(world, cell.split) {}
+
+CellContext::~CellContext() {
+  selector_.reset();  // before the contexts it may hold
+}
+
+std::string CellContext::data_path(const std::string& path) const { return data_.resolve(path).string(); }
+
+std::string CellContext::cache_dir() const {
+  fs::create_directories(cache_root_);
+  return cache_root_.string();
+}
+
+std::shared_ptr<mic::LanguageModel> CellContext::language_model() {
+  if (!cell_.lm) {
+    throw std::runtime_error("cell '" + cell_.name +
+                             "' uses a plugin that needs a language model, but the cell configures none: set `lm:` "
+                             "in the experiment's defaults or matrix (e.g. `lm: {name: gpt2, params: {...}}`; "
+                             "`mic plugins lm` lists the models and their parameters)");
+  }
+  return lms_.get(*cell_.lm);
+}
+
+std::shared_ptr<mic::DemoSelector> CellContext::demo_selector() {
+  std::lock_guard<std::mutex> lock(selector_mutex_);
+  if (selector_) return selector_;
+  if (!selector_error_.empty()) throw std::runtime_error(selector_error_);
+  if (!cell_.demo_selector) {
+    selector_error_ = "cell '" + cell_.name +
+                      "' uses a plugin that needs demonstrations, but the cell configures no demo_selector: set "
+                      "`demo_selector:` in the experiment's defaults or matrix (`mic plugins demo_selector` lists them)";
+    throw std::runtime_error(selector_error_);
+  }
+  try {
+    selector_ = create<mic::DemoSelector>(*cell_.demo_selector);
+  } catch (const std::exception& e) {
+    selector_error_ = "demo_selector " + cell_.demo_selector->label() + ": " + e.what();
+    throw std::runtime_error(selector_error_);
+  }
+  return selector_;
+}
+
+mic::PluginContext& CellContext::scoped(const PluginChoice& choice) {
+  auto ctx = std::make_unique<Scoped>(*this, plugin_cache_dir(cache_root_, choice), choice.info->descriptor.uses_oracle());
+  std::lock_guard<std::mutex> lock(scoped_mutex_);
+  scoped_.push_back(std::move(ctx));
+  return *scoped_.back();
+}
+
+}  // namespace mic::core

@@ -1,0 +1,102 @@
+// What the runner offers plugins: a PluginContext per cell (seed, data,
+// cache folder, the cell's LM and demonstration selector) and an Oracle
+// backed by the World, handed only to plugins flagged kUsesOracle.
+#pragma once
+
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "lm/cached_language_model.hpp"
+#include "plugins/registry.hpp"
+#include "runner/experiment.hpp"
+#include "world/world.hpp"
+
+namespace mic::core {
+
+// Ground truth of one split, for the oracle policy.
+class WorldOracle : public mic::Oracle {
+ public:
+  WorldOracle(const World& world, std::string split) : world_(world), split_(std::move(split)) {}
+  mic::GroundTruth ground_truth(const std::string& instr_id) const override;
+  std::vector<std::string> shortest_path(const std::string& scan, const std::string& from,
+                                         const std::string& to) const override;
+
+ private:
+  const World& world_;
+  std::string split_;
+};
+
+// Where plugins may cache derived files, and the default LM cache:
+// $MIC_CACHE_DIR, else $XDG_CACHE_HOME/mic, else ~/.cache/mic. One folder per
+// machine, so that every run, cell, job and shard shares the LM answers.
+std::filesystem::path default_cache_root();
+
+// Language models shared by every cell of a run that names the same LM
+// (same name, version and parameters), each behind the SQLite response cache.
+// A model is loaded once per run, however many cells use it. LMs are
+// created with a run-level context (seed 0): by the cache's contract an
+// answer depends on the request alone, not on the cell asking.
+class LanguageModelPool {
+ public:
+  LanguageModelPool(PluginRegistry& registry, DataPaths data, std::filesystem::path cache_root,
+                    std::filesystem::path cache_file);
+  ~LanguageModelPool();
+  std::shared_ptr<CachedLanguageModel> get(const PluginChoice& lm);
+  // Summed over every model of the pool.
+  LmCacheStats stats() const;
+  const std::filesystem::path& cache_file() const { return cache_file_; }
+
+ private:
+  class Context;
+  PluginRegistry& registry_;
+  DataPaths data_;
+  std::filesystem::path cache_root_, cache_file_;
+  std::deque<std::unique_ptr<Context>> contexts_;  // one per model; outlive the models
+  mutable std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<CachedLanguageModel>> models_;  // by canonical spec
+  std::map<std::string, std::string> failures_;  // spec -> why it could not be created (not retried)
+};
+
+// The context of one cell. Plugins are created through create(), which
+// gives each its own view of this context (its cache folder; the oracle
+// when its descriptor asks for it). The context must outlive every plugin
+// it created.
+class CellContext : public mic::PluginContext {
+ public:
+  CellContext(const CellConfig& cell, const World& world, const DataPaths& data,
+              std::filesystem::path cache_root, LanguageModelPool& lms, PluginRegistry& registry);
+  ~CellContext() override;
+
+  std::string data_path(const std::string& path) const override;
+  std::string cache_dir() const override;
+  std::uint64_t seed() const override { return cell_.seed; }
+  std::shared_ptr<mic::LanguageModel> language_model() override;
+  std::shared_ptr<mic::DemoSelector> demo_selector() override;
+  const mic::Oracle* oracle() const override { return nullptr; }
+
+  template <class T>
+  std::shared_ptr<T> create(const PluginChoice& choice) {
+    return registry_.create<T>(choice.name, choice.params, scoped(choice));
+  }
+
+ private:
+  class Scoped;
+  mic::PluginContext& scoped(const PluginChoice& choice);
+
+  const CellConfig& cell_;
+  const DataPaths& data_;
+  std::filesystem::path cache_root_;
+  LanguageModelPool& lms_;
+  PluginRegistry& registry_;
+  WorldOracle oracle_;
+  std::mutex scoped_mutex_, selector_mutex_;
+  std::deque<std::unique_ptr<Scoped>> scoped_;
+  std::shared_ptr<mic::DemoSelector> selector_;
+  std::string selector_error_;
+};
+
+}  // namespace mic::core

@@ -1,0 +1,125 @@
+// Experiment files: a YAML matrix of plugin choices expanded into cells, each
+// validated against the loaded plugins and resolved to a canonical JSON
+// config whose hash names the cell's results. docs/experiments.md is the
+// user-facing description of the format; the short version:
+//
+//   name: paper_table2_offline
+//   split: val_seen                 # or splits: [val_seen, train] (an axis)
+//   episodes: 200                   # all when absent; N = N evenly spaced; or [instr_id, ...]
+//   max_actions: 15
+//   defaults: {planner: [hli], perceiver: roasp-clip-labels, policy: explorer, seed: 0}
+//   matrix:
+//     planner: [[hli], [hli, gosp-prior]]
+//     seed: [0, 1]
+//     policy.params.max_steps: [5, 10]   # any plugin parameter
+//   exclude: [{planner: [hli], seed: 1}]
+//   include: [{name: oracle, policy: oracle}]
+//
+// Every error names FILE:LINE:COLUMN (1-based) of the offending YAML node.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "plugins/registry.hpp"
+#include "world/data_root.hpp"
+
+namespace mic::core {
+
+// A config error; what() reads "FILE:LINE:COLUMN: MESSAGE".
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(const std::string& file, const YAML::Mark& mark, const std::string& message);
+};
+
+// "FILE:LINE:COLUMN" for a yaml-cpp mark (0-based inside yaml-cpp), or FILE
+// alone when the mark is null.
+std::string yaml_location(const std::string& file, const YAML::Mark& mark);
+
+// One plugin of a cell, validated against its descriptor.
+struct PluginChoice {
+  const PluginInfo* info = nullptr;  // owned by the registry
+  std::string name;
+  mic::Params params;
+  nlohmann::json to_json() const;  // {"name", "version", "params"}: what the hash covers
+  std::string label() const;       // "sodp", or "sodp(mode=static)" when the config set parameters
+  std::vector<std::string> given_params;  // the keys the config set (for labels only)
+};
+
+// Which episodes of the split a cell runs.
+struct EpisodeSelection {
+  enum class Kind { All, Spread, Ids } kind = Kind::All;
+  std::size_t count = 0;         // Spread: N evenly spaced over the split's file order
+  std::vector<std::string> ids;  // Ids: these, in this order
+  YAML::Mark mark;
+  nlohmann::json to_json() const;  // "all" | {"spread": N} | [ids]
+};
+
+struct CellConfig {
+  std::string name;   // readable: the labels of the values that vary, e.g. "hli+gosp-prior_seed1"
+  std::string group;  // the name without the seed part (cells averaged over seeds share it)
+  std::string split;
+  int max_actions = 15;
+  std::uint64_t seed = 0;
+  EpisodeSelection episodes;
+  std::vector<PluginChoice> planners;  // the chain, in order
+  PluginChoice perceiver;
+  std::optional<PluginChoice> demo_selector;
+  PluginChoice policy;
+  std::optional<PluginChoice> lm;
+  nlohmann::json resolved;  // canonical: every plugin with version and all parameters
+  std::string hash;         // first 16 hex digits of SHA-256(resolved.dump())
+
+  std::string folder() const;  // "<name, file-system safe>-<hash>"
+  bool uses_oracle() const;
+  bool uses_annotations() const;
+  // "(oracle)" / "(annotations)" / "(oracle, annotations)" or "".
+  std::string marks() const;
+};
+
+struct Experiment {
+  std::filesystem::path file;
+  std::string name;
+  DataPaths data;                  // resolved root and sub-paths
+  nlohmann::json data_overrides;   // sub-paths the file set (part of every cell's hash)
+  std::vector<std::filesystem::path> plugin_path;  // extra folders, resolved
+  std::filesystem::path lm_cache;  // the file's `lm_cache:` (resolved), empty when unset
+  std::vector<CellConfig> cells;   // expansion order
+  std::vector<std::string> warnings;
+
+  std::vector<std::string> splits() const;  // distinct, in first-use order
+};
+
+struct ExperimentOptions {
+  std::string data_root;  // --data (wins over the file's data.root, $MIC_DATA and the default)
+  // Plugin folders searched before the file's plugin_path (default: the registry's default).
+  std::optional<std::vector<std::filesystem::path>> plugin_search_path;
+};
+
+// Reads, expands and validates an experiment file: unknown keys and axes,
+// unknown plugins, bad parameters (via validate_params) and missing episode
+// files are ConfigErrors naming the YAML node. `registry` gets the plugin
+// folders discovered (the default path, then the file's plugin_path).
+Experiment load_experiment(const std::filesystem::path& file, PluginRegistry& registry,
+                           const ExperimentOptions& options = {});
+
+// Parses text instead of a file (`file` names it in errors; relative paths
+// in it are taken against `base_dir`).
+Experiment parse_experiment(const std::string& yaml_text, const std::string& file,
+                            const std::filesystem::path& base_dir, PluginRegistry& registry,
+                            const ExperimentOptions& options = {});
+
+// The canonical hash of a resolved config (16 hex digits).
+std::string config_hash(const nlohmann::json& resolved);
+
+// A name made safe as a folder name: [A-Za-z0-9._+=-] kept, others '-'.
+std::string folder_safe(const std::string& name);
+
+}  // namespace mic::core

@@ -1,0 +1,86 @@
+#include "runner/progress.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <sstream>
+
+namespace mic::core {
+
+bool stderr_is_tty() { return ::isatty(STDERR_FILENO) == 1; }
+
+namespace {
+std::string duration_text(double s) {
+  if (!(s >= 0) || s > 1e7) return "?";
+  const long t = static_cast<long>(s + 0.5);
+  char buf[32];
+  if (t >= 3600) {
+    std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, (t / 60) % 60);
+  } else if (t >= 60) {
+    std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%lds", t);
+  }
+  return buf;
+}
+}  // namespace
+
+Progress::Progress(std::size_t total, std::ostream& out, bool tty, std::chrono::milliseconds interval)
+    : total_(total), out_(out), tty_(tty), interval_(tty ? std::chrono::milliseconds(250) : interval),
+      start_(std::chrono::steady_clock::now()) {
+  if (total_ > 0) thread_ = std::thread([this] { loop(); });
+}
+
+Progress::~Progress() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) {
+    thread_.join();
+    out_ << (tty_ ? "\r\033[K" : "") << line() << "\n" << std::flush;
+  }
+}
+
+void Progress::set_cell(const std::string& name) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  cell_ = name;
+}
+
+void Progress::tick(bool failed) {
+  ++done_;
+  if (failed) ++failed_;
+}
+
+std::string Progress::line() const {
+  const std::size_t done = done_;
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double rate = elapsed > 0 ? done / elapsed : 0;
+  std::ostringstream s;
+  if (tty_) {
+    const int width = 24;
+    const int filled = total_ ? static_cast<int>(width * done / total_) : width;
+    s << "[" << std::string(filled, '#') << std::string(width - filled, '.') << "] ";
+  }
+  s << done << "/" << total_ << " episodes";
+  if (failed_ > 0) s << " (" << failed_ << " failed)";
+  char r[32];
+  std::snprintf(r, sizeof r, "%.2f", rate);
+  s << "  " << r << " ep/s  ETA " << (rate > 0 ? duration_text((total_ - done) / rate) : "?");
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!cell_.empty()) s << "  [" << cell_ << "]";
+  return s.str();
+}
+
+void Progress::loop() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!cv_.wait_for(lock, interval_, [this] { return stopping_; })) {
+    lock.unlock();
+    const std::string l = line();
+    out_ << (tty_ ? "\r\033[K" : "") << l << (tty_ ? "" : "\n") << std::flush;
+    lock.lock();
+  }
+}
+
+}  // namespace mic::core

@@ -1,0 +1,172 @@
+#include "runner/report.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "common/io.hpp"
+#include "runner/results_store.hpp"
+#include "runner/table.hpp"
+
+namespace mic::core {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string esc(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+std::string num(double v, int d = 2) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", d, v);
+  return b;
+}
+std::string row_label(const TableRow& r) {
+  return r.cell + (r.aggregate ? " (mean)" : "") + (r.marks.empty() ? "" : " " + r.marks);
+}
+
+// A horizontal bar chart of one metric over the rows.
+std::string bar_chart(const MatrixTable& t, size_t metric) {
+  const int label_w = 260, bar_w = 360, row_h = 22, pad = 6;
+  double max = 0;
+  for (const auto& r : t.rows) max = std::max(max, r.mean[metric] + r.std[metric]);
+  if (metric > 0) max = std::max(max, 1.0);  // rates: at least a 0..1 % scale
+  if (max <= 0) max = 1;
+  const int h = static_cast<int>(t.rows.size()) * row_h + 2 * pad;
+  std::ostringstream s;
+  s << "<figure><figcaption>" << kMetricKeys[metric] << (metric == 0 ? " (m)" : " (%)") << "</figcaption>"
+    << "<svg xmlns='http://www.w3.org/2000/svg' width='" << label_w + bar_w + 70 << "' height='" << h
+    << "' role='img' aria-label='" << kMetricKeys[metric] << "'>";
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    const TableRow& r = t.rows[i];
+    const int y = pad + static_cast<int>(i) * row_h;
+    const double w = bar_w * r.mean[metric] / max;
+    s << "<text x='" << label_w - 6 << "' y='" << y + 15 << "' text-anchor='end' class='l'>" << esc(row_label(r))
+      << "</text><rect x='" << label_w << "' y='" << y + 3 << "' width='" << num(w, 1) << "' height='" << row_h - 6
+      << "' class='" << (r.aggregate ? "agg" : r.marks.empty() ? "bar" : "mark") << "'/>";
+    if (r.aggregate && r.std[metric] > 0) {
+      const double a = bar_w * (r.mean[metric] - r.std[metric]) / max, b = bar_w * (r.mean[metric] + r.std[metric]) / max;
+      s << "<line x1='" << num(label_w + std::max(0.0, a), 1) << "' x2='" << num(label_w + b, 1) << "' y1='" << y + 11
+        << "' y2='" << y + 11 << "' class='err'/>";
+    }
+    s << "<text x='" << num(label_w + w + 4, 1) << "' y='" << y + 15 << "' class='v'>" << num(r.mean[metric])
+      << "</text>";
+  }
+  s << "</svg></figure>\n";
+  return s.str();
+}
+
+std::string table_html(const MatrixTable& t) {
+  std::ostringstream s;
+  s << "<table><thead><tr><th>Cell</th>";
+  for (const char* k : kMetricKeys) s << "<th>" << k << "</th>";
+  s << "<th>Episodes</th><th>Errors</th></tr></thead><tbody>\n";
+  for (const auto& r : t.rows) {
+    s << "<tr" << (r.aggregate ? " class='agg'" : "") << "><td>" << esc(r.cell)
+      << (r.aggregate ? " <small>mean ± std, " + std::to_string(r.seeds) + " seeds</small>" : "")
+      << (r.marks.empty() ? "" : " <span class='mark'>" + esc(r.marks) + "</span>") << "</td>";
+    for (size_t k = 0; k < 6; ++k) s << "<td>" << num(r.mean[k]) << (r.aggregate ? " ± " + num(r.std[k]) : "") << "</td>";
+    s << "<td>" << r.episodes << "</td><td>" << r.failed << "</td></tr>\n";
+  }
+  s << "</tbody></table>\n";
+  if (!t.unfinished.empty()) {
+    s << "<p>Not finished:";
+    for (const auto& u : t.unfinished) s << " " << esc(u) << ";";
+    s << "</p>\n";
+  }
+  return s.str();
+}
+
+std::string w_html(const json& w) {
+  std::ostringstream s;
+  s << "<div class='w'><div><b>W<sub>I</sub></b> " << esc(w.value("high_level", "")) << "</div>";
+  if (!w.value("goal", "").empty()) s << "<div><b>W<sub>G</sub></b> " << esc(w["goal"].get<std::string>()) << "</div>";
+  if (!w["steps"].empty()) {
+    s << "<div><b>W<sub>S</sub></b><ol>";
+    for (const auto& st : w["steps"]) s << "<li>" << esc(st.get<std::string>()) << "</li>";
+    s << "</ol></div>";
+  }
+  return s.str() + "</div>";
+}
+
+}  // namespace
+
+std::string render_report(const fs::path& out, const ReportOptions& options) {
+  const json manifest = read_json(out / "experiment.json");
+  const MatrixTable table = read_matrix_table(out);
+  std::ostringstream s;
+  s << "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>" << esc(table.experiment)
+    << " - mic report</title><style>"
+       "body{font:14px/1.45 system-ui,sans-serif;margin:2em auto;max-width:1100px;color:#222}"
+       "table{border-collapse:collapse;margin:1em 0}th,td{border:1px solid #ccc;padding:4px 8px;text-align:right}"
+       "td:first-child,th:first-child{text-align:left}tr.agg{background:#eef3fb;font-weight:600}"
+       ".mark{color:#a33}figure{display:inline-block;margin:0 1em 1em 0}figcaption{font-weight:600}"
+       "svg .l,svg .v{font:12px system-ui,sans-serif;fill:#333}svg .bar{fill:#4a78c2}svg .agg{fill:#1f3f78}"
+       "svg .mark{fill:#c2694a}svg .err{stroke:#000;stroke-width:1.5}"
+       ".ep{border:1px solid #ddd;border-radius:6px;padding:8px 12px;margin:10px 0}"
+       ".w{margin:4px 0 10px 0}.w ol{margin:2px 0 0 1.2em;padding:0}.cell{font-weight:600;margin-top:8px}"
+       ".meta{color:#666;font-size:12px}.err-text{color:#a33}"
+       "</style></head><body>\n";
+  s << "<h1>" << esc(table.experiment) << "</h1><p class='meta'>" << esc(out.string()) << " &middot; "
+    << manifest.at("cells").size() << " cell(s)</p>\n<h2>Results</h2>\n" << table_html(table);
+  s << "<p class='meta'>TL in metres; the rates in percent (official REVERIE metrics). Red rows read ground truth "
+       "or annotations (upper bounds).</p>\n<h2>Metrics</h2>\n";
+  if (!table.rows.empty()) {
+    for (size_t k = 0; k < 6; ++k) s << bar_chart(table, k);
+  }
+
+  // Sample episodes: the first ids of the first cell, shown for every cell.
+  std::vector<std::pair<std::string, std::map<std::string, json>>> cells;  // name -> id -> record
+  std::vector<std::string> sample_ids;
+  for (const auto& c : manifest.at("cells")) {
+    const fs::path dir = out / c.at("folder").get<std::string>();
+    std::map<std::string, json> by_id;
+    for (auto& r : read_episode_log(dir / "episodes.jsonl")) {
+      std::string id = r["instr_id"].get<std::string>();
+      by_id.emplace(std::move(id), std::move(r));
+    }
+    if (sample_ids.empty() && fs::exists(dir / "config.json")) {
+      const json config = read_json(dir / "config.json");
+      for (const auto& id : config.at("episode_ids")) {
+        if (by_id.count(id.get<std::string>())) sample_ids.push_back(id.get<std::string>());
+        if (sample_ids.size() >= options.samples) break;
+      }
+    }
+    cells.emplace_back(c.at("name").get<std::string>(), std::move(by_id));
+  }
+  s << "<h2>Sample episodes</h2>\n";
+  for (const auto& id : sample_ids) {
+    s << "<div class='ep'><h3>" << esc(id) << "</h3>";
+    for (const auto& [name, by_id] : cells) {
+      auto it = by_id.find(id);
+      if (it == by_id.end()) continue;
+      const json& r = it->second;
+      s << "<div class='cell'>" << esc(name) << "</div><div class='meta'>" << r["actions"].get<int>()
+        << " action(s), ended: " << esc(r["end_reason"].get<std::string>()) << ", predicted object "
+        << r["pred_obj_id"].get<int>() << ", " << r["prompts"].size() << " prompt(s)</div>";
+      if (!r["error"].get<std::string>().empty()) {
+        s << "<div class='err-text'>" << esc(r["error"].get<std::string>()) << "</div>";
+      }
+      s << w_html(r["w"]);
+    }
+    s << "</div>\n";
+  }
+  s << "</body></html>\n";
+  return s.str();
+}
+
+}  // namespace mic::core

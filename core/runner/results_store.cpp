@@ -1,0 +1,196 @@
+#include "runner/results_store.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <set>
+
+#include "common/io.hpp"
+#include "world/evaluation.hpp"
+
+namespace mic::core {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::vector<json> read_episode_log(const fs::path& file, bool repair) {
+  std::vector<json> out;
+  if (!fs::exists(file)) return out;
+  const std::string text = read_text(file);
+  std::set<std::string> ids;
+  size_t pos = 0, good_end = 0;
+  int line_no = 0;
+  while (pos < text.size()) {
+    ++line_no;
+    const size_t nl = text.find('\n', pos);
+    const bool complete = nl != std::string::npos;
+    const std::string line = text.substr(pos, complete ? nl - pos : std::string::npos);
+    const size_t next = complete ? nl + 1 : text.size();
+    const bool last = next >= text.size();
+    json j = json::parse(line, nullptr, false);
+    const bool ok = complete && !j.is_discarded() && j.is_object() && j.contains("instr_id") && j["instr_id"].is_string();
+    if (!ok) {
+      if (last) break;  // torn by a kill mid-write: the episode runs again
+      throw InputError(file.string() + ":" + std::to_string(line_no), "",
+                       "not a complete episode record (the log is damaged; move the cell folder aside to rerun it)");
+    }
+    if (!ids.insert(j["instr_id"].get<std::string>()).second) {
+      throw InputError(file.string() + ":" + std::to_string(line_no), "instr_id",
+                       "episode " + j["instr_id"].get<std::string>() + " is logged twice");
+    }
+    out.push_back(std::move(j));
+    good_end = next;
+    pos = next;
+  }
+  if (repair && good_end < text.size()) {
+    std::error_code ec;
+    fs::resize_file(file, good_end, ec);
+    if (ec) throw std::runtime_error(file.string() + ": cannot cut off its torn last line: " + ec.message());
+  }
+  return out;
+}
+
+EpisodeLog::EpisodeLog(const fs::path& file) : file_(file) {
+  fs::create_directories(file.parent_path());
+  for (auto& j : read_episode_log(file, true)) {
+    std::string id = j["instr_id"].get<std::string>();
+    finished_.emplace(std::move(id), std::move(j));
+  }
+  fd_ = ::open(file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(file.string() + ": cannot open for appending: " + std::strerror(errno));
+}
+
+EpisodeLog::~EpisodeLog() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void EpisodeLog::append(const json& record) {
+  const std::string line = record.dump() + "\n";
+  std::lock_guard<std::mutex> lock(mutex_);
+  size_t done = 0;
+  while (done < line.size()) {
+    const ssize_t n = ::write(fd_, line.data() + done, line.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw std::runtime_error(file_.string() + ": cannot append an episode: " + std::strerror(errno));
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::fsync(fd_) != 0) throw std::runtime_error(file_.string() + ": fsync failed: " + std::strerror(errno));
+}
+
+json cell_config_json(const Experiment& ex, const CellConfig& cell, const std::vector<std::string>& episode_ids) {
+  return {{"experiment", ex.name},
+          {"name", cell.name},
+          {"group", cell.group},
+          {"marks", cell.marks()},
+          {"hash", cell.hash},
+          {"config", cell.resolved},
+          {"episode_ids", episode_ids}};
+}
+
+fs::path cell_folder(const fs::path& out, const CellConfig& cell) {
+  if (fs::is_directory(out)) {
+    const std::string suffix = "-" + cell.hash;
+    for (const auto& entry : fs::directory_iterator(out)) {
+      const std::string n = entry.path().filename().string();
+      if (entry.is_directory() && n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0) {
+        return entry.path();
+      }
+    }
+  }
+  return out / cell.folder();
+}
+
+std::vector<json> canonical_order(const json& config, std::vector<json> records, const fs::path& dir) {
+  std::map<std::string, json> by_id;
+  for (auto& r : records) {
+    std::string id = r.at("instr_id").get<std::string>();
+    by_id.emplace(std::move(id), std::move(r));
+  }
+  std::vector<json> out;
+  std::vector<std::string> missing;
+  for (const auto& id : config.at("episode_ids")) {
+    auto it = by_id.find(id.get<std::string>());
+    if (it == by_id.end()) {
+      missing.push_back(id.get<std::string>());
+    } else {
+      out.push_back(std::move(it->second));
+    }
+  }
+  if (!missing.empty()) {
+    throw std::runtime_error(dir.string() + ": " + std::to_string(missing.size()) + " episode(s) not finished, e.g. " +
+                             missing.front());
+  }
+  return out;
+}
+
+json finalize_cell(const World& world, const json& config, const std::vector<json>& records, const fs::path& dir) {
+  const std::string split = config.at("config").at("split").get<std::string>();
+  std::vector<SubmissionEntry> entries;
+  json failures = json::array();
+  json time = {{"total_s", 0.0}, {"planner_s", 0.0}, {"perceiver_s", 0.0}, {"policy_s", 0.0}, {"environment_s", 0.0}};
+  size_t prompts = 0;
+  for (const auto& r : records) {
+    SubmissionEntry e;
+    e.instr_id = r.at("instr_id").get<std::string>();
+    for (const auto& p : r.at("trajectory")) {
+      e.trajectory.push_back({p.at(0).get<std::string>(), p.at(1).get<double>(), p.at(2).get<double>()});
+    }
+    e.pred_obj_id = r.at("pred_obj_id").get<int>();
+    entries.push_back(std::move(e));
+    if (!r.at("error").get<std::string>().empty()) failures.push_back({{"instr_id", entries.back().instr_id}, {"error", r.at("error")}});
+    if (r.contains("timings")) {
+      for (auto& [k, v] : time.items()) v = v.get<double>() + r["timings"].value(k, 0.0);
+    }
+    prompts += r.at("prompts").size();
+  }
+  write_atomic(dir / "submission.json", submission_to_json(entries).dump(2) + "\n");
+
+  // Score the episodes the cell ran: the whole split, or a world holding just
+  // the cell's subset (the official checks then apply to that subset).
+  const auto& all = world.episodes(split);
+  EvaluationReport report;
+  if (entries.size() == all.size()) {
+    report = evaluate(world, split, entries);
+  } else {
+    std::vector<Episode> subset;
+    for (const auto& e : entries) {
+      const Episode* ep = world.find_episode(split, e.instr_id);
+      if (!ep) throw std::runtime_error(dir.string() + ": episode " + e.instr_id + " is not in split " + split);
+      subset.push_back(*ep);
+    }
+    World sub(world.scans(), {{split, std::move(subset)}}, world.objects());
+    report = evaluate(sub, split, entries);
+  }
+  const json metrics = report.metrics.to_json();
+  write_atomic(dir / "metrics.json", metrics.dump(2) + "\n");
+  json summary = {{"name", config.at("name")},
+                  {"group", config.at("group")},
+                  {"marks", config.at("marks")},
+                  {"hash", config.at("hash")},
+                  {"split", split},
+                  {"metrics", metrics},
+                  {"episodes", records.size()},
+                  {"failed_episodes", failures.size()},
+                  {"failures", failures},
+                  {"prompts", prompts},
+                  {"time", time},
+                  {"warnings", report.warnings},
+                  {"per_episode", per_episode_to_json(report.per_episode)}};
+  write_atomic(dir / "summary.json", summary.dump(2) + "\n");
+  return summary;
+}
+
+json finished_summary(const fs::path& dir) {
+  for (const char* f : {"config.json", "submission.json", "metrics.json", "summary.json"}) {
+    if (!fs::exists(dir / f)) return nullptr;
+  }
+  json config = read_json(dir / "config.json");
+  json summary = read_json(dir / "summary.json");
+  if (summary.value("episodes", size_t{0}) != config.at("episode_ids").size()) return nullptr;
+  return summary;
+}
+
+}  // namespace mic::core

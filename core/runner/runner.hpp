@@ -1,0 +1,78 @@
+// Runs an experiment: every cell's episodes on a thread pool, through the one
+// episode loop (episode_loop.hpp), logged durably (results_store.hpp), scored
+// and tabled. Results do not depend on --jobs: each worker has its own
+// planners and policy, plugins seed per episode (mic::episode_seed) and the
+// outputs are written in the split's order, whatever order episodes finish in.
+//
+// Resume is automatic: a cell whose folder (found by config hash) is finished
+// is not recomputed, and one that is part done runs only what its log lacks.
+// --shard K/N runs the K-th of N round-robin slices of the (cell, episode)
+// list; `mic merge` joins the shard folders (merge.hpp).
+#pragma once
+
+#include <atomic>
+#include <filesystem>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "lm/cached_language_model.hpp"
+#include "plugins/registry.hpp"
+
+namespace mic::core {
+
+struct Shard {
+  int index = 1;  // 1-based
+  int count = 1;
+  bool active() const { return count > 1; }
+  bool owns(std::size_t item) const { return static_cast<int>(item % count) == index - 1; }
+  std::string text() const { return std::to_string(index) + "/" + std::to_string(count); }
+};
+// "K/N" with 1 <= K <= N; throws std::invalid_argument saying what is expected.
+Shard parse_shard(const std::string& text);
+
+struct RunOptions {
+  std::filesystem::path experiment;
+  std::filesystem::path out;     // default: results/<experiment name>[/shard-K-of-N]
+  int jobs = 0;                  // 0: one per hardware thread
+  bool require_resume = false;   // --resume: fail unless `out` holds this experiment already
+  bool dry_run = false;          // validate, list the cells and what is left to run, run nothing
+  Shard shard;
+  std::string data_root;         // --data
+  std::filesystem::path cache_root;  // plugins' caches; default default_cache_root()
+  std::filesystem::path lm_cache;    // default: the file's lm_cache, else <cache root>/lm_cache.sqlite
+  std::optional<std::vector<std::filesystem::path>> plugin_search_path;  // default: the registry's
+  std::ostream* log = nullptr;       // messages and progress; default std::cerr
+  std::optional<bool> tty;           // the progress bar; default: whether stderr is a terminal
+  const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT): finish the episodes in flight, then return
+};
+
+struct CellOutcome {
+  std::string name;
+  std::filesystem::path dir;
+  std::size_t episodes = 0;  // this run's share of the cell (its shard slice)
+  std::size_t reused = 0;    // already in the log
+  std::size_t ran = 0;
+  std::size_t failed = 0;    // episodes that ended in an error (counted, kept)
+  bool finished = false;     // every episode of the share is logged
+  std::string error;         // the cell could not run (e.g. a model's weights are missing)
+};
+
+struct RunResult {
+  std::filesystem::path out;
+  std::vector<CellOutcome> cells;
+  bool interrupted = false;
+  LmCacheStats lm;
+  std::string table;  // the Markdown table, when every cell is finished (not for shards)
+  // 0 when every cell finished, 130 when interrupted, 1 when a cell failed.
+  int exit_code() const;
+};
+
+// Throws (ConfigError, InputError, std::runtime_error) before running
+// anything when the experiment does not validate or the data is missing.
+RunResult run_experiment(const RunOptions& options, PluginRegistry& registry);
+
+}  // namespace mic::core

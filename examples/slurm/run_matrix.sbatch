@@ -1,0 +1,29 @@
+#!/bin/bash
+# One shard of an experiment matrix per array task. Submit with submit.sh
+# (which also queues the merge), or by hand:
+#   sbatch --array=1-8 examples/slurm/run_matrix.sbatch configs/paper_table2_offline.yaml
+#SBATCH --job-name=mic-matrix
+#SBATCH --array=1-8
+#SBATCH --cpus-per-task=8
+#SBATCH --mem=16G
+#SBATCH --time=04:00:00
+#SBATCH --requeue
+#SBATCH --signal=TERM@120
+#SBATCH --output=logs/%x-%A_%a.out
+set -euo pipefail
+
+EXPERIMENT=${1:?usage: sbatch --array=1-N run_matrix.sbatch EXPERIMENT.yaml [OUT]}
+NAME=$(basename "$EXPERIMENT" .yaml)
+OUT=${2:-results/$NAME}
+MIC=${MIC:-mic}                      # or build/bin/mic
+K=$SLURM_ARRAY_TASK_ID               # 1-based: --array must start at 1
+N=${SLURM_ARRAY_TASK_COUNT:-$((SLURM_ARRAY_TASK_MAX - SLURM_ARRAY_TASK_MIN + 1))}
+
+# The LM response cache is SQLite in WAL mode, which must not live on a
+# network file system: keep it on the node's local disk. Shards on the same
+# node share it; copy a filled cache there first to skip model calls.
+export MIC_CACHE_DIR=${MIC_CACHE_DIR:-${TMPDIR:-/tmp}/mic-cache-$USER}
+
+# --requeue + SIGTERM before the time limit: the run stops after the episodes
+# in flight; the requeued task runs the same command and resumes.
+exec "$MIC" run "$EXPERIMENT" --shard "$K/$N" --jobs "${SLURM_CPUS_PER_TASK:-1}" --out "$OUT/shard-$K-of-$N"

@@ -1,0 +1,27 @@
+# The runner's tests. They run on a fixture world the tests write and on
+# fixture plugins (fixtures/), built into this folder, not the real plugin
+# folder, so that `mic plugins` never lists them.
+mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp LIBS mic_runner)
+mic_test(test_configs test_configs.cpp LIBS mic_runner)
+
+set(MIC_PLUGIN_OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/fixture_plugins)
+unset(MIC_PLUGIN_INSTALL_DIR)
+set(fixtures counting_lm lm_planner rooms_perceiver walker_policy oracle_walker)
+foreach(f ${fixtures})
+  mic_plugin(fixtures/${f}.cpp NAME mic_test_fixture_${f})
+  add_dependencies(test_runner mic_test_fixture_${f})
+endforeach()
+target_compile_definitions(test_runner PRIVATE MIC_RUNNER_FIXTURE_PLUGINS="${MIC_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_runner mic mic_planner_hli)
+
+# Every ready experiment in configs/ must expand and validate against the
+# real plugins.
+target_compile_definitions(test_configs PRIVATE MIC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
+foreach(p planner_hli planner_gosp planner_sodp planner_gosp_prior planner_sodp_retrieval
+          perceiver_roasp_clip_labels perceiver_roasp_clip perceiver_annotations perceiver_none
+          demo_selector_tfidf demo_selector_fixed demo_selector_random demo_selector_glove
+          demo_selector_sentence_embedding policy_random policy_oracle policy_explorer lm_gpt2)
+  if(TARGET mic_${p})
+    add_dependencies(test_configs mic_${p})
+  endif()
+endforeach()

@@ -1,0 +1,80 @@
+// Helpers shared by the runner's tests: a scratch folder with the fixture
+// world, experiment files that use the fixture plugins, and a comparison of
+// two output folders that ignores what legitimately differs between runs
+// (timings, cache hits).
+#pragma once
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/io.hpp"
+#include "fixture_world.hpp"
+#include "runner/results_store.hpp"
+
+namespace mic::testing {
+
+// A fresh folder for one test, with the fixture world under data/.
+inline std::filesystem::path scratch(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("mic_runner_" + std::to_string(::getpid()) + "_" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  write_fixture_world(dir / "data");
+  return dir;
+}
+
+inline void write_file(const std::filesystem::path& file, const std::string& text) { std::ofstream(file) << text; }
+
+// The header every fixture experiment starts with: data, fixture plugins,
+// the LM cache and the counting LM's file inside `dir`.
+inline std::string fixture_header(const std::filesystem::path& dir, const std::string& name = "fixture") {
+  return "name: " + name + "\n" + "data: {root: " + (dir / "data").string() + "}\n" +
+         "plugin_path: [" + MIC_RUNNER_FIXTURE_PLUGINS + "]\n" + "lm_cache: " + (dir / "lm_cache.sqlite").string() +
+         "\nsplit: val_seen\n";
+}
+
+inline std::string counting_lm(const std::filesystem::path& dir) {
+  return "{name: test-counting, params: {count_file: " + (dir / "lm_calls.txt").string() + "}}";
+}
+
+inline size_t lm_calls(const std::filesystem::path& dir) {
+  std::ifstream in(dir / "lm_calls.txt");
+  size_t n = 0;
+  for (std::string line; std::getline(in, line);) ++n;
+  return n;
+}
+
+// Everything a run produced that must not depend on jobs, shards or kills:
+// per cell folder, submission, metrics and the episode records without
+// timings and cache flags, plus the table.
+inline nlohmann::json run_content(const std::filesystem::path& out) {
+  using nlohmann::json;
+  json content = json::object();
+  const json manifest = mic::core::read_json(out / "experiment.json");
+  for (const auto& c : manifest.at("cells")) {
+    const std::string folder = c.at("folder").get<std::string>();
+    const auto dir = out / folder;
+    json records = json::array();
+    for (auto r : mic::core::read_episode_log(dir / "episodes.jsonl")) {
+      r.erase("timings");
+      for (auto& p : r["prompts"]) p.erase("cached");
+      records.push_back(r);
+    }
+    // The log is in finishing order; compare in canonical order.
+    std::sort(records.begin(), records.end(),
+              [](const json& a, const json& b) { return a["instr_id"] < b["instr_id"]; });
+    content[folder] = {{"submission", mic::core::read_json(dir / "submission.json")},
+                       {"metrics", mic::core::read_json(dir / "metrics.json")},
+                       {"records", records}};
+  }
+  content["table"] = mic::core::read_text(out / "table.csv");
+  return content;
+}
+
+}  // namespace mic::testing

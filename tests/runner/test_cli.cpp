@@ -1,0 +1,162 @@
+// `mic run`, `mic merge` and `mic report` as users run them (child
+// processes): a run killed with SIGKILL and resumed equals an uninterrupted
+// run; shards merged equal one run; the report is one self-contained file.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "runner_test_support.hpp"
+
+namespace {
+namespace fs = std::filesystem;
+
+// Runs `mic ARGS...` with stdout/stderr to `log`; returns the child's pid.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    std::string cli = MIC_TEST_CLI;
+    argv.push_back(cli.data());
+    std::vector<std::string> copy = args;
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    FILE* f = std::freopen(log.c_str(), "w", stdout);
+    (void)f;
+    ::dup2(::fileno(stdout), 2);
+    ::execv(cli.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+int wait_for(pid_t pid) {
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+int mic(const std::vector<std::string>& args, const fs::path& log) { return wait_for(spawn(args, log)); }
+
+size_t lines_in(const fs::path& file) {
+  if (!fs::exists(file)) return 0;
+  size_t n = 0;
+  for (char c : mic::core::read_text(file)) n += c == '\n';
+  return n;
+}
+
+fs::path experiment(const fs::path& dir, int sleep_ms) {
+  const fs::path file = dir / "exp.yaml";
+  mic::testing::write_file(
+      file, mic::testing::fixture_header(dir) +
+                "defaults:\n  perceiver: test-rooms\n  lm: " + mic::testing::counting_lm(dir) +
+                "\n  policy: {name: test-walker, params: {sleep_ms: " + std::to_string(sleep_ms) +
+                "}}\nmatrix:\n  planner: [[hli], [hli, test-lm-planner]]\n  seed: [0, 1]\n");
+  return file;
+}
+
+std::string text(const fs::path& f) { return mic::core::read_text(f); }
+
+TEST(Cli, KilledRunResumesToTheSameResults) {
+  auto dir = mic::testing::scratch("kill");
+  const fs::path exp = experiment(dir, 40);
+  ASSERT_EQ(mic({"run", exp.string(), "--jobs", "2", "--out", (dir / "whole").string(), "--cache-dir",
+                 (dir / "cache").string()},
+                dir / "whole.log"),
+            0)
+      << text(dir / "whole.log");
+
+  // Kill -9 once some episodes of the second cell are logged.
+  const fs::path out = dir / "killed";
+  const pid_t pid = spawn({"run", exp.string(), "--jobs", "2", "--out", out.string(), "--cache-dir",
+                           (dir / "cache").string()},
+                          dir / "killed.log");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  size_t logged = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    logged = 0;
+    if (fs::is_directory(out)) {
+      for (const auto& e : fs::directory_iterator(out)) logged += lines_in(e.path() / "episodes.jsonl");
+    }
+    if (logged >= 15) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ::kill(pid, SIGKILL);
+  EXPECT_EQ(wait_for(pid), 128 + SIGKILL) << "the run ended before it was killed; make it slower";
+  ASSERT_GE(logged, 15u);
+  ASSERT_LT(logged, 48u);
+
+  ASSERT_EQ(mic({"run", exp.string(), "--resume", "--jobs", "1", "--out", out.string(), "--cache-dir",
+                 (dir / "cache").string()},
+                dir / "resumed.log"),
+            0)
+      << text(dir / "resumed.log");
+  EXPECT_NE(text(dir / "resumed.log").find("episode(s) to run"), std::string::npos);
+  EXPECT_EQ(mic::testing::run_content(out), mic::testing::run_content(dir / "whole"));
+}
+
+TEST(Cli, ShardsMergedEqualOneRun) {
+  auto dir = mic::testing::scratch("shards");
+  const fs::path exp = experiment(dir, 0);
+  const std::string cache = (dir / "cache").string();
+  ASSERT_EQ(mic({"run", exp.string(), "--out", (dir / "one").string(), "--cache-dir", cache}, dir / "one.log"), 0)
+      << text(dir / "one.log");
+  for (const char* k : {"1", "2"}) {
+    ASSERT_EQ(mic({"run", exp.string(), "--shard", std::string(k) + "/2", "--out", (dir / ("s" + std::string(k))).string(),
+                   "--cache-dir", cache, "--jobs", "2"},
+                  dir / "shard.log"),
+              0)
+        << text(dir / "shard.log");
+  }
+  EXPECT_FALSE(fs::exists(dir / "s1" / "table.md")) << "a shard writes no table";
+  // Missing and duplicated shards are refused.
+  EXPECT_EQ(mic({"merge", "--out", (dir / "bad").string(), (dir / "s1").string()}, dir / "bad.log"), 1);
+  EXPECT_NE(text(dir / "bad.log").find("missing shard(s) 2/2"), std::string::npos) << text(dir / "bad.log");
+  EXPECT_EQ(mic({"merge", "--out", (dir / "bad").string(), (dir / "s1").string(), (dir / "s1").string()},
+                dir / "bad.log"),
+            1);
+  EXPECT_NE(text(dir / "bad.log").find("given twice"), std::string::npos) << text(dir / "bad.log");
+
+  ASSERT_EQ(mic({"merge", "--out", (dir / "merged").string(), (dir / "s1").string(), (dir / "s2").string()},
+                dir / "merge.log"),
+            0)
+      << text(dir / "merge.log");
+  EXPECT_EQ(mic::testing::run_content(dir / "merged"), mic::testing::run_content(dir / "one"));
+  EXPECT_EQ(text(dir / "merged" / "table.md"), text(dir / "one" / "table.md"));
+
+  // An episode lost from a shard is reported by name.
+  const auto s2 = mic::core::read_json(dir / "s2" / "experiment.json");
+  const fs::path log = dir / "s2" / s2["cells"][1]["folder"].get<std::string>() / "episodes.jsonl";
+  std::string lines = text(log);
+  mic::testing::write_file(log, lines.substr(lines.find('\n') + 1));
+  EXPECT_EQ(mic({"merge", "--out", (dir / "bad2").string(), (dir / "s1").string(), (dir / "s2").string()},
+                dir / "bad2.log"),
+            1);
+  EXPECT_NE(text(dir / "bad2.log").find("episode(s) in no shard"), std::string::npos) << text(dir / "bad2.log");
+
+  // The report: one HTML file, charts inline, nothing fetched.
+  ASSERT_EQ(mic({"report", (dir / "one").string()}, dir / "report.log"), 0) << text(dir / "report.log");
+  const std::string html = text(dir / "one" / "report.html");
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_NE(html.find("hli+test-lm-planner_seed1"), std::string::npos);
+  EXPECT_NE(html.find("W<sub>G</sub>"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_EQ(html.find("src="), std::string::npos);
+  EXPECT_EQ(html.find("href="), std::string::npos);
+}
+
+TEST(Cli, ConfigErrorsAreReportedWithLocation) {
+  auto dir = mic::testing::scratch("cli_errors");
+  const fs::path file = dir / "bad.yaml";
+  mic::testing::write_file(file, mic::testing::fixture_header(dir) + "defaults: {perceiver: test-rooms, policy: tset-walker}\n");
+  EXPECT_EQ(mic({"run", file.string(), "--out", (dir / "out").string()}, dir / "log"), 1);
+  const std::string log = text(dir / "log");
+  EXPECT_NE(log.find(file.string() + ":6:43:"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(dir / "out")) << "nothing runs before the file validates";
+}
+
+}  // namespace

@@ -1,0 +1,132 @@
+// Experiment files: expansion, exclude/include, names, hashes, errors with
+// FILE:LINE:COLUMN.
+#include <gtest/gtest.h>
+
+#include "runner/experiment.hpp"
+#include "runner_test_support.hpp"
+
+namespace {
+using mic::core::Experiment;
+using mic::core::PluginRegistry;
+
+struct Parsed {
+  PluginRegistry registry;
+  Experiment ex;
+};
+
+std::unique_ptr<Parsed> parse(const std::filesystem::path& dir, const std::string& body) {
+  auto p = std::make_unique<Parsed>();
+  mic::core::ExperimentOptions o;
+  o.plugin_search_path = std::vector<std::filesystem::path>{MIC_TEST_PLUGIN_DIR};
+  p->ex = mic::core::parse_experiment(mic::testing::fixture_header(dir) + body, "exp.yaml", dir, p->registry, o);
+  return p;
+}
+
+std::string error_of(const std::filesystem::path& dir, const std::string& body) {
+  try {
+    parse(dir, body);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Experiment, MatrixExpandsWithExcludeIncludeAndReadableNames) {
+  auto dir = mic::testing::scratch("expand");
+  auto p = parse(dir,
+                 "defaults: {perceiver: test-rooms, policy: test-walker}\n"
+                 "matrix:\n"
+                 "  planner: [[hli], [hli, test-lm-planner]]\n"
+                 "  seed: [0, 1]\n"
+                 "  policy.params.steps: [2, 4]\n"
+                 "exclude:\n"
+                 "  - {planner: [hli, test-lm-planner], seed: 1}\n"
+                 "include:\n"
+                 "  - {name: oracle, policy: test-oracle-walker}\n");
+  const auto& cells = p->ex.cells;
+  ASSERT_EQ(cells.size(), 2u * 2 * 2 - 2 + 1);
+  EXPECT_EQ(cells[0].name, "hli_seed0_steps=2");
+  EXPECT_EQ(cells[1].name, "hli_seed0_steps=4");
+  EXPECT_EQ(cells[2].name, "hli_seed1_steps=2");
+  EXPECT_EQ(cells[4].name, "hli+test-lm-planner_seed0_steps=2");
+  EXPECT_EQ(cells[0].group, "hli_steps=2");
+  EXPECT_EQ(cells.back().name, "oracle");
+  EXPECT_TRUE(cells.back().uses_oracle());
+  EXPECT_EQ(cells.back().marks(), "(oracle)");
+  EXPECT_EQ(cells[0].marks(), "");
+  EXPECT_EQ(cells[1].policy.params.get_int("steps"), 4);
+  EXPECT_EQ(cells[0].policy.params.get_int("sleep_ms"), 0);  // defaults filled in
+  std::set<std::string> hashes;
+  for (const auto& c : cells) {
+    EXPECT_EQ(c.hash.size(), 16u);
+    EXPECT_EQ(c.hash, mic::core::config_hash(c.resolved));
+    EXPECT_EQ(c.folder(), mic::core::folder_safe(c.name) + "-" + c.hash);
+    hashes.insert(c.hash);
+  }
+  EXPECT_EQ(hashes.size(), cells.size());
+  EXPECT_EQ(cells[1].resolved["policy"]["params"]["steps"], 4);
+  EXPECT_EQ(cells[1].resolved["policy"]["version"], "1.0.0");
+}
+
+TEST(Experiment, HashDependsOnTheResolvedConfigOnly) {
+  auto dir = mic::testing::scratch("hash");
+  // The same cell written two ways (default spelled out, another matrix
+  // around it) has the same hash; a changed parameter changes it.
+  auto a = parse(dir, "defaults: {perceiver: test-rooms, policy: test-walker}\n");
+  auto b = parse(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {steps: 3}}, seed: 0}\n"
+                      "matrix: {planner: [hli, [hli]]}\n");
+  auto c = parse(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {steps: 5}}}\n");
+  ASSERT_EQ(a->ex.cells.size(), 1u);
+  ASSERT_EQ(b->ex.cells.size(), 1u) << "[hli] and hli are the same chain: one cell";
+  EXPECT_EQ(a->ex.cells[0].hash, b->ex.cells[0].hash);
+  EXPECT_NE(a->ex.cells[0].hash, c->ex.cells[0].hash);
+  EXPECT_FALSE(b->ex.warnings.empty());
+}
+
+TEST(Experiment, EpisodeSelections) {
+  auto dir = mic::testing::scratch("episodes");
+  auto n = parse(dir, "episodes: 4\ndefaults: {perceiver: test-rooms, policy: test-walker}\n");
+  EXPECT_EQ(n->ex.cells[0].episodes.kind, mic::core::EpisodeSelection::Kind::Spread);
+  EXPECT_EQ(n->ex.cells[0].resolved["episodes"], nlohmann::json({{"spread", 4}}));
+  auto ids = parse(dir, "episodes: [100_13_0, 101_17_1]\ndefaults: {perceiver: test-rooms, policy: test-walker}\n");
+  EXPECT_EQ(ids->ex.cells[0].episodes.ids, (std::vector<std::string>{"100_13_0", "101_17_1"}));
+}
+
+TEST(Experiment, ErrorsNameFileLineAndColumn) {
+  auto dir = mic::testing::scratch("errors");
+  // fixture_header() is 5 lines; the body starts on line 6.
+  const std::string base = "defaults: {perceiver: test-rooms, policy: test-walker}\n";
+  EXPECT_NE(error_of(dir, base + "matrix:\n  colour: [red]\n").find("exp.yaml:8:3: matrix: unknown axis 'colour'"),
+            std::string::npos)
+      << error_of(dir, base + "matrix:\n  colour: [red]\n");
+  std::string e = error_of(dir, base + "matrix:\n  policy: [test-walker, no-such-policy]\n");
+  EXPECT_NE(e.find("exp.yaml:8:25:"), std::string::npos) << e;
+  EXPECT_NE(e.find("no-such-policy"), std::string::npos) << e;
+  e = error_of(dir, base + "matrix:\n  policy.params.steps: [2, many]\n");
+  EXPECT_NE(e.find("exp.yaml:8:28:"), std::string::npos) << e;
+  EXPECT_NE(e.find("steps"), std::string::npos) << e;
+  e = error_of(dir, base + "matrix:\n  policy.params.stride: [2]\n");
+  EXPECT_NE(e.find("exp.yaml:8:3:"), std::string::npos) << e;
+  EXPECT_NE(e.find("stride"), std::string::npos) << e;
+  e = error_of(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {stepz: 1}}}\n");
+  EXPECT_NE(e.find("exp.yaml:6:"), std::string::npos) << e;
+  EXPECT_NE(e.find("stepz"), std::string::npos) << e;
+  e = error_of(dir, base + "matrix:\n  split: [val_seen, val_unseen]\n");
+  EXPECT_NE(e.find("exp.yaml:8:21: split 'val_unseen': no episode file"), std::string::npos) << e;
+  e = error_of(dir, base + "matrixx: {}\n");
+  EXPECT_NE(e.find("exp.yaml:7:1: unknown key 'matrixx'"), std::string::npos) << e;
+  e = error_of(dir, base + "matrix: {seed: [0, -1]}\n");
+  EXPECT_NE(e.find("exp.yaml:7:20: seed"), std::string::npos) << e;
+  e = error_of(dir, base + "matrix: [planner]\n");
+  EXPECT_NE(e.find("exp.yaml:7:9: matrix: expected a map"), std::string::npos) << e;
+  e = error_of(dir, base + "exclude: [{colour: red}]\n");
+  EXPECT_NE(e.find("exp.yaml:7:12: exclude entry: unknown axis 'colour'"), std::string::npos) << e;
+  e = error_of(dir, "defaults: {perceiver: test-rooms}\n");
+  EXPECT_NE(e.find("no policy"), std::string::npos) << e;
+  e = error_of(dir, base + "matrix: {planner: [[hli, {name: hli, prams: {}}]]}\n");
+  EXPECT_NE(e.find("exp.yaml:7:38: planner: unknown key 'prams'"), std::string::npos) << e;
+  e = error_of(dir, base + "bad: [unclosed\n");
+  EXPECT_NE(e.find("exp.yaml:"), std::string::npos) << e;
+}
+
+}  // namespace

@@ -1,0 +1,176 @@
+// The runner in-process on the fixture world: jobs do not change results,
+// failing plugins are reported per episode, the oracle is wired, a re-run
+// makes no LM call, a cell without an LM fails with a message naming it.
+#include <gtest/gtest.h>
+
+#include "runner/runner.hpp"
+#include "runner/table.hpp"
+#include "runner_test_support.hpp"
+
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+mic::core::RunResult run(const fs::path& dir, const std::string& body, const std::string& out, int jobs) {
+  const fs::path file = dir / "exp.yaml";
+  mic::testing::write_file(file, mic::testing::fixture_header(dir) + body);
+  mic::core::RunOptions o;
+  o.experiment = file;
+  o.out = dir / out;
+  o.jobs = jobs;
+  o.cache_root = dir / "cache";
+  o.plugin_search_path = std::vector<fs::path>{MIC_TEST_PLUGIN_DIR};
+  o.tty = false;
+  std::ostringstream log;
+  o.log = &log;
+  mic::core::PluginRegistry registry;
+  auto r = mic::core::run_experiment(o, registry);
+  return r;
+}
+
+const std::string kMatrix =
+    "matrix:\n"
+    "  planner: [[hli], [hli, test-lm-planner]]\n"
+    "  seed: [0, 1]\n";
+
+TEST(Runner, JobsDoNotChangeResults) {
+  auto dir = mic::testing::scratch("jobs");
+  const std::string exp = kMatrix + "defaults: {perceiver: test-rooms, policy: test-walker, lm: " +
+                          mic::testing::counting_lm(dir) + "}\n";
+  auto one = run(dir, exp, "jobs1", 1);
+  ASSERT_EQ(one.exit_code(), 0);
+  auto two = run(dir, exp, "jobs2", 2);
+  ASSERT_EQ(two.exit_code(), 0);
+  ASSERT_EQ(one.cells.size(), 4u);
+  EXPECT_EQ(mic::testing::run_content(dir / "jobs1"), mic::testing::run_content(dir / "jobs2"));
+  // The submission is in the split's order whatever order episodes finished in.
+  const json sub = mic::core::read_json(one.cells[2].dir / "submission.json");
+  ASSERT_EQ(sub.size(), 12u);
+  EXPECT_EQ(sub[0]["instr_id"], "100_13_0");
+  EXPECT_EQ(sub[11]["instr_id"], "105_16_1");
+  // The LM planner wrote W_G and W_S and its prompts were recorded.
+  const auto records = mic::core::read_episode_log(one.cells[2].dir / "episodes.jsonl");
+  EXPECT_EQ(records[0]["w"]["goal"].get<std::string>().rfind("Goal: answer ", 0), 0u);
+  EXPECT_FALSE(records[0]["w"]["steps"].empty());
+  EXPECT_FALSE(records[0]["prompts"].empty());
+  EXPECT_FALSE(records[0]["steps"].empty());
+  // Seed groups: a mean +- std row per planner.
+  const auto table = mic::core::read_matrix_table(dir / "jobs1");
+  ASSERT_EQ(table.rows.size(), 6u);
+  EXPECT_TRUE(table.rows[2].aggregate);
+  EXPECT_EQ(table.rows[2].cell, "hli");
+  EXPECT_EQ(table.rows[2].seeds, 2u);
+  EXPECT_NE(one.table.find("| **hli** (mean ± std, 2 seeds)"), std::string::npos) << one.table;
+}
+
+TEST(Runner, FailingPolicyIsReportedPerEpisodeAndCounted) {
+  auto dir = mic::testing::scratch("failing");
+  auto r = run(dir,
+               "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {fail_on: 100_13_0, "
+               "invalid_on: 102_}}}\n",
+               "out", 2);
+  ASSERT_EQ(r.cells.size(), 1u);
+  EXPECT_EQ(r.cells[0].failed, 3u);  // 100_13_0, 102_12_0, 102_12_1
+  EXPECT_TRUE(r.cells[0].finished);
+  const json summary = mic::core::read_json(r.cells[0].dir / "summary.json");
+  EXPECT_EQ(summary["episodes"], 12);
+  EXPECT_EQ(summary["failed_episodes"], 3);
+  const json sub = mic::core::read_json(r.cells[0].dir / "submission.json");
+  EXPECT_EQ(sub.size(), 12u) << "failed episodes are submitted, never dropped";
+  for (const auto& rec : mic::core::read_episode_log(r.cells[0].dir / "episodes.jsonl")) {
+    const std::string id = rec["instr_id"];
+    const std::string error = rec["error"];
+    if (id == "100_13_0") {
+      EXPECT_NE(error.find("policy test-walker(fail_on=100_13_0,invalid_on=102_): act threw: test-walker: told to fail"),
+                std::string::npos) << error;
+    } else if (id.rfind("102_", 0) == 0) {
+      EXPECT_NE(error.find("invalid action from policy"), std::string::npos) << error;
+      EXPECT_NE(error.find("no-such-viewpoint"), std::string::npos) << error;
+      EXPECT_EQ(rec["end_reason"], "error");
+    } else {
+      EXPECT_EQ(error, "") << id;
+    }
+  }
+}
+
+TEST(Runner, OracleCellIsWiredAndMarked) {
+  auto dir = mic::testing::scratch("oracle");
+  auto r = run(dir,
+               "defaults: {perceiver: test-rooms, policy: test-walker}\n"
+               "include: [{name: walker}, {name: oracle, policy: test-oracle-walker}]\n",
+               "out", 2);
+  ASSERT_EQ(r.exit_code(), 0);
+  const json m = mic::core::read_json(r.cells[1].dir / "metrics.json");
+  EXPECT_DOUBLE_EQ(m["SR"].get<double>(), 100.0);
+  EXPECT_DOUBLE_EQ(m["RGS"].get<double>(), 100.0);
+  EXPECT_DOUBLE_EQ(m["SPL"].get<double>(), 100.0);
+  EXPECT_NE(r.table.find("| oracle (oracle) |"), std::string::npos) << r.table;
+  EXPECT_NE(r.table.find("| walker |"), std::string::npos) << r.table;
+}
+
+TEST(Runner, RerunMakesNoLmCallAndRecomputesNothing) {
+  auto dir = mic::testing::scratch("rerun");
+  const std::string body = "defaults: {perceiver: test-rooms, policy: test-walker, planner: [hli, test-lm-planner], lm: " +
+                           mic::testing::counting_lm(dir) + "}\nmatrix: {seed: [0, 1]}\n";
+  auto first = run(dir, body, "out", 2);
+  ASSERT_EQ(first.exit_code(), 0);
+  const size_t calls = mic::testing::lm_calls(dir);
+  EXPECT_GT(calls, 12u);
+  // Seeds share prompts: the second cell is answered from the cache.
+  EXPECT_GT(first.lm.hits, 0u);
+  EXPECT_EQ(first.lm.inner_requests, calls);
+  // The same output: nothing runs. A new output: every prompt comes from the cache.
+  auto again = run(dir, body, "out", 2);
+  EXPECT_EQ(again.cells[0].ran + again.cells[1].ran, 0u);
+  auto fresh = run(dir, body, "out2", 1);
+  EXPECT_EQ(fresh.cells[0].ran, 12u);
+  EXPECT_EQ(mic::testing::lm_calls(dir), calls) << "a re-run made LM calls";
+  EXPECT_EQ(fresh.lm.inner_requests, 0u);
+  EXPECT_EQ(mic::testing::run_content(dir / "out"), mic::testing::run_content(dir / "out2"));
+}
+
+TEST(Runner, CellWithoutLmFailsNamingTheCellAndOthersRun) {
+  auto dir = mic::testing::scratch("nolm");
+  auto r = run(dir,
+               "defaults: {perceiver: test-rooms, policy: test-walker}\n"
+               "matrix: {planner: [[hli], [hli, test-lm-planner]]}\n",
+               "out", 2);
+  ASSERT_EQ(r.cells.size(), 2u);
+  EXPECT_TRUE(r.cells[0].finished);
+  EXPECT_FALSE(r.cells[1].finished);
+  EXPECT_NE(r.cells[1].error.find("cell 'hli+test-lm-planner'"), std::string::npos) << r.cells[1].error;
+  EXPECT_NE(r.cells[1].error.find("set `lm:`"), std::string::npos) << r.cells[1].error;
+  EXPECT_EQ(r.exit_code(), 1);
+  EXPECT_NE(r.table.find("Not finished"), std::string::npos) << r.table;
+}
+
+TEST(Runner, EpisodeSubsetIsScoredOnItself) {
+  auto dir = mic::testing::scratch("subset");
+  auto r = run(dir, "episodes: 5\ndefaults: {perceiver: test-rooms, policy: test-oracle-walker}\n", "out", 1);
+  ASSERT_EQ(r.exit_code(), 0);
+  const json summary = mic::core::read_json(r.cells[0].dir / "summary.json");
+  EXPECT_EQ(summary["episodes"], 5);
+  EXPECT_DOUBLE_EQ(summary["metrics"]["SR"].get<double>(), 100.0);
+  const json sub = mic::core::read_json(r.cells[0].dir / "submission.json");
+  EXPECT_EQ(sub[1]["instr_id"], "101_17_0");  // 12 episodes, 5 evenly spaced: 0, 2, 4, 7, 9
+}
+
+TEST(Runner, TornLastLineIsDroppedOnResume) {
+  auto dir = mic::testing::scratch("torn");
+  const std::string body = "defaults: {perceiver: test-rooms, policy: test-walker}\n";
+  auto first = run(dir, body, "out", 1);
+  ASSERT_EQ(first.exit_code(), 0);
+  const fs::path log = first.cells[0].dir / "episodes.jsonl";
+  const std::string text = mic::core::read_text(log);
+  // Keep 4 lines and half of the 5th, as a kill mid-write would; drop the results.
+  size_t cut = 0;
+  for (int i = 0; i < 4; ++i) cut = text.find('\n', cut) + 1;
+  mic::testing::write_file(log, text.substr(0, cut + 20));
+  for (const char* f : {"submission.json", "metrics.json", "summary.json"}) fs::remove(first.cells[0].dir / f);
+  auto resumed = run(dir, body, "out", 2);
+  EXPECT_EQ(resumed.cells[0].reused, 4u);
+  EXPECT_EQ(resumed.cells[0].ran, 8u);
+  EXPECT_EQ(mic::core::read_episode_log(log).size(), 12u);
+}
+
+}  // namespace
