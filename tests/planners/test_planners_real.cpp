@@ -35,15 +35,24 @@ struct RealSelectorTest : ::testing::Test {
     ctx.selector_ = load_plugin<mic::DemoSelector>("tfidf", "", ctx);
     ctx.lm_ = lm;
   }
+
+  // An episode begun by `planner`, with the selector's own pick beside it.
+  struct Begun {
+    mic::DemoMatch pick;
+    mic::Instruction w;
+    std::vector<mic::PromptRecord> prompts;
+  };
+  Begun begin(mic::Planner& planner, const mic::EpisodeView& ep) {
+    Begun b{ctx.selector_->select(ep, 1).at(0), {}, {}};
+    planner.begin_episode(ep, b.w, b.prompts);
+    return b;
+  }
 };
 
 TEST_F(RealSelectorTest, RetrievalCopiesTheSelectorsPickVerbatim) {
   auto planner = load_plugin<mic::Planner>("sodp-retrieval", "", ctx);
   for (const auto& ep : val_seen_episodes(4)) {
-    const mic::DemoMatch pick = ctx.selector_->select(ep, 1).at(0);
-    mic::Instruction w;
-    std::vector<mic::PromptRecord> prompts;
-    planner->begin_episode(ep, w, prompts);
+    auto [pick, w, prompts] = begin(*planner, ep);
     EXPECT_EQ(w.steps, pick.demo.steps) << ep.instruction;
     ASSERT_FALSE(w.steps.empty());
     for (std::size_t k = 0; k < w.steps.size(); ++k)
@@ -58,10 +67,7 @@ TEST_F(RealSelectorTest, TheSodpPromptCarriesTheSelectorsPick) {
   lm->fallback_answer = &answer;
   auto planner = load_plugin<mic::Planner>("sodp", "", ctx);
   for (const auto& ep : val_seen_episodes(3)) {
-    const mic::DemoMatch pick = ctx.selector_->select(ep, 1).at(0);
-    mic::Instruction w;
-    std::vector<mic::PromptRecord> prompts;
-    planner->begin_episode(ep, w, prompts);
+    auto [pick, w, prompts] = begin(*planner, ep);
     planner->update(at_step(0), perceived("kitchen", {"sink", "oven", "chair", "plant"}), w, prompts);
     std::string task = ep.instruction;
     while (!task.empty() && (task.back() == '.' || task.back() == ' ')) task.pop_back();
