@@ -1,1 +1,1 @@
-mic_plugin(replay.cpp)
+mic_plugin(replay.cpp LIBS nlohmann_json::nlohmann_json)

@@ -1,0 +1,251 @@
+// openai: an OpenAI-compatible HTTP client (/v1/completions or
+// /v1/chat/completions), for llama.cpp's server, vLLM, Ollama or a hosted
+// API. Retries 429 and 5xx answers (and refused connections) with
+// exponential backoff, honouring Retry-After; any other failure is an error
+// naming the URL, the HTTP status and the server's own message. A request
+// that outlives timeout_s is reported at once: it would time out again.
+#include <curl/curl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "mic/mic.hpp"
+
+namespace {
+
+using nlohmann::json;
+
+struct HttpReply {
+  long status = 0;
+  std::string body;
+  double retry_after_s = -1;  // from a Retry-After header
+};
+
+std::size_t on_body(char* data, std::size_t size, std::size_t n, void* out) {
+  static_cast<std::string*>(out)->append(data, size * n);
+  return size * n;
+}
+
+std::size_t on_header(char* data, std::size_t size, std::size_t n, void* out) {
+  std::string line(data, size * n);
+  std::string lower = line;
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (lower.rfind("retry-after:", 0) == 0) {
+    char* end = nullptr;
+    const double v = std::strtod(line.c_str() + 12, &end);
+    if (end != line.c_str() + 12) static_cast<HttpReply*>(out)->retry_after_s = v;
+  }
+  return size * n;
+}
+
+// The server's own explanation: {"error": {"message": ...}}, {"error": "..."}
+// or, failing those, the start of the body.
+std::string server_message(const std::string& body) {
+  try {
+    const json j = json::parse(body);
+    if (j.contains("error")) {
+      const json& e = j["error"];
+      if (e.is_string()) return e.get<std::string>();
+      if (e.is_object() && e.contains("message") && e["message"].is_string()) return e["message"].get<std::string>();
+      return e.dump();
+    }
+  } catch (const std::exception&) {
+  }
+  return body.substr(0, 500);
+}
+
+std::string cut_at_stop(std::string text, const std::vector<std::string>& stops) {
+  std::size_t first = std::string::npos;
+  for (const auto& s : stops) {
+    if (!s.empty()) first = std::min(first, text.find(s));
+  }
+  if (first != std::string::npos) text.resize(first);
+  return text;
+}
+
+class OpenAiLanguageModel : public mic::LanguageModel {
+ public:
+  OpenAiLanguageModel(const mic::Params& p, mic::PluginContext&)
+      : base_url_(p.get_string("base_url")),
+        model_(p.get_string("model")),
+        api_(p.get_string("api")),
+        timeout_s_(p.get_double("timeout_s")),
+        retries_(static_cast<int>(p.get_int("retries"))),
+        backoff_s_(p.get_double("backoff_s")),
+        parallel_(static_cast<int>(p.get_int("parallel"))) {
+    while (!base_url_.empty() && base_url_.back() == '/') base_url_.pop_back();
+    if (base_url_.rfind("http://", 0) != 0 && base_url_.rfind("https://", 0) != 0) {
+      throw std::runtime_error("openai: base_url: expected http://... or https://..., got '" + base_url_ + "'");
+    }
+    if (api_ != "completions" && api_ != "chat") {
+      throw std::runtime_error("openai: api: expected 'completions' or 'chat', got '" + api_ + "'");
+    }
+    if (timeout_s_ <= 0 || retries_ < 0 || backoff_s_ < 0 || parallel_ < 1) {
+      throw std::runtime_error("openai: timeout_s must be > 0, retries and backoff_s >= 0, parallel >= 1");
+    }
+    url_ = base_url_ + (api_ == "chat" ? "/chat/completions" : "/completions");
+    // A missing variable is fine: local servers need no key.
+    if (const char* key = std::getenv(p.get_string("api_key_env").c_str()); key && *key) api_key_ = key;
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+  }
+
+  std::string model_id() const override { return "openai:" + model_ + "@" + base_url_ + "/" + api_; }
+
+  std::vector<mic::LmCompletion> complete(const std::vector<mic::LmRequest>& batch) override {
+    std::vector<mic::LmCompletion> out(batch.size());
+    std::vector<std::exception_ptr> errors(batch.size());
+    auto run = [&](std::size_t i) {
+      try {
+        out[i] = ask(batch[i]);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    };
+    // `parallel` requests in flight: servers like vLLM batch them.
+    for (std::size_t at = 0; at < batch.size(); at += static_cast<std::size_t>(parallel_)) {
+      const std::size_t end = std::min(batch.size(), at + static_cast<std::size_t>(parallel_));
+      std::vector<std::thread> workers;
+      for (std::size_t i = at + 1; i < end; ++i) workers.emplace_back(run, i);
+      run(at);
+      for (auto& w : workers) w.join();
+    }
+    for (const auto& e : errors) {
+      if (e) std::rethrow_exception(e);
+    }
+    return out;
+  }
+
+ private:
+  json body_for(const mic::LmRequest& r) const {
+    json body = {{"max_tokens", r.decoding.max_new_tokens}, {"temperature", r.decoding.temperature}};
+    if (!model_.empty()) body["model"] = model_;
+    if (api_ == "chat") {
+      body["messages"] = json::array({{{"role", "user"}, {"content", r.prompt}}});
+    } else {
+      body["prompt"] = r.prompt;
+    }
+    if (r.decoding.temperature > 0) {
+      body["seed"] = r.decoding.seed;
+      if (r.decoding.top_k > 0) body["top_k"] = r.decoding.top_k;  // llama.cpp, vLLM, Ollama; not OpenAI's own
+    }
+    if (!r.decoding.stop.empty()) body["stop"] = r.decoding.stop;
+    return body;
+  }
+
+  HttpReply post(const std::string& payload, CURLcode& code, std::string& curl_error) const {
+    HttpReply reply;
+    CURL* curl = curl_easy_init();
+    if (!curl) throw std::runtime_error("openai: curl_easy_init failed");
+    curl_slist* headers = curl_slist_append(nullptr, "Content-Type: application/json");
+    if (!api_key_.empty()) headers = curl_slist_append(headers, ("Authorization: Bearer " + api_key_).c_str());
+    char err[CURL_ERROR_SIZE] = {};
+    curl_easy_setopt(curl, CURLOPT_URL, url_.c_str());
+    curl_easy_setopt(curl, CURLOPT_HTTPHEADER, headers);
+    curl_easy_setopt(curl, CURLOPT_POSTFIELDS, payload.c_str());
+    curl_easy_setopt(curl, CURLOPT_POSTFIELDSIZE, static_cast<long>(payload.size()));
+    curl_easy_setopt(curl, CURLOPT_TIMEOUT_MS, static_cast<long>(timeout_s_ * 1000));
+    curl_easy_setopt(curl, CURLOPT_NOSIGNAL, 1L);  // timeouts without SIGALRM: safe in threads
+    curl_easy_setopt(curl, CURLOPT_WRITEFUNCTION, on_body);
+    curl_easy_setopt(curl, CURLOPT_WRITEDATA, &reply.body);
+    curl_easy_setopt(curl, CURLOPT_HEADERFUNCTION, on_header);
+    curl_easy_setopt(curl, CURLOPT_HEADERDATA, &reply);
+    curl_easy_setopt(curl, CURLOPT_ERRORBUFFER, err);
+    code = curl_easy_perform(curl);
+    curl_easy_getinfo(curl, CURLINFO_RESPONSE_CODE, &reply.status);
+    curl_error = err[0] ? err : curl_easy_strerror(code);
+    curl_slist_free_all(headers);
+    curl_easy_cleanup(curl);
+    return reply;
+  }
+
+  mic::LmCompletion ask(const mic::LmRequest& r) const {
+    const std::string payload = body_for(r).dump();
+    const std::string where = "openai: POST " + url_;
+    for (int attempt = 0;; ++attempt) {
+      CURLcode code = CURLE_OK;
+      std::string curl_error;
+      HttpReply reply = post(payload, code, curl_error);
+      bool retry = false;
+      std::string failure;
+      if (code == CURLE_OPERATION_TIMEDOUT) {
+        throw std::runtime_error(where + ": timed out after " + std::to_string(timeout_s_) +
+                                 " s (timeout_s): " + curl_error);
+      } else if (code != CURLE_OK) {
+        failure = curl_error;
+        retry = code == CURLE_COULDNT_CONNECT || code == CURLE_GOT_NOTHING || code == CURLE_RECV_ERROR ||
+                code == CURLE_SEND_ERROR;
+      } else if (reply.status == 429 || reply.status >= 500) {
+        failure = "HTTP " + std::to_string(reply.status) + ": " + server_message(reply.body);
+        retry = true;
+      } else if (reply.status != 200) {
+        throw std::runtime_error(where + ": HTTP " + std::to_string(reply.status) + ": " +
+                                 server_message(reply.body));
+      } else {
+        return parse(reply.body, r, where);
+      }
+      if (!retry || attempt >= retries_) {
+        throw std::runtime_error(where + ": " + failure +
+                                 (retry ? " (gave up after " + std::to_string(attempt + 1) + " attempts)" : ""));
+      }
+      double wait = backoff_s_ * std::pow(2.0, attempt);
+      if (reply.retry_after_s >= 0) wait = std::max(wait, std::min(reply.retry_after_s, 60.0));
+      std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+    }
+  }
+
+  mic::LmCompletion parse(const std::string& body, const mic::LmRequest& r, const std::string& where) const {
+    json j;
+    try {
+      j = json::parse(body);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(where + ": HTTP 200 but the body is not JSON: " + body.substr(0, 200));
+    }
+    if (!j.contains("choices") || !j["choices"].is_array() || j["choices"].empty()) {
+      throw std::runtime_error(where + ": response: expected a non-empty \"choices\" array, got " +
+                               j.dump().substr(0, 300));
+    }
+    const json& c = j["choices"][0];
+    const json* text = nullptr;
+    if (api_ == "chat") {
+      if (c.contains("message") && c["message"].is_object() && c["message"].contains("content")) {
+        text = &c["message"]["content"];
+      }
+    } else if (c.contains("text")) {
+      text = &c["text"];
+    }
+    if (!text || !text->is_string()) {
+      throw std::runtime_error(where + ": response: choices[0]." +
+                               (api_ == "chat" ? std::string("message.content") : std::string("text")) +
+                               ": expected a string, got " + c.dump().substr(0, 300));
+    }
+    std::string finish = c.contains("finish_reason") && c["finish_reason"].is_string()
+                             ? c["finish_reason"].get<std::string>()
+                             : "stop";
+    // Servers differ on whether the stop string is included; cut it here too.
+    return {cut_at_stop(text->get<std::string>(), r.decoding.stop), finish, false};
+  }
+
+  std::string base_url_, model_, api_, url_, api_key_;
+  double timeout_s_;
+  int retries_;
+  double backoff_s_;
+  int parallel_;
+};
+
+}  // namespace
+
+MIC_PLUGIN(OpenAiLanguageModel, "openai", "1.0.0",
+           "an OpenAI-compatible server (llama.cpp, vLLM, Ollama, hosted APIs) over HTTP",
+           mic::param("base_url", "http://127.0.0.1:8080/v1", "the server's API root, ending in /v1"),
+           mic::param("model", "", "model name sent to the server (llama.cpp ignores it; others need it)"),
+           mic::param("api", "completions", "completions (/v1/completions) or chat (/v1/chat/completions)"),
+           mic::param("api_key_env", "OPENAI_API_KEY", "environment variable holding the API key (unset: no key)"),
+           mic::param("timeout_s", 120.0, "seconds one request may take"),
+           mic::param("retries", 4, "retries on HTTP 429 / 5xx and refused connections"),
+           mic::param("backoff_s", 1.0, "first retry delay, doubled each retry (Retry-After wins when longer)"),
+           mic::param("parallel", 4, "requests of a batch in flight at once"));
