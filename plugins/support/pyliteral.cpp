@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "mic_support/files.hpp"
+#include "mic_support/utf8.hpp"
 
 namespace mic_support {
 
@@ -86,24 +87,6 @@ class LiteralParser {
     return out;
   }
 
-  static void append_utf8(std::string& out, unsigned long cp) {
-    if (cp < 0x80) {
-      out += static_cast<char>(cp);
-    } else if (cp < 0x800) {
-      out += static_cast<char>(0xC0 | (cp >> 6));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else if (cp < 0x10000) {
-      out += static_cast<char>(0xE0 | (cp >> 12));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else {
-      out += static_cast<char>(0xF0 | (cp >> 18));
-      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    }
-  }
-
   std::string string() {
     const char quote = s_[i_++];
     std::string out;
@@ -130,7 +113,7 @@ class LiteralParser {
           char* end = nullptr;
           const unsigned long cp = std::strtoul(hex.c_str(), &end, 16);
           if (end != hex.c_str() + len) fail("bad \\" + std::string(1, e) + " escape");
-          append_utf8(out, cp);
+          append_utf8(out, static_cast<char32_t>(cp));
           i_ += len;
           break;
         }

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -53,6 +54,20 @@ inline std::vector<mic::EpisodeView> val_seen_episodes() {
     }
   }
   return out;
+}
+
+// The index of the top pick for each episode, computed by `threads` threads
+// sharing the selector (as the workers of a cell do).
+inline std::vector<int> top_picks(const mic::DemoSelector& sel, const std::vector<mic::EpisodeView>& episodes,
+                                  int threads) {
+  std::vector<int> picks(episodes.size(), -1);
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (std::size_t i = t; i < episodes.size(); i += threads) picks[i] = sel.select(episodes[i], 1).at(0).demo.index;
+    });
+  for (auto& th : pool) th.join();
+  return picks;
 }
 
 }  // namespace mic::testing

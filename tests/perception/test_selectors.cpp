@@ -5,7 +5,6 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -200,16 +199,7 @@ TEST(Selectors, ConcurrentSelectionsEqualSerialOnes) {
   for (const char* name : {"tfidf", "glove", "random"}) {
     SCOPED_TRACE(name);
     auto sel = load_plugin<mic::DemoSelector>(name, "", ctx);
-    std::vector<int> serial;
-    for (const auto& e : episodes) serial.push_back(sel->select(e, 1).at(0).demo.index);
-    std::vector<int> parallel(episodes.size(), -1);
-    std::vector<std::thread> threads;
-    for (int t = 0; t < 4; ++t)
-      threads.emplace_back([&, t] {
-        for (std::size_t i = t; i < episodes.size(); i += 4) parallel[i] = sel->select(episodes[i], 1).at(0).demo.index;
-      });
-    for (auto& th : threads) th.join();
-    EXPECT_EQ(parallel, serial);
+    EXPECT_EQ(mic::testing::top_picks(*sel, episodes, 4), mic::testing::top_picks(*sel, episodes, 1));
   }
 }
 

@@ -5,7 +5,6 @@
 // written, read back and keyed by the model.
 #include <filesystem>
 #include <fstream>
-#include <thread>
 
 #include <gtest/gtest.h>
 #include <torch/script.h>
@@ -162,15 +161,7 @@ TEST(SentenceEmbeddingSelector, ConcurrentSelectionsEqualSerialOnes) {
   auto sel = load_plugin<mic::DemoSelector>("sentence-embedding", "{model: '" + enc.model.string() + "'}", ctx);
   auto episodes = mic::testing::val_seen_episodes();
   episodes.resize(64);
-  std::vector<int> serial, parallel(episodes.size(), -1);
-  for (const auto& e : episodes) serial.push_back(sel->select(e, 1).at(0).demo.index);
-  std::vector<std::thread> threads;
-  for (int t = 0; t < 4; ++t)
-    threads.emplace_back([&, t] {
-      for (std::size_t i = t; i < episodes.size(); i += 4) parallel[i] = sel->select(episodes[i], 1).at(0).demo.index;
-    });
-  for (auto& th : threads) th.join();
-  EXPECT_EQ(parallel, serial);
+  EXPECT_EQ(mic::testing::top_picks(*sel, episodes, 4), mic::testing::top_picks(*sel, episodes, 1));
 }
 
 TEST(SentenceEmbeddingSelector, ClearErrorsForBadModels) {

@@ -1,7 +1,7 @@
 // plugins/support pieces the perceivers and selectors stand on: the .npy
 // reader (on files this test writes byte by byte), the Python-literal reader,
 // the codebook and room classes, the demonstration pools (on small files and
-// on the real MiC and FGR2R files), and the ranking's tie rule.
+// on the real MiC and FGR2R files), the ranking's tie rule and WordPiece.
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +13,7 @@
 #include "mic_support/files.hpp"
 #include "mic_support/npy.hpp"
 #include "mic_support/pyliteral.hpp"
+#include "mic_support/wordpiece.hpp"
 
 namespace fs = std::filesystem;
 using namespace mic_support;
@@ -243,4 +244,22 @@ TEST(DemoPool, RankingBreaksTiesByPoolIndex) {
   std::vector<int> order;
   for (const auto& m : best) order.push_back(m.demo.index);
   EXPECT_EQ(order, (std::vector<int>{2, 4, 0, 3, 1}));
+}
+
+TEST(WordPiece, BasicTokenizerThenGreedyLongestMatch) {
+  const fs::path vocab = scratch("vocab.txt");
+  std::ofstream(vocab) << "[PAD]\n[UNK]\n[CLS]\n[SEP]\nun\n##aff\n##able\nthe\ncafe\n,\n.\nwalk\n##ing\n'\ns\n";
+  const auto t = WordPieceTokenizer::load(vocab.string());
+  EXPECT_EQ(t.tokenize("UNAFFABLE, the Caf\xc3\xa9."),
+            (std::vector<std::string>{"un", "##aff", "##able", ",", "the", "cafe", "."}));
+  EXPECT_EQ(t.tokenize("walking xyz walkingx"), (std::vector<std::string>{"walk", "##ing", "[UNK]", "[UNK]"}));
+  EXPECT_EQ(t.tokenize("the's"), (std::vector<std::string>{"the", "'", "s"}));
+  EXPECT_EQ(t.encode("the cafe", 16), (std::vector<std::int64_t>{2, 7, 8, 3}));
+  EXPECT_EQ(t.encode("the cafe the cafe", 4), (std::vector<std::int64_t>{2, 7, 8, 3}));  // truncated, [SEP] kept
+  EXPECT_EQ(t.pad_id(), 0);
+  const auto cased = WordPieceTokenizer::load(vocab.string(), /*lower_case=*/false);
+  EXPECT_EQ(cased.tokenize("The"), (std::vector<std::string>{"[UNK]"}));
+  const fs::path no_cls = scratch("vocab_bad.txt");
+  std::ofstream(no_cls) << "[PAD]\n[UNK]\n";
+  EXPECT_THROW(WordPieceTokenizer::load(no_cls.string()), FileError);
 }
