@@ -1,10 +1,26 @@
 # Installs what an out-of-tree plugin needs: the headers, the interface
 # target, and mic_plugin() (find_package(mic) then mic_plugin(my.cpp)).
+# The `mic` executable and the in-tree plugins install themselves
+# (core/cli/, mic_plugin()); `mic` finds <prefix>/${MIC_PLUGIN_INSTALL_DIR}
+# relative to its own location, so the prefix can be moved.
 include(CMakePackageConfigHelpers)
-install(EXPORT micTargets NAMESPACE mic:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mic)
+
+# The plugin ABI version, read from the one place that defines it.
+file(STRINGS ${PROJECT_SOURCE_DIR}/interfaces/mic/abi.hpp abi_line
+     REGEX "^#define MIC_PLUGIN_ABI_VERSION [0-9]+u?$")
+string(REGEX REPLACE "^#define MIC_PLUGIN_ABI_VERSION ([0-9]+)u?$" "\\1" MIC_PLUGIN_ABI_VERSION "${abi_line}")
+if(NOT MIC_PLUGIN_ABI_VERSION MATCHES "^[0-9]+$")
+  message(FATAL_ERROR "cannot read MIC_PLUGIN_ABI_VERSION from interfaces/mic/abi.hpp")
+endif()
+
+set(MIC_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/mic)
+install(EXPORT micTargets NAMESPACE mic:: DESTINATION ${MIC_CMAKE_INSTALL_DIR})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/micConfig.cmake.in
-  ${CMAKE_BINARY_DIR}/micConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mic)
+  ${CMAKE_BINARY_DIR}/micConfig.cmake INSTALL_DESTINATION ${MIC_CMAKE_INSTALL_DIR}
+  PATH_VARS MIC_PLUGIN_INSTALL_DIR)
+# A plugin must be rebuilt when the ABI changes; the ABI may only change with
+# the major version, so a package of another major version is not offered.
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/micConfigVersion.cmake
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/micConfig.cmake ${CMAKE_BINARY_DIR}/micConfigVersion.cmake
-  ${PROJECT_SOURCE_DIR}/cmake/MicPlugin.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mic)
+  ${PROJECT_SOURCE_DIR}/cmake/MicPlugin.cmake DESTINATION ${MIC_CMAKE_INSTALL_DIR})

@@ -7,6 +7,8 @@ target_include_directories(mic_interfaces INTERFACE
 # Boost.DLL on std::filesystem, so plugins need no Boost library at link time.
 target_compile_definitions(mic_interfaces INTERFACE BOOST_DLL_USE_STD_FS)
 target_link_libraries(mic_interfaces INTERFACE Boost::headers ${CMAKE_DL_LIBS})
+# The headers need C++17; out-of-tree plugins get it from the target.
+target_compile_features(mic_interfaces INTERFACE cxx_std_17)
 set_target_properties(mic_interfaces PROPERTIES EXPORT_NAME interfaces)
 install(TARGETS mic_interfaces EXPORT micTargets)
 install(DIRECTORY mic DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

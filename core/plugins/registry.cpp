@@ -77,17 +77,26 @@ mic::PluginKind parse_plugin_kind(const std::string& text) {
   throw std::runtime_error("unknown plugin kind '" + text + "' (expected one of: " + known + ")");
 }
 
+bool file_may_provide(const fs::path& file, const std::string& name) {
+  std::string suffix = "_" + name;
+  std::replace(suffix.begin(), suffix.end(), '-', '_');
+  const std::string stem = file.stem().string();
+  return file.extension() == ".so" && stem.rfind("mic_", 0) == 0 && stem.size() > suffix.size() + 4 &&
+         stem.compare(stem.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
 std::vector<fs::path> PluginRegistry::default_search_path() {
   std::vector<fs::path> path;
   const fs::path build_dir = MIC_BUILD_PLUGIN_DIR;  // <build>/plugins
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (ec || is_inside(exe, build_dir.parent_path())) {
-    path.push_back(build_dir);
-  } else {
-    // Installed: <prefix>/bin/mic finds <prefix>/<libdir>/mic/plugins.
-    path.push_back((exe.parent_path().parent_path() / MIC_INSTALL_PLUGIN_DIR).lexically_normal());
-  }
+  // Installed: <prefix>/bin/mic finds <prefix>/<libdir>/mic/plugins. An
+  // executable of the build tree (<build>/bin/mic, test binaries) has no such
+  // folder beside it and uses the build's; an install into a prefix inside
+  // the build tree still finds its own plugins.
+  const fs::path installed_dir = (exe.parent_path().parent_path() / MIC_INSTALL_PLUGIN_DIR).lexically_normal();
+  const bool in_build_tree = ec || is_inside(exe, build_dir.parent_path());
+  path.push_back(in_build_tree && !fs::is_directory(installed_dir, ec) ? build_dir : installed_dir);
   if (const char* env = std::getenv("MIC_PLUGIN_PATH")) {
     std::string entries = env;
     std::size_t start = 0;
@@ -209,15 +218,8 @@ const PluginInfo& PluginRegistry::find(mic::PluginKind kind, const std::string& 
     if (info.descriptor.kind == kind) known += (known.empty() ? "" : ", ") + info.descriptor.name;
   }
   message += known.empty() ? "; no " + wanted + " plugins were found" : "; known " + wanted + " plugins: " + known;
-  // mic_plugin() names files mic_<kind>_<name>.so: a refused one may be it.
-  std::string stem_suffix = "_" + name;
-  std::replace(stem_suffix.begin(), stem_suffix.end(), '-', '_');
   for (const auto& r : refused_) {
-    const std::string stem = r.file.stem().string();
-    if (stem.size() >= stem_suffix.size() &&
-        stem.compare(stem.size() - stem_suffix.size(), stem_suffix.size(), stem_suffix) == 0) {
-      message += "; refused: " + r.reason;
-    }
+    if (file_may_provide(r.file, name)) message += "; refused: " + r.reason;
   }
   if (!searched_.empty()) {
     message += " (searched:";

@@ -47,6 +47,13 @@ inline constexpr mic::PluginKind kAllPluginKinds[] = {
 // "language_model"); throws std::runtime_error listing the valid names.
 mic::PluginKind parse_plugin_kind(const std::string& text);
 
+// Whether `file` is named as mic_plugin() names the library of plugin `name`
+// (mic_<kind>_<name>.so, '-' spelled '_'): lets a lookup load just that file,
+// or point at its refusal.
+bool file_may_provide(const std::filesystem::path& file, const std::string& name);
+
+// Loading (discover, add_library) is not thread-safe; once loaded, find and
+// create may be called from any thread.
 class PluginRegistry {
  public:
   // The build's plugin folder when the running executable lies inside the

@@ -28,3 +28,12 @@ add_dependencies(test_plugin_registry ${fixture_targets} mic_planner_hli)
 mic_test(test_cli_plugins test_cli_plugins.cpp LIBS GTest::gmock nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli_plugins PRIVATE MIC_FIXTURE_DIR="${MIC_FIXTURE_DIR}")
 add_dependencies(test_cli_plugins ${fixture_targets} mic mic_planner_hli)
+
+# Installs the already-built tree into a temporary prefix and builds
+# examples/keyword_planner against it (needs the whole tree built first).
+mic_test(test_install_example test_install.cpp LIBS mic_plugin_registry GTest::gmock)
+target_compile_definitions(test_install_example PRIVATE
+  MIC_TEST_CMAKE="${CMAKE_COMMAND}"
+  MIC_TEST_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}"
+  MIC_TEST_INSTALL_PLUGIN_DIR="${MIC_PLUGIN_INSTALL_DIR}")
+add_dependencies(test_install_example mic mic_planner_hli)

@@ -3,14 +3,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
+
 #include "mic/abi.hpp"
-#include <unistd.h>
+#include "run_command.hpp"
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
@@ -18,28 +17,11 @@ using ::testing::HasSubstr;
 namespace {
 const fs::path kFixtures = MIC_FIXTURE_DIR;
 
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
+using CliRun = mic::testing::CommandResult;
 
-// Runs `mic <args>` through the shell; stderr goes to a temporary file.
-CliRun mic(const std::string& args) {
-  const fs::path err_file = fs::temp_directory_path() / ("mic_test_cli_" + std::to_string(::getpid()) + ".err");
-  const std::string command = std::string("'") + MIC_TEST_CLI + "' " + args + " 2>'" + err_file.string() + "'";
-  CliRun run;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return run;
-  char buffer[4096];
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) run.out.append(buffer, n);
-  const int status = ::pclose(pipe);
-  run.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_file);
-  std::stringstream err;
-  err << in.rdbuf();
-  run.err = err.str();
-  fs::remove(err_file);
-  return run;
+// Runs the built `mic <args>`.
+CliRun run_mic(const std::string& args) {
+  return mic::testing::run_command(mic::testing::shell_quote(MIC_TEST_CLI) + " " + args);
 }
 
 const nlohmann::json* find_plugin(const nlohmann::json& list, const std::string& kind, const std::string& name) {
@@ -51,7 +33,7 @@ const nlohmann::json* find_plugin(const nlohmann::json& list, const std::string&
 }  // namespace
 
 TEST(CliPlugins, JsonListsFixturesWithTheirSchemaAndRefusals) {
-  const CliRun run = mic("plugins --json --path '" + (kFixtures / "good").string() + "' --path '" +
+  const CliRun run = run_mic("plugins --json --path '" + (kFixtures / "good").string() + "' --path '" +
                       (kFixtures / "refused").string() + "'");
   ASSERT_EQ(run.status, 0) << run.err;
   const auto json = nlohmann::json::parse(run.out);
@@ -80,7 +62,7 @@ TEST(CliPlugins, JsonListsFixturesWithTheirSchemaAndRefusals) {
 }
 
 TEST(CliPlugins, ListsTheInTreePluginsFromTheBuildFolder) {
-  const CliRun run = mic("plugins --json --kind planner");
+  const CliRun run = run_mic("plugins --json --kind planner");
   ASSERT_EQ(run.status, 0) << run.err;
   const auto json = nlohmann::json::parse(run.out);
   EXPECT_NE(find_plugin(json.at("plugins"), "planner", "hli"), nullptr) << run.out;
@@ -88,7 +70,7 @@ TEST(CliPlugins, ListsTheInTreePluginsFromTheBuildFolder) {
 }
 
 TEST(CliPlugins, HumanListingShowsParametersDefaultsAndFlags) {
-  const CliRun run = mic("plugins --path '" + (kFixtures / "good").string() + "'");
+  const CliRun run = run_mic("plugins --path '" + (kFixtures / "good").string() + "'");
   ASSERT_EQ(run.status, 0) << run.err;
   EXPECT_THAT(run.out, HasSubstr("planner:\n"));
   EXPECT_THAT(run.out, HasSubstr("  fixture_good 2.3.4  test fixture: writes its parameters into W_G\n"));
@@ -99,7 +81,7 @@ TEST(CliPlugins, HumanListingShowsParametersDefaultsAndFlags) {
 }
 
 TEST(CliPlugins, DuplicateIsAWarningAndTheFirstStays) {
-  const CliRun run = mic("plugins --json --kind planner --path '" + (kFixtures / "good").string() + "' --path '" +
+  const CliRun run = run_mic("plugins --json --kind planner --path '" + (kFixtures / "good").string() + "' --path '" +
                       (kFixtures / "duplicate").string() + "'");
   ASSERT_EQ(run.status, 0) << run.err;
   EXPECT_THAT(run.err, HasSubstr("duplicate planner plugin 'fixture_good': already provided by " +
@@ -109,19 +91,19 @@ TEST(CliPlugins, DuplicateIsAWarningAndTheFirstStays) {
 }
 
 TEST(CliPlugins, BadKindIsAnErrorListingTheKinds) {
-  const CliRun run = mic("plugins --kind planers");
+  const CliRun run = run_mic("plugins --kind planers");
   EXPECT_EQ(run.status, 1);
   EXPECT_THAT(run.err, HasSubstr("unknown plugin kind 'planers' (expected one of: planner, perceiver, "
                                  "demo_selector, policy, lm)"));
 }
 
 TEST(CliPlugins, MicPluginPathIsSearched) {
-  const CliRun run = mic("plugins --json --kind policy");
+  const CliRun run = run_mic("plugins --json --kind policy");
   ASSERT_EQ(run.status, 0);
   EXPECT_EQ(find_plugin(nlohmann::json::parse(run.out).at("plugins"), "policy", "fixture_policy"), nullptr);
   const CliRun with_env = [&] {
     ::setenv("MIC_PLUGIN_PATH", (kFixtures / "good").c_str(), 1);
-    CliRun r = mic("plugins --json --kind policy");
+    CliRun r = run_mic("plugins --json --kind policy");
     ::unsetenv("MIC_PLUGIN_PATH");
     return r;
   }();

@@ -220,4 +220,21 @@ TEST(PluginLoader, ValidatesParametersAndExplainsWhatIsMissing) {
               HasSubstr("parameter 'target': required"));
   EXPECT_THAT(error_of([&] { mic::testing::load_plugin<mic::Planner>("nope", "", ctx, dir); }),
               HasSubstr("no planner plugin 'nope'"));
+  EXPECT_THAT(error_of([&] { mic::testing::load_plugin<mic::Policy>("fixture_good", "", ctx, dir); }),
+              HasSubstr("'fixture_good' is a planner plugin"));
+  EXPECT_THAT(error_of([&] {
+                mic::testing::load_plugin<mic::Planner>("fixture_future", "", ctx, kFixtures / "refused");
+              }),
+              HasSubstr("refused: " + (kFixtures / "refused" / "mic_planner_fixture_future.so").string()));
+}
+
+TEST(PluginRegistry, FileNamesFollowMicPlugin) {
+  using mic::core::file_may_provide;
+  EXPECT_TRUE(file_may_provide("/p/mic_planner_gosp.so", "gosp"));
+  EXPECT_TRUE(file_may_provide("/p/mic_planner_gosp_prior.so", "gosp-prior"));
+  EXPECT_TRUE(file_may_provide("/p/mic_demo_selector_tfidf.so", "tfidf"));
+  EXPECT_FALSE(file_may_provide("/p/mic_planner_gosp.txt", "gosp"));
+  EXPECT_FALSE(file_may_provide("/p/libgosp.so", "gosp"));
+  EXPECT_FALSE(file_may_provide("/p/mic_planner_sodp.so", "gosp"));
+  EXPECT_FALSE(file_may_provide("/p/mic_gosp.so", "gosp"));
 }

@@ -10,6 +10,7 @@
 //   add_dependencies(test_gosp mic_planner_gosp)
 #pragma once
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -39,31 +40,21 @@ inline mic::core::PluginRegistry& test_registry() {
 inline const mic::core::PluginInfo& find_plugin(mic::PluginKind kind, const std::string& name,
                                                 const std::filesystem::path& dir = plugin_dir()) {
   auto& registry = test_registry();
-  for (const auto& info : registry.plugins()) {
-    if (info.descriptor.kind == kind && info.descriptor.name == name) return info;
-  }
-  // mic_plugin() names the library mic_<kind folder>_<name folder>, '-' as '_'.
-  std::string stem_suffix = "_" + name;
-  for (char& c : stem_suffix) {
-    if (c == '-') c = '_';
-  }
+  if (const auto* info = registry.try_find(kind, name)) return *info;
   std::string reasons;
-  if (std::filesystem::is_directory(dir)) {
-    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-      const std::string stem = entry.path().stem().string();
-      if (entry.path().extension() != ".so" || stem.rfind("mic_", 0) != 0 || stem.size() < stem_suffix.size() ||
-          stem.compare(stem.size() - stem_suffix.size(), stem_suffix.size(), stem_suffix) != 0) {
-        continue;
-      }
-      bool known = false;
-      for (const auto& info : registry.plugins()) known = known || info.file == entry.path();
-      if (known) continue;
-      std::string reason = registry.add_library(entry.path());
-      if (!reason.empty()) reasons += "\n  " + reason;
-    }
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    if (!mic::core::file_may_provide(entry.path(), name)) continue;
+    auto same = [&entry](const auto& known) { return known.file == entry.path(); };
+    if (std::any_of(registry.plugins().begin(), registry.plugins().end(), same)) continue;
+    auto refused = std::find_if(registry.refused().begin(), registry.refused().end(), same);
+    std::string reason = refused != registry.refused().end() ? refused->reason : registry.add_library(entry.path());
+    if (!reason.empty()) reasons += "\n  refused: " + reason;
   }
+  if (const auto* info = registry.try_find(kind, name)) return *info;
+  // find() explains a plugin of another kind; otherwise say what to build.
   for (const auto& info : registry.plugins()) {
-    if (info.descriptor.kind == kind && info.descriptor.name == name) return info;
+    if (info.descriptor.name == name) registry.find(kind, name);
   }
   throw std::runtime_error(std::string("test plugin loader: no ") + mic::to_string(kind) + " plugin '" + name +
                            "' in " + dir.string() + " (is it built? add_dependencies(<test> mic_<kind>_<name>))" +

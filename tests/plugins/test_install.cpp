@@ -1,0 +1,120 @@
+// The out-of-tree story end to end: install the already-built tree into a
+// temporary prefix, build examples/keyword_planner against it with
+// find_package(mic), and check that the installed `mic` lists the example
+// (through MIC_PLUGIN_PATH, then installed into the prefix) and that the
+// example plans. Runs on the existing build; never rebuilds the project.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "plugins/registry.hpp"
+#include "run_command.hpp"
+#include "test_context.hpp"
+
+namespace fs = std::filesystem;
+using mic::testing::run_command;
+using mic::testing::shell_quote;
+using ::testing::HasSubstr;
+
+namespace {
+
+// Its own folder under /tmp (outside the build tree, so that the installed
+// `mic` really is an installed one), removed afterwards.
+class InstallTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() / ("mic_install_test_" + std::to_string(::getpid()));
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(root_);  // kept for a look when it failed
+  }
+  fs::path root_;
+};
+
+std::string cmake() { return shell_quote(MIC_TEST_CMAKE); }
+
+const nlohmann::json* find_in(const nlohmann::json& list, const std::string& name) {
+  for (const auto& p : list) {
+    if (p.at("name") == name) return &p;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+TEST_F(InstallTest, ExamplePlannerBuildsAgainstTheInstalledMicAndIsListed) {
+  const fs::path prefix = root_ / "prefix", build = root_ / "keyword_build";
+  auto step = run_command(cmake() + " --install " + shell_quote(MIC_TEST_BINARY_DIR) + " --prefix " +
+                          shell_quote(prefix.string()));
+  ASSERT_EQ(step.status, 0) << step.out << step.err;
+  const fs::path installed_mic = prefix / "bin" / "mic";
+  ASSERT_TRUE(fs::exists(installed_mic));
+  EXPECT_TRUE(fs::exists(prefix / "include" / "mic" / "mic.hpp"));
+  EXPECT_TRUE(fs::exists(prefix / MIC_TEST_INSTALL_LIBDIR / "cmake" / "mic" / "micConfig.cmake"));
+
+  step = run_command(cmake() + " -S " + shell_quote(std::string(MIC_TEST_SOURCE_DIR) + "/examples/keyword_planner") +
+                     " -B " + shell_quote(build.string()) + " -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=" +
+                     shell_quote(prefix.string()) + " && " + cmake() + " --build " + shell_quote(build.string()));
+  ASSERT_EQ(step.status, 0) << step.out << step.err;
+  const fs::path built = build / "mic_planner_keyword.so";
+  ASSERT_TRUE(fs::exists(built)) << step.out;
+  EXPECT_THAT(step.out + step.err, ::testing::Not(HasSubstr("warning")));
+
+  // Found through MIC_PLUGIN_PATH; the in-tree plugins come from the prefix.
+  step = run_command("MIC_PLUGIN_PATH=" + shell_quote(build.string()) + " " + shell_quote(installed_mic.string()) +
+                     " plugins --json --kind planner");
+  ASSERT_EQ(step.status, 0) << step.err;
+  auto json = nlohmann::json::parse(step.out);
+  const auto* keyword = find_in(json.at("plugins"), "keyword");
+  ASSERT_NE(keyword, nullptr) << step.out;
+  EXPECT_EQ(keyword->at("file"), built.string());
+  const auto* hli = find_in(json.at("plugins"), "hli");
+  ASSERT_NE(hli, nullptr) << step.out;
+  EXPECT_EQ(fs::path(hli->at("file").get<std::string>()).parent_path(), prefix / MIC_TEST_INSTALL_PLUGIN_DIR);
+  EXPECT_EQ(json.at("refused"), nlohmann::json::array()) << json.at("refused").dump(2);
+
+  // Installed into the same prefix, the installed mic finds it by itself.
+  step = run_command(cmake() + " --install " + shell_quote(build.string()) + " --prefix " +
+                     shell_quote(prefix.string()));
+  ASSERT_EQ(step.status, 0) << step.out << step.err;
+  step = run_command("env -u MIC_PLUGIN_PATH " + shell_quote(installed_mic.string()) + " plugins --kind planner");
+  ASSERT_EQ(step.status, 0) << step.err;
+  EXPECT_THAT(step.out, HasSubstr("  keyword 1.0.0  W_G from a keyword match"));
+  EXPECT_THAT(step.out, HasSubstr((prefix / MIC_TEST_INSTALL_PLUGIN_DIR / "mic_planner_keyword.so").string()));
+  EXPECT_THAT(step.out, HasSubstr("    mention_room (bool, default true): "));
+
+  // And it plans: loaded through the registry like any plugin.
+  mic::core::PluginRegistry registry;
+  ASSERT_EQ(registry.add_library(built), "");
+  const auto& info = registry.find(mic::PluginKind::Planner, "keyword");
+  mic::testing::TestContext ctx;
+  auto planner = registry.create<mic::Planner>(
+      "keyword", mic::core::validate_params(info.descriptor, YAML::Node(), "test"), ctx);
+  auto goal_for = [&](const std::string& instruction) {
+    mic::Instruction w{instruction, "", {}};
+    std::vector<mic::PromptRecord> prompts;
+    planner->begin_episode({"1_2_0", "scan", "vp", 0.0, instruction}, w, prompts);
+    return w.goal;
+  };
+  EXPECT_EQ(goal_for("Empty the washing machine on level one"),
+            "Goal: The target object is a washing machine. It is usually in a laundry room");
+  EXPECT_EQ(goal_for("Go to the office and bring me the towels near the desk"),
+            "Goal: The target object is a towel. It is usually in a bathroom");
+  EXPECT_EQ(goal_for("Walk to the porch"), "");
+  auto no_room = registry.create<mic::Planner>(
+      "keyword", mic::core::validate_params(info.descriptor, YAML::Load("{objects: [desk=office], mention_room: false}"),
+                                            "test"),
+      ctx);
+  mic::Instruction w{"Dust the desk", "", {}};
+  std::vector<mic::PromptRecord> prompts;
+  no_room->begin_episode({"1_2_0", "scan", "vp", 0.0, "Dust the desk"}, w, prompts);
+  EXPECT_EQ(w.goal, "Goal: The target object is a desk.");
+  EXPECT_THROW(registry.create<mic::Planner>(
+                   "keyword", mic::core::validate_params(info.descriptor, YAML::Load("{objects: [desk]}"), "test"), ctx),
+               std::invalid_argument);
+}
