@@ -263,3 +263,26 @@ TEST(WordPiece, BasicTokenizerThenGreedyLongestMatch) {
   std::ofstream(no_cls) << "[PAD]\n[UNK]\n";
   EXPECT_THROW(WordPieceTokenizer::load(no_cls.string()), FileError);
 }
+
+TEST(DemoPool, Fgr2rSubInstructionsAsStringsOrWordLists) {
+  const fs::path p = scratch("fgr2r_small.json");
+  std::ofstream(p) << R"([{"instructions": ["Walk out. Turn left. ", "Go  up the stairs.", "Stop."],
+                           "new_instructions": "[['walk out', \"turn left at the door's end\"], [['go', 'up'], ['the', 'stairs']]]"},
+                          {"instructions": ["Walk out. Turn left. "], "new_instructions": "[['walk out again']]"}])";
+  const DemoPool pool = load_fgr2r_pool(p.string(), "small.json");
+  EXPECT_EQ(pool.entries_read, 4u);
+  EXPECT_EQ(pool.skipped, 1u);       // "Stop." has no sub-instruction list
+  ASSERT_EQ(pool.demos.size(), 2u);  // the repeated instruction counts once (the first)
+  EXPECT_EQ(pool.demos[0].key, "Walk out. Turn left.");
+  EXPECT_EQ(pool.demos[0].steps,
+            (std::vector<std::string>{"Step 1: walk out", "Step 2: turn left at the door's end"}));
+  EXPECT_EQ(pool.demos[1].steps, (std::vector<std::string>{"Step 1: go up", "Step 2: the stairs"}));
+  EXPECT_EQ(pool.demos[1].origin, "fgr2r:small.json");
+  std::ofstream(p) << R"([{"instructions": ["a"], "new_instructions": "[['a'"}])";
+  try {
+    load_fgr2r_pool(p.string(), "small.json");
+    FAIL() << "a broken literal was accepted";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("[0].new_instructions"), std::string::npos) << e.what();
+  }
+}
