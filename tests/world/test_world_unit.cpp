@@ -51,7 +51,9 @@ TEST(WorldNavGraph, LoadsIncludedViewpointsAndUndirectedEdges) {
   ASSERT_EQ(g.neighbors(g.index("A")).size(), 2u);  // B and D; X's edge is dropped
   ASSERT_EQ(g.neighbors(g.index("C")).size(), 3u);  // B, D, F
   for (const auto& e : g.neighbors(g.index("C"))) {
-    if (g.id(e.to) == "F") EXPECT_DOUBLE_EQ(e.length, 5.0);  // (0, 4, 3) apart
+    if (g.id(e.to) == "F") {
+      EXPECT_DOUBLE_EQ(e.length, 5.0);  // (0, 4, 3) apart
+    }
   }
   EXPECT_EQ(g.position(g.index("F")).z, 3.0);
 }
