@@ -64,9 +64,10 @@ class GPT2:
         self.w = load_safetensors(os.path.join(folder, "model.safetensors"))
         self.eps = self.cfg.get("layer_norm_epsilon", 1e-5)
 
-    def forward(self, ids, past=None, attention_mask=None, position_ids=None):
+    def forward(self, ids, past=None, attention_mask=None, position_ids=None, last_only=False):
         """ids [B, T]; past: list of (k, v) per layer; attention_mask [B, past+T] (1 = token).
-        Returns logits [B, T, V] and the new past (concatenated, as Hugging Face does)."""
+        Returns logits [B, T, V] ([B, 1, V] when last_only) and the new past
+        (concatenated, as Hugging Face does)."""
         w, H = self.w, self.cfg["n_head"]
         B, T = ids.shape
         P = 0 if past is None else past[0][0].shape[2]
@@ -97,6 +98,8 @@ class GPT2:
             h = F.layer_norm(x, (E,), w[p + "ln_2.weight"], w[p + "ln_2.bias"], self.eps)
             m = gelu_new(torch.addmm(w[p + "mlp.c_fc.bias"], h.reshape(-1, E), w[p + "mlp.c_fc.weight"]))
             x = x + torch.addmm(w[p + "mlp.c_proj.bias"], m, w[p + "mlp.c_proj.weight"]).view(B, T, E)
+        if last_only:
+            x = x[:, -1:]
         x = F.layer_norm(x, (E,), w["ln_f.weight"], w["ln_f.bias"], self.eps)
         return torch.matmul(x, w["wte.weight"].t()), new_past
 

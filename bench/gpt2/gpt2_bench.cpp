@@ -1,0 +1,133 @@
+// bench/gpt2: prefill and decode speed of mic's libtorch GPT-2 (GPT-2 124M
+// shapes, random weights), side by side with PyTorch eager
+// (bench/gpt2/torch_eager.py) on the same weights file in the same run.
+//
+//   build-lm/bin/bench_gpt2 [--model-dir DIR] [--threads 1] [--prompt-tokens 200]
+//                           [--new-tokens 20] [--batches 1,8] [--repeats 3] [--no-python]
+//
+// The weights (~500 MB, float32) are written to DIR on first use, never to
+// the repository. Times are the best of --repeats runs.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "gpt2_model.hpp"
+#include "random_gpt2.hpp"
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Result {
+  double prefill_s = 1e30, decode_s = 1e30;
+};
+
+Result run_ours(const mic_gpt2::Gpt2Model& model, int batch, int prompt_tokens, int new_tokens, int repeats) {
+  torch::manual_seed(0);
+  const torch::Tensor ids = torch::randint(model.config().vocab_size, {batch, prompt_tokens}, torch::kInt64);
+  const torch::Tensor real = torch::ones({batch, prompt_tokens}, torch::kBool);
+  Result r;
+  for (int rep = 0; rep < repeats; ++rep) {
+    auto cache = model.new_cache(batch, prompt_tokens + new_tokens + 1);
+    auto t0 = Clock::now();
+    torch::Tensor logits = model.forward(ids, real, cache, true);
+    torch::Tensor next = logits.select(1, 0).argmax(-1, true);
+    r.prefill_s = std::min(r.prefill_s, std::chrono::duration<double>(Clock::now() - t0).count());
+    t0 = Clock::now();
+    const torch::Tensor one = torch::ones({batch, 1}, torch::kBool);
+    for (int s = 0; s < new_tokens; ++s) {
+      logits = model.forward(next, one, cache, true);
+      next = logits.select(1, 0).argmax(-1, true);
+    }
+    r.decode_s = std::min(r.decode_s, std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  return r;
+}
+
+nlohmann::json run_python(const fs::path& dir, int batch, int prompt_tokens, int new_tokens, int repeats, int threads) {
+  std::ostringstream cmd;
+  cmd << "OPENBLAS_NUM_THREADS=" << threads << " OMP_NUM_THREADS=" << threads << " /usr/bin/python3 "
+      << MIC_SOURCE_DIR << "/bench/gpt2/torch_eager.py --model-dir " << dir.string() << " --batch " << batch
+      << " --prompt-tokens " << prompt_tokens << " --new-tokens " << new_tokens << " --repeats " << repeats
+      << " --threads " << threads;
+  FILE* p = popen(cmd.str().c_str(), "r");
+  if (!p) throw std::runtime_error("cannot run: " + cmd.str());
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  if (pclose(p) != 0) throw std::runtime_error("failed: " + cmd.str() + "\n" + out);
+  return nlohmann::json::parse(out.substr(out.rfind('{')));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fs::path dir = fs::temp_directory_path() / "mic_gpt2_bench_124m";
+  int threads = 1, prompt_tokens = 200, new_tokens = 20, repeats = 3;
+  std::vector<int> batches = {1, 8};
+  bool python = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--model-dir") dir = next();
+    else if (a == "--threads") threads = std::stoi(next());
+    else if (a == "--prompt-tokens") prompt_tokens = std::stoi(next());
+    else if (a == "--new-tokens") new_tokens = std::stoi(next());
+    else if (a == "--repeats") repeats = std::stoi(next());
+    else if (a == "--no-python") python = false;
+    else if (a == "--batches") {
+      batches.clear();
+      std::stringstream ss(next());
+      for (std::string b; std::getline(ss, b, ',');) batches.push_back(std::stoi(b));
+    } else {
+      std::cerr << "usage: bench_gpt2 [--model-dir DIR] [--threads N] [--prompt-tokens N] [--new-tokens N] "
+                   "[--batches 1,8] [--repeats N] [--no-python]\n";
+      return 2;
+    }
+  }
+  if (!fs::exists(dir / "model.safetensors")) {
+    std::cerr << "writing random GPT-2 124M weights to " << dir << "\n";
+    mic_test_gpt2::RandomGpt2 c;
+    c.n_layer = 12;
+    c.n_head = 12;
+    c.n_embd = 768;
+    c.n_positions = 1024;
+    c.vocab_size = 50257;
+    c.weight_std = 0.02f;  // Hugging Face's initialisation
+    c.random_norms = false;
+    mic_test_gpt2::write_random_gpt2(dir, c);
+  }
+  mic_gpt2::set_cpu_threads(threads);
+  mic_gpt2::Gpt2Model model(dir.string(), torch::kCPU);
+  std::printf("GPT-2 124M shapes, random weights, CPU, %d thread(s), prompt %d tokens, %d new tokens, best of %d\n",
+              threads, prompt_tokens, new_tokens, repeats);
+  std::printf("| batch | mic prefill s | eager prefill s (last / all logits) | prefill speed-up | mic decode tok/s "
+              "| eager decode tok/s | decode speed-up |\n|---|---|---|---|---|---|---|\n");
+  for (int b : batches) {
+    run_ours(model, b, 16, 2, 1);  // warm up allocator and BLAS buffers
+    const Result ours = run_ours(model, b, prompt_tokens, new_tokens, repeats);
+    const double ours_tok_s = b * new_tokens / ours.decode_s;
+    if (!python) {
+      std::printf("| %d | %.3f | - | - | %.1f | - | - |\n", b, ours.prefill_s, ours_tok_s);
+      continue;
+    }
+    const auto ref = run_python(dir, b, prompt_tokens, new_tokens, repeats, threads);
+    const double ref_prefill = ref["prefill_s"], ref_full = ref["prefill_full_logits_s"];
+    const double ref_tok_s = ref["decode_tok_s"];
+    std::printf("| %d | %.3f | %.3f / %.3f | %.2fx | %.1f | %.1f | %.2fx |\n", b, ours.prefill_s, ref_prefill,
+                ref_full, ref_prefill / ours.prefill_s, ours_tok_s, ref_tok_s, ours_tok_s / ref_tok_s);
+    std::fflush(stdout);
+  }
+  return 0;
+}
