@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -43,6 +44,10 @@ struct RefGraph {
     return cache_[source] = dist;
   }
   double distance(const std::string& a, const std::string& b) const { return from(a).at(b); }
+  // All pairs, as networkx's all_pairs_dijkstra_path_length: one Dijkstra per viewpoint.
+  void all_pairs() const {
+    for (const auto& [v, _] : adj) from(v);
+  }
   // A shortest path a .. b: walk back from b through neighbours that lie on one.
   std::vector<std::string> path(const std::string& a, const std::string& b) const {
     const auto& d = from(a);
@@ -105,6 +110,20 @@ class RefObjects {
     }
     return it->second.count(obj) != 0;
   }
+  // Reads every BBox file up front, one after another (what eval_release.py does).
+  void load_all() {
+    for (const auto& entry : std::filesystem::directory_iterator(data_ + "/reverie/BBox")) {
+      std::string key = entry.path().stem().string();
+      std::string vp = key.substr(key.find('_') + 1);
+      std::ifstream in(entry.path());
+      auto doc = nlohmann::json::parse(in);
+      std::set<int> ids;
+      for (const auto& [id, info] : doc[vp].items())
+        if (!info["visible_pos"].empty()) ids.insert(std::stoi(id));
+      cache_[key] = std::move(ids);
+    }
+  }
+  size_t size() const { return cache_.size(); }
 
  private:
   std::string data_;
