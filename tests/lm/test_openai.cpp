@@ -24,24 +24,28 @@ using nlohmann::json;
 
 namespace {
 
+// A TCP socket bound to 127.0.0.1 on a port the kernel picks.
+int loopback_socket(int& port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    throw std::runtime_error("test server: cannot bind 127.0.0.1");
+  }
+  socklen_t len = sizeof addr;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  port = ntohs(addr.sin_port);
+  return fd;
+}
+
 // A one-connection-at-a-time HTTP/1.1 server on loopback. Every loop is
 // bounded by the stop flag and poll timeouts.
 class FakeOpenAiServer {
  public:
   FakeOpenAiServer() {
-    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
-    int one = 1;
-    ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    addr.sin_port = 0;
-    if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(fd_, 16) != 0) {
-      throw std::runtime_error("test server: cannot listen on 127.0.0.1");
-    }
-    socklen_t len = sizeof addr;
-    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
-    port_ = ntohs(addr.sin_port);
+    fd_ = loopback_socket(port_);
+    if (::listen(fd_, 16) != 0) throw std::runtime_error("test server: cannot listen on 127.0.0.1");
     thread_ = std::thread([this] { serve(); });
   }
   ~FakeOpenAiServer() {
@@ -261,15 +265,8 @@ TEST(OpenAi, BadParametersAndRefusedConnections) {
   EXPECT_THROW(load(ctx, "{base_url: 'ftp://x'}"), std::runtime_error);
   EXPECT_THROW(load(ctx, "{api: edits}"), std::runtime_error);
   // A port nobody listens on: retried, then a clear error.
-  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-  socklen_t len = sizeof addr;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
-  const int port = ntohs(addr.sin_port);
-  ::close(fd);
+  int port = 0;
+  ::close(loopback_socket(port));
   auto lm = load(ctx, "{base_url: 'http://127.0.0.1:" + std::to_string(port) + "/v1', retries: 1, backoff_s: 0.01}");
   try {
     lm->complete({req("x")});

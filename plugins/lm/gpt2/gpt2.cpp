@@ -16,30 +16,23 @@
 #include "gpt2_model.hpp"
 #include "mic/mic.hpp"
 #include "mic_support/bpe.hpp"
+#include "mic_support/hash.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-// FNV-1a: a fingerprint of the checkpoint for model_id().
-std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h = 1469598103934665603ull) {
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
 // Config, safetensors header and a sample of the weights (first and last
 // MiB, 4 KiB every 16 MiB): cheap on a 6 GB file, and different weights of
 // the same shape get different ids (the response cache keys on it).
 std::string fingerprint(const fs::path& folder) {
-  std::uint64_t h = 1469598103934665603ull;
+  using mic_support::fnv1a;
+  std::uint64_t h = mic_support::kFnv1aSeed;
   auto mix_file = [&h](const fs::path& p, bool sample) {
     std::ifstream f(p, std::ios::binary);
     if (!f) throw std::runtime_error(p.string() + ": cannot open");
     const std::uint64_t size = fs::file_size(p);
-    h = fnv1a(reinterpret_cast<const char*>(&size), sizeof size, h);
+    h = fnv1a(&size, sizeof size, h);
     std::vector<char> buf;
     auto mix = [&](std::uint64_t at, std::uint64_t n) {
       if (at >= size) return;
@@ -57,9 +50,7 @@ std::string fingerprint(const fs::path& folder) {
   };
   mix_file(folder / "config.json", false);
   mix_file(folder / "model.safetensors", true);
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  return hex;
+  return mic_support::hex16(h);
 }
 
 // The tokenizer files: an explicit folder, else the checkpoint folder when it

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mic/mic.hpp"
+#include "mic_support/hash.hpp"
 
 namespace {
 
@@ -19,11 +20,12 @@ class ReplayLanguageModel : public mic::LanguageModel {
     if (!in) throw std::runtime_error("replay: " + file_ + ": cannot open the recorded prompts (file)");
     std::string line;
     int line_no = 0;
-    std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the file, for model_id()
+    std::uint64_t h = mic_support::kFnv1aSeed;  // of the whole file, for model_id()
     while (std::getline(in, line)) {
       ++line_no;
-      for (unsigned char c : line) h = (h ^ c) * 1099511628211ull;
-      h = (h ^ '\n') * 1099511628211ull;
+      line += '\n';
+      h = mic_support::fnv1a(line.data(), line.size(), h);
+      line.pop_back();
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
       const std::string where = file_ + ":" + std::to_string(line_no) + ": ";
       nlohmann::json j;
@@ -45,9 +47,7 @@ class ReplayLanguageModel : public mic::LanguageModel {
                                  std::to_string(it->second.second) + " with another completion");
       }
     }
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-    model_id_ = "replay@" + std::string(hex);
+    model_id_ = "replay@" + mic_support::hex16(h);
   }
 
   std::string model_id() const override { return model_id_; }
