@@ -11,13 +11,12 @@
 #include <nlohmann/json.hpp>
 
 #include "mic/mic.hpp"
+#include "scratch.hpp"
 
 namespace mic::testing {
 
 inline std::filesystem::path selector_scratch(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / "mic_test_selectors";
-  std::filesystem::create_directories(dir);
-  return dir / name;
+  return perception_scratch() / name;
 }
 
 // A MiC-format pool file of the given step lists; returns its path.

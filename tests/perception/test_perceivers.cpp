@@ -12,6 +12,7 @@
 
 #include "mic_support/npy.hpp"
 #include "plugin_loader.hpp"
+#include "scratch.hpp"
 #include "test_context.hpp"
 
 namespace fs = std::filesystem;
@@ -31,7 +32,7 @@ mic::Observation at(const std::string& scan, const std::string& viewpoint) {
 }
 
 fs::path scratch_dir(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / "mic_test_perceivers" / name;
+  fs::path dir = mic::testing::perception_scratch() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -233,9 +234,9 @@ struct ClipFixture {
 
 // Two viewpoints whose views lean toward room 2 ("kitchen") and room 1
 // ("bedroom"), written as a CLIP-ViL TSV and as a folder of .npy files.
-ClipFixture make_clip_fixture() {
+ClipFixture make_clip_fixture(const std::string& name) {
   ClipFixture f;
-  f.dir = scratch_dir("clip");
+  f.dir = scratch_dir(name);
   std::mt19937 rng(7);
   const int dim = 16;
   f.room_text = random_matrix(rng, 4, dim);
@@ -272,7 +273,7 @@ std::string clip_params(const ClipFixture& f, const std::string& features) {
 }  // namespace
 
 TEST(ClipPerceiver, MatchesAnIndependentComputationFromTsvAndNpy) {
-  const ClipFixture f = make_clip_fixture();
+  const ClipFixture f = make_clip_fixture("clip_match");
   TestContext ctx;
   for (const char* features : {"features.tsv", "npy"}) {
     SCOPED_TRACE(features);
@@ -312,7 +313,7 @@ TEST(ClipPerceiver, MatchesAnIndependentComputationFromTsvAndNpy) {
 }
 
 TEST(ClipPerceiver, RefusesMismatchedInputs) {
-  const ClipFixture f = make_clip_fixture();
+  const ClipFixture f = make_clip_fixture("clip_refuse");
   TestContext ctx;
   std::ofstream(f.dir / "rooms.txt") << "bathroom\nbedroom\nkitchen\n";  // 3 names for 4 rows
   try {

@@ -14,6 +14,7 @@
 #include "mic_support/npy.hpp"
 #include "mic_support/pyliteral.hpp"
 #include "mic_support/wordpiece.hpp"
+#include "scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace mic_support;
@@ -21,9 +22,7 @@ using namespace mic_support;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / "mic_test_perception_support";
-  fs::create_directories(dir);
-  return dir / name;
+  return mic::testing::perception_scratch() / name;
 }
 
 // A .npy written the way numpy does, independently of write_npy.

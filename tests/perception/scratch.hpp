@@ -1,0 +1,33 @@
+// A per-process scratch folder for the perception tests: ctest may run tests
+// (and other build folders' copies of them) at once, so each process writes
+// under its own folder, removed when the test program ends.
+#pragma once
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace mic::testing {
+
+inline std::filesystem::path perception_scratch() {
+  struct Cleanup : ::testing::Environment {
+    explicit Cleanup(std::filesystem::path d) : dir(std::move(d)) {}
+    void TearDown() override {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+    std::filesystem::path dir;
+  };
+  static const std::filesystem::path dir = [] {
+    auto d = std::filesystem::temp_directory_path() / ("mic_test_perception_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(d);
+    ::testing::AddGlobalTestEnvironment(new Cleanup(d));  // gtest owns it
+    return d;
+  }();
+  return dir;
+}
+
+}  // namespace mic::testing
