@@ -147,6 +147,22 @@ EpisodeScore score_episode(const World& world, const Episode& episode, const Sub
   return s;
 }
 
+Metrics summarize(const std::vector<EpisodeScore>& scores) {
+  Metrics m;
+  m.episodes = scores.size();
+  for (const auto& s : scores) {
+    m.tl += s.trajectory_length;
+    m.osr += s.oracle_success;
+    m.sr += s.success;
+    m.spl += s.spl;
+    m.rgs += s.rgs;
+    m.rgspl += s.rgspl;
+  }
+  if (m.episodes > 0)
+    for (double* v : {&m.tl, &m.osr, &m.sr, &m.spl, &m.rgs, &m.rgspl}) *v /= static_cast<double>(m.episodes);
+  return m;
+}
+
 EvaluationReport evaluate(const World& world, const std::string& split, const std::vector<SubmissionEntry>& entries) {
   const auto& episodes = world.episodes(split);
   if (!episodes.empty() && !episodes.front().has_goal())
@@ -203,18 +219,7 @@ EvaluationReport evaluate(const World& world, const std::string& split, const st
                               " prediction(s) name an object not visible at the final viewpoint (RGS compares ids only, "
                               "as the official definition does): " + some_of(unseen));
 
-  Metrics& m = report.metrics;
-  m.episodes = report.per_episode.size();
-  for (const auto& s : report.per_episode) {
-    m.tl += s.trajectory_length;
-    m.osr += s.oracle_success;
-    m.sr += s.success;
-    m.spl += s.spl;
-    m.rgs += s.rgs;
-    m.rgspl += s.rgspl;
-  }
-  if (m.episodes > 0)
-    for (double* v : {&m.tl, &m.osr, &m.sr, &m.spl, &m.rgs, &m.rgspl}) *v /= static_cast<double>(m.episodes);
+  report.metrics = summarize(report.per_episode);
   return report;
 }
 

@@ -54,6 +54,9 @@ nlohmann::json per_episode_to_json(const std::vector<EpisodeScore>& scores);
 // Scores one episode exactly as the official script.
 EpisodeScore score_episode(const World& world, const Episode& episode, const SubmissionEntry& entry);
 
+// Means over episodes, as the official script reports them.
+Metrics summarize(const std::vector<EpisodeScore>& scores);
+
 struct EvaluationReport {
   Metrics metrics;
   std::vector<EpisodeScore> per_episode;
