@@ -86,6 +86,11 @@ mic::Observation Environment::observe() const {
   return obs;
 }
 
+const std::string& Environment::viewpoint() const {
+  if (!scan_) throw std::logic_error("Environment::viewpoint before reset");
+  return scan_->graph.id(current_);
+}
+
 std::string Environment::finish(std::string reason) {
   done_ = true;
   end_reason_ = reason;

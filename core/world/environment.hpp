@@ -50,7 +50,7 @@ class Environment {
   int predicted_obj_id() const { return predicted_obj_; }  // -1 unless a valid STOP grounded one
   // Why the episode ended: "stop", "max_actions", or the refusal reason; empty while running.
   const std::string& end_reason() const { return end_reason_; }
-  const std::string& viewpoint() const { return scan_->graph.id(current_); }
+  const std::string& viewpoint() const;  // where the agent stands (after reset)
 
  private:
   void observe_neighbours();
