@@ -110,21 +110,32 @@ int main(int argc, char** argv) {
   }
   mic_gpt2::set_cpu_threads(threads);
   mic_gpt2::Gpt2Model model(dir.string(), torch::kCPU);
-  std::printf("GPT-2 124M shapes, random weights, CPU, %d thread(s), prompt %d tokens, %d new tokens, best of %d\n",
-              threads, prompt_tokens, new_tokens, repeats);
+  std::printf("GPT-2 124M shapes, random weights, CPU, %d torch thread(s), OpenBLAS threads %d, prompt %d tokens, "
+              "%d new tokens, best of %d (mic and eager runs interleaved twice)\n",
+              at::get_num_threads(), mic_gpt2::blas_threads(), prompt_tokens, new_tokens, 2 * repeats);
   std::printf("| batch | mic prefill s | eager prefill s (last / all logits) | prefill speed-up | mic decode tok/s "
               "| eager decode tok/s | decode speed-up |\n|---|---|---|---|---|---|---|\n");
   for (int b : batches) {
     run_ours(model, b, 16, 2, 1);  // warm up allocator and BLAS buffers
-    const Result ours = run_ours(model, b, prompt_tokens, new_tokens, repeats);
+    // mic and eager alternate (A B A B) so that a busy spell of a shared
+    // machine slows both alike; each keeps its best time.
+    Result ours;
+    double ref_prefill = 1e30, ref_full = 1e30, ref_tok_s = 0;
+    for (int round = 0; round < 2; ++round) {
+      const Result r = run_ours(model, b, prompt_tokens, new_tokens, repeats);
+      ours.prefill_s = std::min(ours.prefill_s, r.prefill_s);
+      ours.decode_s = std::min(ours.decode_s, r.decode_s);
+      if (!python) continue;
+      const auto ref = run_python(dir, b, prompt_tokens, new_tokens, repeats, threads);
+      ref_prefill = std::min(ref_prefill, ref["prefill_s"].get<double>());
+      ref_full = std::min(ref_full, ref["prefill_full_logits_s"].get<double>());
+      ref_tok_s = std::max(ref_tok_s, ref["decode_tok_s"].get<double>());
+    }
     const double ours_tok_s = b * new_tokens / ours.decode_s;
     if (!python) {
       std::printf("| %d | %.3f | - | - | %.1f | - | - |\n", b, ours.prefill_s, ours_tok_s);
       continue;
     }
-    const auto ref = run_python(dir, b, prompt_tokens, new_tokens, repeats, threads);
-    const double ref_prefill = ref["prefill_s"], ref_full = ref["prefill_full_logits_s"];
-    const double ref_tok_s = ref["decode_tok_s"];
     std::printf("| %d | %.3f | %.3f / %.3f | %.2fx | %.1f | %.1f | %.2fx |\n", b, ours.prefill_s, ref_prefill,
                 ref_full, ref_prefill / ours.prefill_s, ours_tok_s, ref_tok_s, ours_tok_s / ref_tok_s);
     std::fflush(stdout);

@@ -194,17 +194,31 @@ torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tenso
   return logits.view({x.size(0), x.size(1), config_.vocab_size});
 }
 
+namespace {
+// OpenBLAS's thread-count functions, when torch's BLAS is OpenBLAS.
+template <class F>
+F openblas_function(const char* name) {
+  for (const char* lib : {"libopenblas.so.0", "libblas.so.3"}) {
+    if (void* h = dlopen(lib, RTLD_NOW | RTLD_NOLOAD)) {
+      F f = reinterpret_cast<F>(dlsym(h, name));
+      dlclose(h);  // NOLOAD: the library stays, loaded by libtorch
+      if (f) return f;
+    }
+  }
+  return nullptr;
+}
+}  // namespace
+
 void set_cpu_threads(int threads) {
   if (threads < 1) throw std::invalid_argument("GPT-2: threads must be >= 1, got " + std::to_string(threads));
   at::set_num_threads(threads);
   // libtorch (Debian) calls the system BLAS; OpenBLAS keeps its own pool.
-  for (const char* lib : {"libopenblas.so.0", "libblas.so.3"}) {
-    if (void* h = dlopen(lib, RTLD_NOW | RTLD_NOLOAD)) {
-      using SetThreads = void (*)(int);
-      if (auto set = reinterpret_cast<SetThreads>(dlsym(h, "openblas_set_num_threads"))) set(threads);
-      dlclose(h);
-    }
-  }
+  if (auto set = openblas_function<void (*)(int)>("openblas_set_num_threads")) set(threads);
+}
+
+int blas_threads() {
+  auto get = openblas_function<int (*)()>("openblas_get_num_threads");
+  return get ? get() : -1;
 }
 
 }  // namespace mic_gpt2

@@ -63,5 +63,7 @@ class Gpt2Model {
 // Sets libtorch's intra-op threads and, when torch's BLAS is OpenBLAS, its
 // own thread pool too (OpenBLAS ignores OpenMP's setting).
 void set_cpu_threads(int threads);
+// OpenBLAS's thread count, or -1 when torch's BLAS is not OpenBLAS.
+int blas_threads();
 
 }  // namespace mic_gpt2
