@@ -5,8 +5,13 @@
 //   target object  W_G's "The target object is a X" when a planner gave one,
 //                  else the head of the first noun phrase after the action
 //                  verb of W_I, matched against the object codebook C_obj.
-//   target room    W_G's "It is usually in a Y", else the first room phrase
-//                  of W_I (synonyms onto the MiC room classes).
+//   target room    the first room phrase of W_I ("Go to the bathroom ..."),
+//                  and W_G's "It is usually in a Y" (synonyms onto the MiC
+//                  room classes). Both guide exploration; only the room the
+//                  instruction names counts toward stopping (W_G's room when
+//                  W_I names none): W_G's is where such objects usually are,
+//                  a prior, and gosp-prior's is often CLIP's most frequent
+//                  class (entry-way), which would stop the agent anywhere.
 //   context        the other codebook names of W_I ("the bathroom WITH THE
 //                  SHOWER CURTAIN"): what should be seen near the target.
 //   current step   the newest step of W_S; when a planner adds several steps
@@ -27,25 +32,33 @@
 //
 // Where it stands, c (after perceiving):
 //   here(c)  = max over perceived objects of m(target, label)
-//   stop(c)  = here(c) + room_weight * [room(c) in target rooms]
+//   stop(c)  = here(c) + room_weight * [room(c) is the room to stop in]
 //                      + context_weight * (share of context names perceived)
-// It STOPs when here(c) >= stop_match and stop(c) >= stop_score.
+// It STOPs when here(c) >= stop_match and stop(c) >= stop_score. With the
+// defaults (0, 1, room_weight 1) that is where the target's name is
+// perceived exactly, or where the perceived room is the target room, or
+// where a partial name match and the context add up: tuned on val_seen,
+// where CLIP's top-3 labels almost never name the target (stopping on the
+// room doubles SPL there) while annotated names do.
 //
 // Otherwise it moves to the frontier viewpoint f maximising
 //   toward_weight  * max over sightings of m(target, objects toward f)
 // + near_weight    * max over sightings of here(observer)
-// + room_weight    * max over sightings of [room(observer) in target rooms]
+// + room_weight    * max over sightings of [room(observer) in either room]
 // + context_weight * max over sightings of share of context names toward f
 // + step_weight    * the current step's cue for that sighting
+// + depth_weight   * d(start, f)
 // - distance_weight * d(c, f)
 // where d is the Dijkstra distance over the observed edges (metres): the
-// environment walks the shortest path and TL counts it. Ties keep the
-// frontier observed first.
+// environment walks the shortest path and TL counts it; depth pushes the
+// search away from the start (REVERIE goals lie ~10 m away) rather than
+// sweeping the start's surroundings. Ties keep the frontier observed first.
 //
 // Budget: the environment ends an episode at max_actions moves with no object
 // predicted, so with two actions left the explorer goes back to the visited
-// viewpoint with the best stop(c) among those where the target was
-// perceived (if not there already) and stops there on its last action.
+// viewpoint with the best stop(c) (if not there already; any evidence
+// counts: the target's name, the target room, context objects) and stops
+// there on its last action.
 //
 // Grounding (STOP): among the annotated objects visible here
 // (Observation::objects, the boxes REVERIE gives the agent, as in DUET) the
@@ -96,6 +109,7 @@ class ExplorerPolicy : public mic::Policy {
         room_weight_(p.get_double("room_weight")),
         context_weight_(p.get_double("context_weight")),
         step_weight_(p.get_double("step_weight")),
+        depth_weight_(p.get_double("depth_weight")),
         distance_weight_(p.get_double("distance_weight")) {
     if (max_actions_ < 1) throw std::runtime_error("explorer: max_actions must be at least 1");
   }
@@ -149,12 +163,12 @@ class ExplorerPolicy : public mic::Policy {
   void read_goal(const mic::Instruction& w) {
     const auto goal = mic_support::parse_goal_sentence(w.goal);
     target_ = !goal.object.empty() ? goal.object : lexicon_.target_in_instruction(w.high_level);
-    target_rooms_.clear();
+    named_rooms_ = mic_support::first_room_in_text(w.high_level);
+    likely_rooms_.clear();
     if (!goal.room.empty()) {
-      target_rooms_ = mic_support::first_room_in_text(goal.room);
-      if (target_rooms_.empty()) target_rooms_ = {mic_support::room_key(goal.room)};
+      likely_rooms_ = mic_support::first_room_in_text(goal.room);
+      if (likely_rooms_.empty()) likely_rooms_ = {mic_support::room_key(goal.room)};
     }
-    if (target_rooms_.empty()) target_rooms_ = mic_support::first_room_in_text(w.high_level);
     context_.clear();
     for (const auto& name : lexicon_.names_in_text(w.high_level)) {
       if (name_match(target_, name) < 1.0 && mic_support::first_room_in_text(name).empty() &&
@@ -163,8 +177,8 @@ class ExplorerPolicy : public mic::Policy {
     }
   }
 
-  bool in_target_room(const std::string& room) const {
-    return !room.empty() && std::find(target_rooms_.begin(), target_rooms_.end(), room) != target_rooms_.end();
+  static bool in_rooms(const std::string& room, const std::vector<std::string>& rooms) {
+    return !room.empty() && std::find(rooms.begin(), rooms.end(), room) != rooms.end();
   }
 
   void record(int here, const mic::Observation& obs, const mic::Perception& perception) {
@@ -172,9 +186,10 @@ class ExplorerPolicy : public mic::Policy {
     if (!n.perceived) {
       n.perceived = true;
       n.room = mic_support::room_key(perception.room);
-      n.room_match = in_target_room(n.room);
+      n.room_match = in_rooms(n.room, named_rooms_) || in_rooms(n.room, likely_rooms_);
+      const bool stop_room = in_rooms(n.room, named_rooms_.empty() ? likely_rooms_ : named_rooms_);
       n.here = target_.empty() ? 0.0 : best_match(target_, perception.objects);
-      n.stop = n.here + room_weight_ * (n.room_match ? 1.0 : 0.0) +
+      n.stop = n.here + room_weight_ * (stop_room ? 1.0 : 0.0) +
                context_weight_ * context_share(context_, perception.objects);
       for (std::size_t i = 0; i < obs.candidates.size(); ++i) {
         const int to = memory_.index(obs.candidates[i].viewpoint);
@@ -217,6 +232,7 @@ class ExplorerPolicy : public mic::Policy {
 
   int best_frontier(int here) const {
     const auto dist = memory_.distances_from(here);
+    const auto depth = memory_.distances_from(memory_.visit_order().front());
     int best = -1;
     double best_score = -std::numeric_limits<double>::infinity();
     for (int f : memory_.frontier()) {
@@ -230,7 +246,8 @@ class ExplorerPolicy : public mic::Policy {
         step = std::max(step, step_score(s));
       }
       const double score = toward_weight_ * toward + near_weight_ * near + room_weight_ * room +
-                           context_weight_ * context + step_weight_ * step - distance_weight_ * dist[f];
+                           context_weight_ * context + step_weight_ * step + depth_weight_ * depth[f] -
+                           distance_weight_ * dist[f];
       if (score > best_score) {
         best_score = score;
         best = f;
@@ -239,12 +256,12 @@ class ExplorerPolicy : public mic::Policy {
     return best;
   }
 
-  // The visited node with the best stop score among those where the target
-  // was perceived at all; -1 when it was perceived nowhere.
+  // The visited node with the best stop score; -1 when no visited node shows
+  // any evidence (stop score 0). Ties keep the first visited.
   int best_stop_node() const {
     int best = -1;
     for (int v : memory_.visit_order()) {
-      if (nodes_[v].here <= 0.0) continue;
+      if (nodes_[v].stop <= 0.0) continue;
       if (best < 0 || nodes_[v].stop > nodes_[best].stop) best = v;
     }
     return best;
@@ -269,11 +286,11 @@ class ExplorerPolicy : public mic::Policy {
   mic_support::ObjectLexicon lexicon_;
   int max_actions_;
   double stop_match_, stop_score_, toward_weight_, near_weight_, room_weight_, context_weight_, step_weight_,
-      distance_weight_;
+      depth_weight_, distance_weight_;
 
   // Per episode.
   std::string target_;
-  std::vector<std::string> target_rooms_, context_;
+  std::vector<std::string> named_rooms_, likely_rooms_, context_;
   mic_support::GraphMemory memory_;
   std::vector<NodeInfo> nodes_;  // parallel to memory_'s nodes
   std::size_t seen_steps_ = 0, step_cursor_ = 0;
@@ -287,11 +304,12 @@ MIC_PLUGIN(ExplorerPolicy, "explorer", "1.0.0",
            "training-free frontier explorer over a graph memory, scored by W's target, room and steps",
            mic::param("codebook", mic_support::kObjectCodebookFile, "object codebook C_obj (label -> clean name)"),
            mic::param("max_actions", 15, "the environment's action limit (commit to the best place before it)"),
-           mic::param("stop_match", 1.0, "stop only where the target's name matches a perceived object this well"),
+           mic::param("stop_match", 0.0, "stop only where the target's name matches a perceived object this well"),
            mic::param("stop_score", 1.0, "and where the stop score (match + room + context) reaches this"),
            mic::param("toward_weight", 1.0, "frontier: target perceived in the view toward it"),
            mic::param("near_weight", 0.5, "frontier: target perceived where it was seen from"),
-           mic::param("room_weight", 0.5, "frontier and stop: perceived room is the target room"),
+           mic::param("room_weight", 1.0, "frontier and stop: perceived room is the target room"),
            mic::param("context_weight", 0.5, "frontier and stop: share of W_I's other objects perceived"),
            mic::param("step_weight", 0.5, "frontier: agrees with the current step's cue"),
-           mic::param("distance_weight", 0.1, "frontier: cost per metre of the path there"));
+           mic::param("depth_weight", 0.3, "frontier: bonus per metre of its distance from the start"),
+           mic::param("distance_weight", 1.0, "frontier: cost per metre of the path there"));
