@@ -2,6 +2,9 @@
 // threads, sharing between connections, and corrupt files set aside.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -227,4 +230,34 @@ TEST(LmCache, DamagedDatabasePagesAreDetected) {
   const std::string err = ::testing::internal::GetCapturedStderr();
   EXPECT_NE(err.find("corrupt"), std::string::npos) << err;
   EXPECT_FALSE(lm.complete({req("prompt number 1" + std::string(200, 'x'))})[0].cached);
+}
+
+TEST(LmCache, TwoProcessesShareOneFile) {
+  // Shards of a run are processes on one machine: concurrent writers wait on
+  // SQLite's lock (busy timeout) instead of failing, and nothing is lost.
+  const fs::path file = fresh_dir("processes") / "lm.sqlite";
+  auto run = [&file](int offset) {
+    auto inner = std::make_shared<CountingModel>();
+    CachedLanguageModel lm(inner, "counting", file);
+    for (int i = 0; i < 60; ++i) {
+      const std::string p = "prompt " + std::to_string((i + offset) % 60);
+      if (lm.complete({req(p)})[0].text != p + "!") return 1;
+    }
+    return 0;
+  };
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) ::_exit(run(30));
+  const int parent_result = run(0);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_EQ(parent_result, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  auto inner = std::make_shared<CountingModel>();
+  CachedLanguageModel after(inner, "counting", file);
+  std::vector<mic::LmRequest> all;
+  for (int i = 0; i < 60; ++i) all.push_back(req("prompt " + std::to_string(i)));
+  for (const auto& c : after.complete(all)) EXPECT_TRUE(c.cached);
+  EXPECT_EQ(inner->calls, 0);
 }
