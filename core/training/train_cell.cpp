@@ -1,0 +1,115 @@
+#include "training/train_cell.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <stdexcept>
+
+#include "common/io.hpp"
+#include "common/sha256.hpp"
+#include "training/training_world.hpp"
+
+namespace mic::core {
+
+namespace fs = std::filesystem;
+
+nlohmann::json training_config(const CellConfig& cell, int heldout_scans) {
+  nlohmann::json j = cell.resolved;
+  j.erase("split");  // the model is trained on train whatever split the cell is evaluated on
+  j.erase("episodes");
+  if (j.contains("policy") && j["policy"].contains("params") && j["policy"]["params"].is_object())
+    j["policy"]["params"].erase("checkpoint");
+  j["training"] = {{"split", "train"}, {"heldout_scans", heldout_scans}, {"validation", {"train_heldout", "val_seen"}}};
+  return j;
+}
+
+std::string training_hash(const CellConfig& cell, int heldout_scans) {
+  return sha256_hex(training_config(cell, heldout_scans).dump());
+}
+
+fs::path default_model_dir(const CellConfig& cell, const fs::path& cache_root, int heldout_scans) {
+  return cache_root / "models" / (folder_safe(cell.policy.name) + "-" + training_hash(cell, heldout_scans).substr(0, 16));
+}
+
+namespace {
+// The cell's episode selection on val_seen, as the runner selects them
+// (everything when the cell is evaluated on another split).
+std::vector<std::string> evaluation_ids(const CellConfig& cell, const std::vector<std::string>& all) {
+  if (cell.split != "val_seen") return {};
+  switch (cell.episodes.kind) {
+    case EpisodeSelection::Kind::All: return {};
+    case EpisodeSelection::Kind::Ids: return cell.episodes.ids;
+    case EpisodeSelection::Kind::Spread: {
+      std::vector<std::string> out;
+      const size_t n = std::min(cell.episodes.count, all.size());
+      for (size_t i = 0; i < n; ++i) out.push_back(all[i * all.size() / n]);
+      return out;
+    }
+  }
+  return {};
+}
+}  // namespace
+
+TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::shared_ptr<const World> world,
+                           PluginRegistry& registry, LanguageModelPool& lms, const TrainCellOptions& options) {
+  const auto started = std::chrono::steady_clock::now();
+  const fs::path cache_root = options.cache_root.empty() ? default_cache_root() : options.cache_root;
+  TrainCellResult result;
+  result.dir = options.out.empty() ? default_model_dir(cell, cache_root, options.heldout_scans) : options.out;
+
+  CellContext ctx(cell, *world, data, cache_root, lms, registry);
+  std::shared_ptr<mic::Policy> policy = ctx.create<mic::Policy>(cell.policy);
+  mic::Trainable* trainable = policy->as_trainable();
+  if (!trainable)
+    throw NotTrainableError("cell " + cell.name + ": policy '" + cell.policy.name +
+                             "' cannot be trained (Policy::as_trainable() is null); `mic train` trains policies "
+                             "such as 'learned'");
+  std::shared_ptr<mic::Perceiver> perceiver = ctx.create<mic::Perceiver>(cell.perceiver);
+
+  TrainingOptions o;
+  o.checkpoint_dir = result.dir;
+  o.config_json = training_config(cell, options.heldout_scans).dump();
+  o.seed = cell.seed;
+  o.device = options.device;
+  o.threads = options.threads;
+  o.max_actions = cell.max_actions;
+  o.heldout_scans = options.heldout_scans;
+  for (const auto& p : cell.planners) o.planner_names.push_back(p.name);
+  o.perceiver_name = cell.perceiver.name;
+  o.policy_name = cell.policy.name;
+  CellTrainingWorld training(
+      world,
+      [&ctx, &cell] {
+        PlannerChain chain;
+        for (const auto& p : cell.planners) chain.push_back(ctx.create<mic::Planner>(p));
+        return chain;
+      },
+      perceiver, o);
+  std::string held;
+  for (const auto& s : training.heldout()) held += (held.empty() ? "" : " ") + s;
+  training.log("training cell " + cell.name + " (" + std::to_string(training.episodes("train").size()) +
+               " train episodes; held out for validation: " + held + ") into " + result.dir.string());
+  trainable->train(training);
+
+  if (options.evaluate) {
+    // A fresh instance loaded from the folder, as `mic run` will load it.
+    std::shared_ptr<mic::Policy> reloaded = policy;
+    if (cell.policy.params.has("checkpoint")) {
+      CellConfig eval_cell = cell;
+      auto values = cell.policy.params.values();
+      values["checkpoint"] = result.dir.string();
+      eval_cell.policy.params = mic::Params(values);
+      reloaded = ctx.create<mic::Policy>(eval_cell.policy);
+    }
+    result.val_seen = training.evaluate(reloaded, "val_seen", evaluation_ids(cell, training.episodes("val_seen")));
+    result.evaluated = true;
+    const mic::NavMetrics& m = result.val_seen;
+    const nlohmann::json report = {{"TL", m.tl},         {"OSR", 100 * m.osr},     {"SR", 100 * m.sr},
+                                   {"SPL", 100 * m.spl}, {"RGS", 100 * m.rgs},     {"RGSPL", 100 * m.rgspl},
+                                   {"episodes", m.episodes}, {"cell", cell.name}};
+    write_atomic(result.dir / "val_seen_metrics.json", report.dump(2) + "\n");
+  }
+  result.minutes = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() / 60;
+  return result;
+}
+
+}  // namespace mic::core

@@ -1,0 +1,62 @@
+// Training the policy of an experiment cell (`mic train`, and the runner
+// when a cell's model is missing). The cell's planner chain, perceiver, LM
+// and demonstration selector are built as the runner builds them
+// (CellContext); the model is trained on REVERIE train for that planner
+// setting, as the paper trains each ablation row, and cached by the hash of
+// everything that shapes it.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "mic/training.hpp"
+#include "plugins/registry.hpp"
+#include "runner/cell_context.hpp"
+#include "runner/experiment.hpp"
+#include "world/world.hpp"
+
+namespace mic::core {
+
+struct TrainCellOptions {
+  std::filesystem::path out;         // checkpoint folder; default: default_model_dir()
+  std::filesystem::path cache_root;  // plugins' caches; default: default_cache_root()
+  std::string device = "auto";       // cpu, cuda, auto
+  int threads = 2;
+  int heldout_scans = 6;
+  bool evaluate = true;  // score the selected model on val_seen through the episode loop
+};
+
+// What a cell's trained model depends on: the cell's resolved config without
+// its evaluation split and episode selection, the policy's `checkpoint`
+// parameter left out, plus the training data (train, held-out scans).
+nlohmann::json training_config(const CellConfig& cell, int heldout_scans);
+// SHA-256 hex of training_config(...).dump().
+std::string training_hash(const CellConfig& cell, int heldout_scans);
+// <cache root>/models/<policy>-<first 16 hex digits of the training hash>.
+std::filesystem::path default_model_dir(const CellConfig& cell, const std::filesystem::path& cache_root,
+                                        int heldout_scans);
+
+struct TrainCellResult {
+  std::filesystem::path dir;  // the checkpoint folder: set the policy's `checkpoint` parameter to it
+  bool evaluated = false;
+  mic::NavMetrics val_seen;   // of the selected model, through the episode loop
+  double minutes = 0;         // wall time of training (and evaluation)
+};
+
+// The cell's policy does not implement mic::Trainable.
+class NotTrainableError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Trains the cell's policy; throws NotTrainableError when the policy is not
+// trainable (Policy::as_trainable() is null). `world` must hold train and
+// val_seen. Resumes an interrupted run in the same folder.
+TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::shared_ptr<const World> world,
+                           PluginRegistry& registry, LanguageModelPool& lms, const TrainCellOptions& options);
+
+}  // namespace mic::core

@@ -1,0 +1,268 @@
+#include "training/training_world.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <iostream>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include "common/sha256.hpp"
+#include "runner/episode_loop.hpp"
+#include "world/environment.hpp"
+#include "world/evaluation.hpp"
+
+namespace mic::core {
+
+namespace {
+
+std::uint64_t fnv1a(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+void stderr_log(const std::string& line) {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%H:%M:%S", std::gmtime(&now));
+  std::cerr << "[" << stamp << "] " << line << std::endl;
+}
+
+// One rollout: the environment, W and the latest observation/perception, with
+// the planner chain borrowed from the world for the episode's lifetime.
+class CellTrainingEpisode : public mic::TrainingEpisode {
+ public:
+  CellTrainingEpisode(CellTrainingWorld& owner, const World& world, const Episode& episode,
+                      const mic::Perceiver& perceiver, int max_actions, bool supervised)
+      : owner_(owner),
+        world_(world),
+        episode_(episode),
+        perceiver_(perceiver),
+        env_(world, max_actions),
+        supervised_(supervised),
+        view_(episode.view()),
+        planners_(owner.borrow_planners()) {
+    env_.reset(episode);
+    w_.high_level = episode.instruction;
+    for (auto& p : planners_) p->begin_episode(view_, w_, prompts_);
+    sense();
+  }
+  ~CellTrainingEpisode() override { owner_.give_back(std::move(planners_)); }
+
+  const mic::EpisodeView& view() const override { return view_; }
+  const mic::Instruction& instruction() const override { return w_; }
+  const mic::Observation& observation() const override { return obs_; }
+  const mic::Perception& perception() const override { return perception_; }
+  bool done() const override { return env_.done(); }
+
+  void step(const mic::Action& action) override {
+    if (env_.done()) throw std::logic_error("TrainingEpisode::step after the episode ended (" + env_.end_reason() + ")");
+    env_.step(action);
+    if (!env_.done()) sense();
+  }
+
+  std::string teacher() const override {
+    const Scan& s = scan();
+    const int here = s.graph.index(obs_.viewpoint);
+    const int next = s.paths.next_hop(here, goal(s));
+    return next < 0 ? std::string() : s.graph.id(next);
+  }
+  double goal_distance(const std::string& viewpoint) const override {
+    const Scan& s = scan();
+    const int from = s.graph.index(viewpoint);
+    if (from < 0) return std::numeric_limits<double>::infinity();
+    return s.paths.distance(from, goal(s));
+  }
+  int target_obj_id() const override {
+    require_supervision("target_obj_id");
+    return episode_.obj_id;
+  }
+
+  SubmissionEntry submission() const { return {episode_.instr_id, env_.trajectory(), env_.predicted_obj_id()}; }
+  const Episode& episode() const { return episode_; }
+
+ private:
+  void sense() {
+    obs_ = env_.observe();
+    perception_ = perceiver_.perceive(obs_);
+    for (auto& p : planners_) p->update(obs_, perception_, w_, prompts_);
+  }
+  void require_supervision(const char* what) const {
+    if (!supervised_)
+      throw std::logic_error(std::string("TrainingEpisode::") + what + ": episode " + episode_.instr_id +
+                             " is a validation episode; ground truth is given on the training split only");
+  }
+  const Scan& scan() const {
+    require_supervision("teacher/goal_distance");
+    return world_.scan(episode_.scan);
+  }
+  int goal(const Scan& s) const { return s.graph.index(episode_.path.back()); }
+
+  CellTrainingWorld& owner_;
+  const World& world_;
+  const Episode& episode_;
+  const mic::Perceiver& perceiver_;
+  Environment env_;
+  bool supervised_;
+  mic::EpisodeView view_;
+  PlannerChain planners_;
+  mic::Instruction w_;
+  std::vector<mic::PromptRecord> prompts_;
+  mic::Observation obs_;
+  mic::Perception perception_;
+};
+
+}  // namespace
+
+std::vector<std::string> heldout_scans(const std::vector<Episode>& train, const std::vector<Episode>& keep_seen, int n) {
+  std::set<std::string> scans, seen;
+  for (const auto& e : train) scans.insert(e.scan);
+  for (const auto& e : keep_seen) seen.insert(e.scan);
+  std::vector<std::string> order(scans.begin(), scans.end());
+  // Unseen-elsewhere scans first, then by hash: stable across runs and machines.
+  std::sort(order.begin(), order.end(), [&](const std::string& a, const std::string& b) {
+    const bool sa = seen.count(a) != 0, sb = seen.count(b) != 0;
+    if (sa != sb) return !sa;
+    return fnv1a(a) != fnv1a(b) ? fnv1a(a) < fnv1a(b) : a < b;
+  });
+  if (n < 0 || n >= static_cast<int>(order.size()))
+    throw std::invalid_argument("heldout_scans: " + std::to_string(n) + " held-out scans of " +
+                                std::to_string(order.size()) + " train scans leaves nothing to train on");
+  order.resize(static_cast<size_t>(n));
+  std::sort(order.begin(), order.end());
+  return order;
+}
+
+CellTrainingWorld::CellTrainingWorld(std::shared_ptr<const World> world, std::function<PlannerChain()> make_planners,
+                                     std::shared_ptr<mic::Perceiver> perceiver, TrainingOptions options)
+    : world_(std::move(world)),
+      make_planners_(std::move(make_planners)),
+      perceiver_(std::move(perceiver)),
+      options_(std::move(options)),
+      hash_(sha256_hex(options_.config_json)) {
+  if (!options_.log) options_.log = stderr_log;
+  std::filesystem::create_directories(options_.checkpoint_dir);
+  const auto& train = world_->episodes("train");
+  std::vector<Episode> val;  // optional: a world may be loaded without val_seen
+  try {
+    val = world_->episodes("val_seen");
+  } catch (const std::out_of_range&) {
+  }
+  heldout_ = heldout_scans(train, val, options_.heldout_scans);
+  const std::set<std::string> held(heldout_.begin(), heldout_.end());
+  for (const auto& e : train) splits_[held.count(e.scan) ? "train_heldout" : "train"].push_back(&e);
+  if (!val.empty()) {
+    for (const auto& e : world_->episodes("val_seen")) splits_["val_seen"].push_back(&e);
+  }
+}
+
+CellTrainingWorld::~CellTrainingWorld() = default;
+
+void CellTrainingWorld::log(const std::string& line) { options_.log(line); }
+
+std::vector<std::string> CellTrainingWorld::episodes(const std::string& split) const {
+  auto it = splits_.find(split);
+  if (it == splits_.end()) throw std::invalid_argument("training world: no split '" + split + "' (train, train_heldout, val_seen)");
+  std::vector<std::string> ids;
+  ids.reserve(it->second.size());
+  for (const Episode* e : it->second) ids.push_back(e->instr_id);
+  return ids;
+}
+
+const Episode& CellTrainingWorld::find(const std::string& split, const std::string& instr_id) const {
+  const std::string source = split == "val_seen" ? "val_seen" : "train";
+  if (!splits_.count(split)) throw std::invalid_argument("training world: no split '" + split + "' (train, train_heldout, val_seen)");
+  const Episode* e = world_->find_episode(source, instr_id);
+  const bool held = e && std::binary_search(heldout_.begin(), heldout_.end(), e->scan);
+  if (!e || (split == "train" && held) || (split == "train_heldout" && !held))
+    throw std::invalid_argument("training world: no episode '" + instr_id + "' in split " + split);
+  return *e;
+}
+
+std::unique_ptr<mic::TrainingEpisode> CellTrainingWorld::start(const std::string& split, const std::string& instr_id) {
+  const Episode& e = find(split, instr_id);
+  return std::make_unique<CellTrainingEpisode>(*this, *world_, e, *perceiver_, options_.max_actions, split == "train");
+}
+
+namespace {
+void add_score(mic::NavMetrics& m, const EpisodeScore& s) {
+  m.tl += s.trajectory_length;
+  m.osr += s.oracle_success;
+  m.sr += s.success;
+  m.spl += s.spl;
+  m.rgs += s.rgs;
+  m.rgspl += s.rgspl;
+  ++m.episodes;
+}
+// Means over episodes, as the official script reports them.
+mic::NavMetrics averaged(mic::NavMetrics m) {
+  if (m.episodes > 0)
+    for (double* v : {&m.tl, &m.osr, &m.sr, &m.spl, &m.rgs, &m.rgspl}) *v /= static_cast<double>(m.episodes);
+  return m;
+}
+}  // namespace
+
+mic::NavMetrics CellTrainingWorld::score(const std::string& split,
+                                         const std::vector<const mic::TrainingEpisode*>& finished) const {
+  mic::NavMetrics sum;
+  for (const mic::TrainingEpisode* t : finished) {
+    const auto* ep = dynamic_cast<const CellTrainingEpisode*>(t);
+    if (!ep) throw std::invalid_argument("training world: score() takes episodes made by start()");
+    if (!ep->done()) throw std::invalid_argument("training world: score(): episode " + ep->view().instr_id + " has not ended");
+    find(split, ep->episode().instr_id);  // it belongs to the split
+    add_score(sum, score_episode(*world_, ep->episode(), ep->submission()));
+  }
+  return averaged(sum);
+}
+
+mic::NavMetrics CellTrainingWorld::evaluate(std::shared_ptr<mic::Policy> policy, const std::string& split,
+                                            std::vector<std::string> ids) {
+  if (ids.empty()) ids = episodes(split);
+  Agent agent;
+  agent.planners = borrow_planners();
+  agent.planner_names = options_.planner_names;
+  agent.planner_names.resize(agent.planners.size(), "planner");
+  agent.policy = std::move(policy);
+  agent.policy_name = options_.policy_name;
+  agent.perceiver = perceiver_;
+  agent.perceiver_name = options_.perceiver_name;
+  mic::NavMetrics sum;
+  std::size_t failed = 0;
+  std::string first_error;
+  for (const auto& id : ids) {
+    const Episode& e = find(split, id);
+    const EpisodeResult r = run_episode(*world_, e, options_.max_actions, agent);
+    if (r.failed() && failed++ == 0) first_error = id + ": " + r.error;
+    add_score(sum, score_episode(*world_, e, {e.instr_id, r.trajectory, r.pred_obj_id}));
+  }
+  give_back(std::move(agent.planners));
+  if (failed > 0)
+    log(std::to_string(failed) + " of " + std::to_string(ids.size()) + " " + split +
+        " episodes failed (scored as they ended); first: " + first_error);
+  return averaged(sum);
+}
+
+PlannerChain CellTrainingWorld::borrow_planners() {
+  {
+    std::lock_guard<std::mutex> lock(pool_mutex_);
+    if (!idle_planners_.empty()) {
+      PlannerChain chain = std::move(idle_planners_.back());
+      idle_planners_.pop_back();
+      return chain;
+    }
+  }
+  return make_planners_();
+}
+
+void CellTrainingWorld::give_back(PlannerChain chain) {
+  std::lock_guard<std::mutex> lock(pool_mutex_);
+  idle_planners_.push_back(std::move(chain));
+}
+
+}  // namespace mic::core

@@ -1,0 +1,2 @@
+mic_test(test_learned test_learned.cpp LIBS mic_training mic_plugin_registry)
+add_dependencies(test_learned mic_policy_learned mic_planner_hli)

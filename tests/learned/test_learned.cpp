@@ -1,0 +1,249 @@
+// The learned policy and the training world on a fixture world: three small
+// houses (3x3 grids), a few objects, episodes written here. Training runs a
+// few epochs of a tiny model (seconds on one CPU thread).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "plugin_loader.hpp"
+#include "test_context.hpp"
+#include "training/training_world.hpp"
+
+namespace fs = std::filesystem;
+using mic::core::Episode;
+
+namespace {
+
+const char* const kRooms[] = {"kitchen", "bedroom", "bathroom", "hallway", "office", "lounge", "laundry", "garage", "porch"};
+struct Target {
+  int node;
+  int obj_id;
+  const char* name;
+};
+const Target kTargets[] = {{8, 11, "red mug"}, {2, 12, "blue towel"}, {6, 13, "wooden chair"}};
+
+// Room labels per viewpoint, as a perceiver would give them.
+class FixturePerceiver : public mic::Perceiver {
+ public:
+  mic::Perception perceive(const mic::Observation& obs) const override {
+    mic::Perception p;
+    const int node = obs.viewpoint.back() - '0';
+    p.room = kRooms[node];
+    p.room_score = 1.0;
+    return p;
+  }
+};
+
+std::shared_ptr<const mic::core::World> fixture_world() {
+  std::map<std::string, std::shared_ptr<const mic::core::Scan>> scans;
+  std::map<std::string, std::vector<Episode>> splits;
+  mic::core::ObjectIndex objects;
+  for (const std::string scan : {"scanA", "scanB", "scanC"}) {
+    std::vector<std::string> ids;
+    std::vector<mic::core::Position> pos;
+    std::vector<std::pair<int, int>> edges;
+    for (int i = 0; i < 9; ++i) {
+      ids.push_back(scan + "_v" + std::to_string(i));
+      pos.push_back({2.0 * (i % 3), 2.0 * (i / 3), 0});
+      if (i % 3 < 2) edges.push_back({i, i + 1});
+      if (i < 6) edges.push_back({i, i + 3});
+    }
+    auto s = std::make_shared<mic::core::Scan>(mic::core::NavGraph::from_edges(scan, ids, pos, edges));
+    for (int i = 0; i < 9; ++i) {
+      std::vector<mic::VisibleObject> here = {{100 + i, "plain lamp", {13}, {{0, 0, 50, 50}}}};
+      for (const auto& t : kTargets)
+        if (t.node == i) here.push_back({t.obj_id, t.name, {14, 15}, {{10, 10, 200, 150}, {0, 0, 20, 20}}});
+      objects.add(scan, ids[i], here);
+    }
+    int k = 0;
+    for (const auto& t : kTargets) {
+      for (int start : {0, 4, 1, 3}) {
+        if (start == t.node) continue;
+        Episode e;
+        e.scan = scan;
+        e.id = scan + std::to_string(k) + "_" + std::to_string(t.obj_id);
+        e.instr_id = e.id + "_0";
+        for (int v : s->paths.path(start, t.node)) e.path.push_back(ids[v]);
+        e.obj_id = t.obj_id;
+        e.instruction = std::string("Go to the ") + kRooms[t.node] + " and bring me the " + t.name;
+        splits[scan == "scanA" && k % 3 == 0 ? "val_seen" : "train"].push_back(e);
+        ++k;
+      }
+    }
+    scans[scan] = s;
+  }
+  return std::make_shared<mic::core::World>(std::move(scans), std::move(splits), std::move(objects));
+}
+
+const char* kTinyModel =
+    "{d_model: 32, heads: 2, layers: 1, text_layers: 1, dropout: 0.0, glove: false, min_count: 1, "
+    "epochs: 6, teacher_epochs: 4, sample_prob: 0.5, batch_size: 8, lr: 0.003}";
+
+struct Fixture {
+  std::shared_ptr<const mic::core::World> world = fixture_world();
+  mic::testing::TestContext ctx;
+  fs::path dir;
+  std::vector<std::string> log;
+
+  explicit Fixture(const std::string& name)
+      : dir(fs::temp_directory_path() / ("mic_test_learned_" + name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(dir);
+  }
+  ~Fixture() { fs::remove_all(dir); }
+
+  std::unique_ptr<mic::core::CellTrainingWorld> training(const std::string& config = "{}",
+                                                         std::function<void(const std::string&)> on_log = {}) {
+    mic::core::TrainingOptions o;
+    o.checkpoint_dir = dir;
+    o.config_json = config;
+    o.seed = 7;
+    o.device = "cpu";
+    o.threads = 1;
+    o.heldout_scans = 1;
+    o.log = on_log ? on_log : [this](const std::string& line) { log.push_back(line); };
+    auto planners = [this] {
+      return mic::core::PlannerChain{mic::testing::load_plugin<mic::Planner>("hli", "", ctx)};
+    };
+    return std::make_unique<mic::core::CellTrainingWorld>(world, planners, std::make_shared<FixturePerceiver>(), o);
+  }
+
+  std::shared_ptr<mic::Policy> policy(const std::string& params = kTinyModel) {
+    return mic::testing::load_plugin<mic::Policy>("learned", params, ctx);
+  }
+  std::shared_ptr<mic::Policy> reloaded() {
+    return policy("{checkpoint: '" + dir.string() + "'}");
+  }
+};
+
+nlohmann::json read_history(const fs::path& dir) {
+  std::ifstream in(dir / "history.json");
+  return nlohmann::json::parse(in);
+}
+
+// Every action of `a` and `b` on the val_seen episodes, fed the same inputs.
+std::vector<std::string> actions(mic::core::CellTrainingWorld& world, mic::Policy& a, mic::Policy* b = nullptr) {
+  std::vector<std::string> out;
+  for (const auto& id : world.episodes("val_seen")) {
+    auto ep = world.start("val_seen", id);
+    a.begin_episode(ep->view(), ep->instruction());
+    if (b) b->begin_episode(ep->view(), ep->instruction());
+    while (!ep->done()) {
+      const mic::Action act = a.act(ep->observation(), ep->perception(), ep->instruction());
+      const std::string text = act.kind == mic::Action::Kind::Stop ? "stop:" + std::to_string(act.obj_id) : act.viewpoint;
+      if (b) {
+        const mic::Action other = b->act(ep->observation(), ep->perception(), ep->instruction());
+        EXPECT_EQ(text, other.kind == mic::Action::Kind::Stop ? "stop:" + std::to_string(other.obj_id) : other.viewpoint)
+            << id << " step " << ep->observation().step;
+      }
+      out.push_back(text);
+      ep->step(act);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(TrainingWorld, HoldsOutScansDisjointlyAndHidesGroundTruthOutsideTrain) {
+  Fixture f("split");
+  auto world = f.training();
+  ASSERT_EQ(world->heldout().size(), 1u);
+  EXPECT_NE(world->heldout()[0], "scanA") << "val_seen's scan must stay seen";
+  for (const auto& id : world->episodes("train_heldout"))
+    EXPECT_EQ(world->start("train_heldout", id)->view().scan, world->heldout()[0]);
+  for (const auto& id : world->episodes("train")) EXPECT_NE(world->start("train", id)->view().scan, world->heldout()[0]);
+
+  auto val = world->start("val_seen", world->episodes("val_seen").at(0));
+  EXPECT_THROW(val->teacher(), std::logic_error);
+  EXPECT_THROW(val->goal_distance(val->observation().viewpoint), std::logic_error);
+  EXPECT_THROW(val->target_obj_id(), std::logic_error);
+  EXPECT_THROW(world->start("train", "no_such_id"), std::invalid_argument);
+
+  // Following the teacher reaches the goal and grounds the target: SR = RGS = 1.
+  std::vector<std::unique_ptr<mic::TrainingEpisode>> eps;
+  std::vector<const mic::TrainingEpisode*> done;
+  for (const auto& id : world->episodes("train")) {
+    eps.push_back(world->start("train", id));
+    auto& ep = *eps.back();
+    while (!ep.done()) {
+      const std::string next = ep.teacher();
+      ep.step(next.empty() ? mic::Action::stop(ep.target_obj_id()) : mic::Action::move(next));
+    }
+    done.push_back(&ep);
+  }
+  const mic::NavMetrics m = world->score("train", done);
+  EXPECT_EQ(m.episodes, done.size());
+  EXPECT_DOUBLE_EQ(m.sr, 1.0);
+  EXPECT_DOUBLE_EQ(m.rgs, 1.0);
+  EXPECT_DOUBLE_EQ(m.spl, 1.0);
+}
+
+TEST(LearnedPolicy, TrainingLowersTheLossAndReloadGivesTheSameActions) {
+  Fixture f("train");
+  auto world = f.training();
+  auto policy = f.policy();
+  ASSERT_NE(policy->as_trainable(), nullptr);
+  policy->as_trainable()->train(*world);
+
+  const nlohmann::json history = read_history(f.dir);
+  ASSERT_EQ(history.size(), 6u);
+  const double first = history.front()["loss"], last = history[3]["loss"];  // teacher-forced epochs
+  EXPECT_LT(last, 0.7 * first) << history.dump();
+  for (const char* file : {"best.pt", "last.pt", "config.json", "vocab.txt"}) EXPECT_TRUE(fs::exists(f.dir / file)) << file;
+
+  auto reloaded = f.reloaded();
+  const auto acts = actions(*world, *policy, reloaded.get());
+  EXPECT_FALSE(acts.empty());
+  // Through the runner's episode loop, too.
+  const mic::NavMetrics m = world->evaluate(reloaded, "val_seen");
+  EXPECT_EQ(m.episodes, world->episodes("val_seen").size());
+}
+
+TEST(LearnedPolicy, FixedSeedIsReproducibleAndAnInterruptedRunResumesToTheSameModel) {
+  Fixture a("seed_a"), b("seed_b");
+  auto wa = a.training();
+  a.policy()->as_trainable()->train(*wa);
+
+  // Interrupt b after its third epoch (the log line comes after the checkpoint).
+  struct Interrupted {};
+  auto wb = b.training("{}", [](const std::string& line) {
+    if (line.find("epoch 3/") != std::string::npos) throw Interrupted{};
+  });
+  EXPECT_THROW(b.policy()->as_trainable()->train(*wb), Interrupted);
+  EXPECT_EQ(read_history(b.dir).size(), 3u);
+  auto wb2 = b.training();
+  auto pb = b.policy();
+  pb->as_trainable()->train(*wb2);
+  bool resumed = false;
+  for (const auto& line : b.log) resumed = resumed || line.find("resuming") != std::string::npos;
+  EXPECT_TRUE(resumed);
+
+  const nlohmann::json ha = read_history(a.dir), hb = read_history(b.dir);
+  ASSERT_EQ(ha.size(), hb.size());
+  for (size_t i = 0; i < ha.size(); ++i) EXPECT_EQ(ha[i]["loss"], hb[i]["loss"]) << "epoch " << i + 1;
+  auto pa = a.reloaded();
+  EXPECT_EQ(actions(*wa, *pa), actions(*wb2, *pb));
+
+  // Another config in the same folder is refused, not mixed in.
+  auto other = b.training("{\"other\": true}");
+  EXPECT_THROW(b.policy()->as_trainable()->train(*other), std::runtime_error);
+}
+
+TEST(LearnedPolicy, ActingWithoutAModelOrWithABadCheckpointIsAClearError) {
+  Fixture f("errors");
+  auto untrained = f.policy();
+  auto world = f.training();
+  auto ep = world->start("val_seen", world->episodes("val_seen").at(0));
+  untrained->begin_episode(ep->view(), ep->instruction());
+  EXPECT_THROW(untrained->act(ep->observation(), ep->perception(), ep->instruction()), std::runtime_error);
+  fs::create_directories(f.dir);
+  try {
+    f.reloaded();
+    FAIL() << "an empty folder loaded";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("config.json"), std::string::npos) << e.what();
+  }
+}
