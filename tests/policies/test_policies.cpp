@@ -143,9 +143,13 @@ struct TinyHouse {
   }
 
   // S sees the sink toward B and the bed toward C; B perceives "sinks",
-  // C perceives "beds" (plural on purpose); nothing elsewhere.
+  // C perceives "beds" (plural on purpose); nothing elsewhere. Rooms: S and
+  // U hallway, B kitchen, C entry-way, C2 bedroom.
   mic::Perception perceive(const mic::Observation& obs) const {
+    static const std::map<std::string, std::string> rooms = {
+        {"S", "hallway"}, {"B", "kitchen"}, {"C", "entry-way"}, {"C2", "bedroom"}, {"U", "hallway"}};
     mic::Perception p;
+    p.room = rooms.at(obs.viewpoint);
     if (obs.viewpoint == "B") p.objects = {{"sinks", 0.9}};
     if (obs.viewpoint == "C") p.objects = {{"beds", 0.9}};
     for (const auto& c : obs.candidates) {
@@ -206,6 +210,21 @@ TEST(ExplorerPolicy, StepCueChoosesTheStairs) {
   ASSERT_GE(flat.viewpoints.size(), 2u);
   EXPECT_NE(flat.viewpoints[1], "U");  // the nearest frontier (B or C, both 2 m) instead of U (2.5 m)
   EXPECT_EQ(flat.end_reason, "stop");  // explored the whole house, then stopped before the limit
+}
+
+TEST(ExplorerPolicy, StopsInTheRoomTheInstructionNamesNotTheLikelyOne) {
+  TinyHouse house;
+  mic::testing::TestContext ctx;
+  auto policy = explorer(ctx);
+  // The piano is perceived nowhere; W_G's likely room (entry-way, C) guides
+  // the search but the agent stops only in the room W_I names (bedroom, C2).
+  const std::string goal = "Goal: The target object is a piano. It is usually in a entry-way";
+  const auto named = house.run(*policy, {"Go to the bedroom and play the piano", goal, {}});
+  EXPECT_EQ(named.viewpoints.back(), "C2");
+  EXPECT_EQ(named.end_reason, "stop");
+  // Without a room in W_I, W_G's room decides: it stops on reaching C.
+  const auto likely = house.run(*policy, {"Play the piano", goal, {}});
+  EXPECT_EQ(likely.viewpoints.back(), "C");
 }
 
 // ---- explorer on val_seen, with annotation perception ----------------
