@@ -8,6 +8,7 @@
 // `mic plugins` can show them and lookups can explain themselves.
 #pragma once
 
+#include <deque>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -69,8 +70,9 @@ class PluginRegistry {
   // when accepted.
   std::string add_library(const std::filesystem::path& file);
 
-  const std::vector<PluginInfo>& plugins() const { return plugins_; }
-  const std::vector<RefusedPlugin>& refused() const { return refused_; }
+  // Deques: a PluginInfo& from find() stays valid when more are loaded.
+  const std::deque<PluginInfo>& plugins() const { return plugins_; }
+  const std::deque<RefusedPlugin>& refused() const { return refused_; }
   // The folders discover() was given, for error messages.
   const std::vector<std::filesystem::path>& searched() const { return searched_; }
 
@@ -93,8 +95,8 @@ class PluginRegistry {
   }
 
  private:
-  std::vector<PluginInfo> plugins_;
-  std::vector<RefusedPlugin> refused_;
+  std::deque<PluginInfo> plugins_;
+  std::deque<RefusedPlugin> refused_;
   std::vector<std::filesystem::path> searched_;
 };
 

@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <set>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -67,6 +69,27 @@ TEST(CliPlugins, ListsTheInTreePluginsFromTheBuildFolder) {
   const auto json = nlohmann::json::parse(run.out);
   EXPECT_NE(find_plugin(json.at("plugins"), "planner", "hli"), nullptr) << run.out;
   for (const auto& p : json.at("plugins")) EXPECT_EQ(p.at("kind"), "planner");
+}
+
+TEST(CliPlugins, EveryInTreePluginLoadsAndTheFiveKindsAreListed) {
+  const CliRun run = run_mic("plugins --json");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const auto json = nlohmann::json::parse(run.out);
+  EXPECT_EQ(json.at("refused"), nlohmann::json::array()) << json.at("refused").dump(2);
+  std::set<std::string> listed_files, kinds;
+  for (const auto& p : json.at("plugins")) {
+    listed_files.insert(fs::path(p.at("file").get<std::string>()).stem().string());
+    kinds.insert(p.at("kind").get<std::string>());
+  }
+  std::stringstream expected(MIC_IN_TREE_PLUGINS);  // "mic_planner_hli,mic_policy_oracle,..."
+  std::set<std::string> expected_kinds;
+  for (std::string target; std::getline(expected, target, ',');) {
+    EXPECT_TRUE(listed_files.count(target)) << target << " is not listed";
+    for (const char* kind : {"planner", "perceiver", "demo_selector", "policy", "lm"}) {
+      if (target.rfind(std::string("mic_") + kind + "_", 0) == 0) expected_kinds.insert(kind);
+    }
+  }
+  EXPECT_EQ(kinds, expected_kinds);
 }
 
 TEST(CliPlugins, HumanListingShowsParametersDefaultsAndFlags) {

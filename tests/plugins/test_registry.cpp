@@ -26,6 +26,15 @@ std::string reason_for(const PluginRegistry& registry, const std::string& stem) 
   return "(not refused)";
 }
 
+// Adds fixtures/refused/<filename>; the reason must start with the file, and
+// is returned without it.
+std::string refusal(PluginRegistry& registry, const std::string& filename) {
+  const std::string prefix = (kFixtures / "refused" / filename).string() + ": ";
+  const std::string reason = registry.add_library(kFixtures / "refused" / filename);
+  EXPECT_EQ(reason.rfind(prefix, 0), 0u) << reason;
+  return reason.rfind(prefix, 0) == 0 ? reason.substr(prefix.size()) : reason;
+}
+
 std::string error_of(const std::function<void()>& f) {
   try {
     f();
@@ -82,37 +91,33 @@ TEST(PluginRegistry, ObjectsKeepTheirLibraryLoaded) {
 
 TEST(PluginRegistry, RefusesAWrongAbiVersion) {
   PluginRegistry registry;
-  const fs::path file = kFixtures / "refused" / "mic_planner_fixture_future.so";
-  const std::string reason = registry.add_library(file);
-  EXPECT_EQ(reason, file.string() + ": built against plugin ABI 999, this mic loads ABI " +
-                        std::to_string(MIC_PLUGIN_ABI_VERSION) + ": rebuild the plugin");
+  EXPECT_EQ(refusal(registry, "mic_planner_fixture_future.so"),
+            "built against plugin ABI 999, this mic loads ABI " + std::to_string(MIC_PLUGIN_ABI_VERSION) +
+                ": rebuild the plugin");
   EXPECT_TRUE(registry.plugins().empty());
   ASSERT_EQ(registry.refused().size(), 1u);
-  EXPECT_EQ(registry.refused()[0].reason, reason);
+  EXPECT_EQ(registry.refused()[0].file, kFixtures / "refused" / "mic_planner_fixture_future.so");
 }
 
 TEST(PluginRegistry, RefusesALibraryWithoutDescriptor) {
   PluginRegistry registry;
-  const fs::path file = kFixtures / "refused" / "libnot_a_plugin.so";
-  EXPECT_EQ(registry.add_library(file),
-            file.string() + ": not a mic plugin: no descriptor (missing mic_plugin_abi_version export; "
-                            "was it registered with MIC_PLUGIN?)");
+  EXPECT_EQ(refusal(registry, "libnot_a_plugin.so"),
+            "not a mic plugin: no descriptor (missing mic_plugin_abi_version export; was it registered with "
+            "MIC_PLUGIN?)");
 }
 
 TEST(PluginRegistry, RefusesAnIncompleteRegistration) {
   PluginRegistry registry;
-  const fs::path file = kFixtures / "refused" / "mic_planner_fixture_incomplete.so";
-  EXPECT_EQ(registry.add_library(file), file.string() +
-                                            ": incomplete mic plugin: exports mic_plugin_abi_version but not "
-                                            "mic_plugin_descriptor (register plugins with MIC_PLUGIN)");
+  EXPECT_EQ(refusal(registry, "mic_planner_fixture_incomplete.so"),
+            "incomplete mic plugin: exports mic_plugin_abi_version but not mic_plugin_descriptor (register "
+            "plugins with MIC_PLUGIN)");
 }
 
 TEST(PluginRegistry, RefusesADefaultOfTheWrongType) {
   PluginRegistry registry;
-  const fs::path file = kFixtures / "refused" / "mic_planner_fixture_bad_schema.so";
-  EXPECT_EQ(registry.add_library(file),
-            file.string() + ": planner plugin 'fixture_bad_schema': parameter 'k' is declared int but its "
-                            "default is of another type");
+  EXPECT_EQ(refusal(registry, "mic_planner_fixture_bad_schema.so"),
+            "planner plugin 'fixture_bad_schema': parameter 'k' is declared int but its default is of another "
+            "type");
 }
 
 TEST(PluginRegistry, RefusesAFileThatDoesNotLoad) {
@@ -226,6 +231,16 @@ TEST(PluginLoader, ValidatesParametersAndExplainsWhatIsMissing) {
                 mic::testing::load_plugin<mic::Planner>("fixture_future", "", ctx, kFixtures / "refused");
               }),
               HasSubstr("refused: " + (kFixtures / "refused" / "mic_planner_fixture_future.so").string()));
+}
+
+TEST(PluginRegistry, FoundPluginsStayValidWhenMoreAreLoaded) {
+  PluginRegistry registry;
+  registry.discover({kFixtures / "good"});
+  const auto& first = registry.find(mic::PluginKind::Planner, "fixture_good");
+  registry.discover({kFixtures / "refused", kFixtures / "duplicate"});
+  for (int i = 0; i < 50; ++i) registry.add_library(kFixtures / "refused" / "libnot_a_plugin.so");
+  EXPECT_EQ(&first, &registry.find(mic::PluginKind::Planner, "fixture_good"));
+  EXPECT_EQ(first.descriptor.version, "2.3.4");
 }
 
 TEST(PluginRegistry, FileNamesFollowMicPlugin) {
