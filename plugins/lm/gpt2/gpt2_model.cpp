@@ -79,6 +79,17 @@ torch::Tensor load(const std::shared_ptr<mic_support::SafetensorsFile>& file, co
   return out.to(device, /*non_blocking=*/false, /*copy=*/true).contiguous();
 }
 
+// GPT-2's "gelu_new", 0.5 x (1 + tanh(c (x + 0.044715 x^3))), written as the
+// identical x * sigmoid(2 c (x + 0.044715 x^3)) in place: libtorch 1.13's
+// fused gelu(x, "tanh") runs scalar on this CPU, ~40x slower (a quarter of
+// the whole prefill; bench/RESULTS.md).
+torch::Tensor gelu_new(const torch::Tensor& x) {
+  constexpr double c = 0.7978845608028654;  // sqrt(2 / pi)
+  torch::Tensor y = x * x;
+  y.mul_(2 * 0.044715 * c).add_(2 * c).mul_(x);
+  return y.sigmoid_().mul_(x);
+}
+
 }  // namespace
 
 Gpt2Model::Gpt2Model(const std::string& folder, torch::Device device)
@@ -183,7 +194,7 @@ torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tenso
     torch::Tensor att = torch::matmul(scores.softmax(-1), v);  // [B, H, T, D]
     x = x + linear(att.transpose(1, 2).reshape({B * T, E}), L.proj_w, L.proj_b).view({B, T, E});
     h = torch::layer_norm(x, {E}, L.ln2_w, L.ln2_b, config_.layer_norm_epsilon);
-    torch::Tensor m = torch::gelu(linear(h.view({B * T, E}), L.fc_w, L.fc_b), "tanh");
+    torch::Tensor m = gelu_new(linear(h.view({B * T, E}), L.fc_w, L.fc_b));
     x = x + linear(m, L.fc2_w, L.fc2_b).view({B, T, E});
   }
   if (last_only) x = x.narrow(1, T - 1, 1);
