@@ -52,4 +52,4 @@ target_compile_definitions(test_install_example PRIVATE
   MIC_TEST_CMAKE="${CMAKE_COMMAND}"
   MIC_TEST_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}"
   MIC_TEST_INSTALL_PLUGIN_DIR="${MIC_PLUGIN_INSTALL_DIR}")
-add_dependencies(test_install_example mic mic_planner_hli)
+add_dependencies(test_install_example mic ${in_tree_targets})

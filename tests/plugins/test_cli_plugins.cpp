@@ -100,7 +100,8 @@ TEST(CliPlugins, HumanListingShowsParametersDefaultsAndFlags) {
   EXPECT_THAT(run.out, HasSubstr("    target (string, required): the target object\n"));
   EXPECT_THAT(run.out, HasSubstr("    weight (double, default 0.5): a double\n"));
   EXPECT_THAT(run.out, HasSubstr("    rooms (string list, default [\"kitchen\", \"hallway\"]): a string list\n"));
-  EXPECT_THAT(run.out, HasSubstr("policy:\n  fixture_policy 1.0.0 [oracle]  test fixture: stops at once\n"));
+  EXPECT_THAT(run.out, HasSubstr("\npolicy:\n"));
+  EXPECT_THAT(run.out, HasSubstr("\n  fixture_policy 1.0.0 [oracle]  test fixture: stops at once\n"));
 }
 
 TEST(CliPlugins, DuplicateIsAWarningAndTheFirstStays) {
