@@ -10,5 +10,5 @@ max_actions: 15
 defaults:
   planner: [hli]
   perceiver: roasp-clip-labels
-  policy: {name: learned, params: {epochs: 12}}
+  policy: {name: learned, params: {epochs: 8, teacher_epochs: 3}}
   seed: 0

@@ -2,6 +2,7 @@
 // experiment file (the format `mic run` reads) on REVERIE train, one model per
 // planner setting, and scores the selected model on val_seen.
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <set>
 
@@ -51,6 +52,10 @@ int run_train(const std::vector<std::string>& args) {
     return 2;
   }
   if (threads < 1) throw std::invalid_argument("--threads must be at least 1");
+  // Training runs many small tensor ops: OpenMP workers that spin between
+  // them burn the shared cores (measured 8x slower on 2 loaded cores). Set
+  // before any plugin loads libgomp, which reads it once; a user's value wins.
+  ::setenv("OMP_WAIT_POLICY", "passive", 0);
 
   mic::core::PluginRegistry registry;
   mic::core::ExperimentOptions eo;
