@@ -64,7 +64,11 @@ int run_train(const std::vector<std::string>& args) {
   std::vector<const mic::core::CellConfig*> cells;
   for (const auto& c : ex.cells)
     if (only_cell.empty() || c.name == only_cell) cells.push_back(&c);
-  if (cells.empty()) throw std::invalid_argument(experiment + ": no cell named '" + only_cell + "'");
+  if (cells.empty()) {
+    std::string names;
+    for (const auto& c : ex.cells) names += (names.empty() ? "" : ", ") + c.name;
+    throw std::invalid_argument(experiment + ": no cell named '" + only_cell + "' (cells: " + names + ")");
+  }
   if (!out.empty() && cells.size() > 1)
     throw std::invalid_argument("--out names one folder but " + experiment + " has " + std::to_string(cells.size()) +
                                 " cells; pick one with --cell");
