@@ -1,7 +1,8 @@
 # Paper Table 2: HLI, HLI+GOSP, HLI+SODP, HLI+GOSP+SODP, with GOSP and SODP
 # prompting a language model (GPT-2 in libtorch). It needs the weights of a
 # Hugging Face GPT-2 checkpoint (config.json + model.safetensors) in
-# <data root>/models/gpt2-xl, or another folder set below; without them the
+# <data root>/models/gpt2-xl, or another folder set below or given on the
+# command line (--lm '{name: gpt2, params: {model_dir: /models/gpt2}}'); without them the
 # LLM cells stop with a message saying what is missing and where, and the
 # HLI cell still runs. No weights? paper_table2_offline.yaml is the same
 # table with the no-model planners.

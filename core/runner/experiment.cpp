@@ -404,6 +404,19 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
   // Defaults: the `defaults:` map plus the top-level split and max_actions.
   Assignment defaults;
   if (YAML::Node d = root["defaults"]) defaults = p.assignment(d, "defaults", false);
+  if (!options.lm_override.empty()) {
+    YAML::Node lm;
+    try {
+      lm = YAML::Load(options.lm_override);
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("--lm", e.mark, e.msg);
+    }
+    Parser lp("--lm", base_dir, registry);
+    if (!lm.IsNull()) lp.choose(mic::PluginKind::LanguageModel, lm, "lm", {});
+    defaults.erase(std::remove_if(defaults.begin(), defaults.end(), [](const Entry& e) { return e.axis == "lm"; }),
+                   defaults.end());
+    defaults.push_back({"lm", lm, lm.Mark()});
+  }
   for (const char* key : {"split", "max_actions"}) {
     if (YAML::Node n = root[key]) {
       if (find_entry(defaults, key)) p.fail(n, std::string(key) + " is given both here and in defaults");

@@ -101,6 +101,9 @@ struct ExperimentOptions {
   std::string data_root;  // --data (wins over the file's data.root, $MIC_DATA and the default)
   // Plugin folders searched before the file's plugin_path (default: the registry's default).
   std::optional<std::vector<std::filesystem::path>> plugin_search_path;
+  // --lm: a plugin spec (YAML, e.g. "{name: gpt2, params: {model_dir: /m/gpt2-xl}}") that
+  // replaces defaults.lm; errors in it are reported as "--lm:LINE:COLUMN".
+  std::string lm_override;
 };
 
 // Reads, expands and validates an experiment file: unknown keys and axes,

@@ -39,7 +39,7 @@ Progress::~Progress() {
   cv_.notify_all();
   if (thread_.joinable()) {
     thread_.join();
-    out_ << (tty_ ? "\r\033[K" : "") << line() << "\n" << std::flush;
+    if (tty_ || printed_ != done_) out_ << (tty_ ? "\r\033[K" : "") << line() << "\n" << std::flush;
   }
 }
 
@@ -78,6 +78,7 @@ void Progress::loop() {
   while (!cv_.wait_for(lock, interval_, [this] { return stopping_; })) {
     lock.unlock();
     const std::string l = line();
+    printed_ = done_;
     out_ << (tty_ ? "\r\033[K" : "") << l << (tty_ ? "" : "\n") << std::flush;
     lock.lock();
   }

@@ -32,6 +32,7 @@ class Progress {
   std::chrono::milliseconds interval_;
   std::chrono::steady_clock::time_point start_;
   std::atomic<std::size_t> done_{0}, failed_{0};
+  std::size_t printed_ = static_cast<std::size_t>(-1);  // done_ when the last line was printed
   mutable std::mutex mutex_;
   std::string cell_;
   std::condition_variable cv_;

@@ -42,6 +42,7 @@ struct RunOptions {
   bool dry_run = false;          // validate, list the cells and what is left to run, run nothing
   Shard shard;
   std::string data_root;         // --data
+  std::string lm_override;       // --lm: replaces the file's defaults.lm
   std::filesystem::path cache_root;  // plugins' caches; default default_cache_root()
   std::filesystem::path lm_cache;    // default: the file's lm_cache, else <cache root>/lm_cache.sqlite
   std::optional<std::vector<std::filesystem::path>> plugin_search_path;  // default: the registry's

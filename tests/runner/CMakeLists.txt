@@ -6,13 +6,13 @@ mic_test(test_configs test_configs.cpp LIBS mic_runner)
 
 set(MIC_PLUGIN_OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/fixture_plugins)
 unset(MIC_PLUGIN_INSTALL_DIR)
-set(fixtures counting_lm lm_planner rooms_perceiver walker_policy oracle_walker)
+set(fixtures counting_lm lm_planner rooms_perceiver walker_policy)
 foreach(f ${fixtures})
   mic_plugin(fixtures/${f}.cpp NAME mic_test_fixture_${f})
   add_dependencies(test_runner mic_test_fixture_${f})
 endforeach()
 target_compile_definitions(test_runner PRIVATE MIC_RUNNER_FIXTURE_PLUGINS="${MIC_PLUGIN_OUTPUT_DIR}")
-add_dependencies(test_runner mic mic_planner_hli)
+add_dependencies(test_runner mic mic_planner_hli mic_policy_oracle)
 
 # Every ready experiment in configs/ must expand and validate against the
 # real plugins.
@@ -20,7 +20,8 @@ target_compile_definitions(test_configs PRIVATE MIC_CONFIGS_DIR="${PROJECT_SOURC
 foreach(p planner_hli planner_gosp planner_sodp planner_gosp_prior planner_sodp_retrieval
           perceiver_roasp_clip_labels perceiver_roasp_clip perceiver_annotations perceiver_none
           demo_selector_tfidf demo_selector_fixed demo_selector_random demo_selector_glove
-          demo_selector_sentence_embedding policy_random policy_oracle policy_explorer lm_gpt2)
+          demo_selector_sentence_embedding policy_random policy_oracle policy_explorer policy_learned
+          policy_torchscript lm_gpt2 lm_replay)
   if(TARGET mic_${p})
     add_dependencies(test_configs mic_${p})
   endif()

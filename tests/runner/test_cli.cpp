@@ -99,6 +99,31 @@ TEST(Cli, KilledRunResumesToTheSameResults) {
   EXPECT_EQ(mic::testing::run_content(out), mic::testing::run_content(dir / "whole"));
 }
 
+TEST(Cli, CtrlCFinishesTheEpisodesInFlightAndExits130) {
+  auto dir = mic::testing::scratch("sigint");
+  const fs::path exp = experiment(dir, 30);
+  const fs::path out = dir / "out";
+  const pid_t pid = spawn({"run", exp.string(), "--jobs", "2", "--out", out.string(), "--cache-dir",
+                           (dir / "cache").string()},
+                          dir / "run.log");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline && !fs::exists(out / "experiment.json")) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(wait_for(pid), 130) << text(dir / "run.log");
+  EXPECT_NE(text(dir / "run.log").find("interrupted: finished episodes are saved"), std::string::npos)
+      << text(dir / "run.log");
+  size_t logged = 0;
+  for (const auto& e : fs::directory_iterator(out)) {
+    if (e.is_directory()) logged += mic::core::read_episode_log(e.path() / "episodes.jsonl").size();
+  }
+  EXPECT_GT(logged, 0u);
+  EXPECT_LT(logged, 48u);
+  EXPECT_FALSE(fs::exists(out / "table.md")) << "an interrupted run writes no table";
+}
+
 TEST(Cli, ShardsMergedEqualOneRun) {
   auto dir = mic::testing::scratch("shards");
   const fs::path exp = experiment(dir, 0);

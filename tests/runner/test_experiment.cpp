@@ -42,7 +42,7 @@ TEST(Experiment, MatrixExpandsWithExcludeIncludeAndReadableNames) {
                  "exclude:\n"
                  "  - {planner: [hli, test-lm-planner], seed: 1}\n"
                  "include:\n"
-                 "  - {name: oracle, policy: test-oracle-walker}\n");
+                 "  - {name: oracle, policy: oracle}\n");
   const auto& cells = p->ex.cells;
   ASSERT_EQ(cells.size(), 2u * 2 * 2 - 2 + 1);
   EXPECT_EQ(cells[0].name, "hli_seed0_steps=2");
@@ -81,6 +81,26 @@ TEST(Experiment, HashDependsOnTheResolvedConfigOnly) {
   EXPECT_EQ(a->ex.cells[0].hash, b->ex.cells[0].hash);
   EXPECT_NE(a->ex.cells[0].hash, c->ex.cells[0].hash);
   EXPECT_FALSE(b->ex.warnings.empty());
+}
+
+TEST(Experiment, LmOverrideReplacesTheDefault) {
+  auto dir = mic::testing::scratch("lm_override");
+  auto p = std::make_unique<Parsed>();
+  mic::core::ExperimentOptions o;
+  o.plugin_search_path = std::vector<std::filesystem::path>{MIC_TEST_PLUGIN_DIR};
+  o.lm_override = mic::testing::counting_lm(dir);
+  const std::string body = "defaults: {perceiver: test-rooms, policy: test-walker, planner: [hli, test-lm-planner]}\n";
+  p->ex = mic::core::parse_experiment(mic::testing::fixture_header(dir) + body, "exp.yaml", dir, p->registry, o);
+  ASSERT_TRUE(p->ex.cells[0].lm.has_value());
+  EXPECT_EQ(p->ex.cells[0].lm->name, "test-counting");
+  o.lm_override = "{name: test-counting, params: {count_fil: x}}";
+  try {
+    mic::core::parse_experiment(mic::testing::fixture_header(dir) + body, "exp.yaml", dir, p->registry, o);
+    ADD_FAILURE() << "a bad --lm was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("--lm:1:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("count_fil"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Experiment, EpisodeSelections) {

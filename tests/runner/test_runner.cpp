@@ -97,7 +97,7 @@ TEST(Runner, OracleCellIsWiredAndMarked) {
   auto dir = mic::testing::scratch("oracle");
   auto r = run(dir,
                "defaults: {perceiver: test-rooms, policy: test-walker}\n"
-               "include: [{name: walker}, {name: oracle, policy: test-oracle-walker}]\n",
+               "include: [{name: walker}, {name: oracle, policy: oracle}]\n",
                "out", 2);
   ASSERT_EQ(r.exit_code(), 0);
   const json m = mic::core::read_json(r.cells[1].dir / "metrics.json");
@@ -146,7 +146,7 @@ TEST(Runner, CellWithoutLmFailsNamingTheCellAndOthersRun) {
 
 TEST(Runner, EpisodeSubsetIsScoredOnItself) {
   auto dir = mic::testing::scratch("subset");
-  auto r = run(dir, "episodes: 5\ndefaults: {perceiver: test-rooms, policy: test-oracle-walker}\n", "out", 1);
+  auto r = run(dir, "episodes: 5\ndefaults: {perceiver: test-rooms, policy: oracle}\n", "out", 1);
   ASSERT_EQ(r.exit_code(), 0);
   const json summary = mic::core::read_json(r.cells[0].dir / "summary.json");
   EXPECT_EQ(summary["episodes"], 5);
