@@ -1,0 +1,20 @@
+# The training-free explorer on val_seen for each perceiver and the no-model
+# planner settings, with a random walk and the shortest-path oracle for scale.
+# `annotations` reads the REVERIE object annotations: an upper bound, marked
+# so in the table; `oracle` reads ground truth.
+#   mic run configs/explorer_val_seen.yaml --jobs 2
+name: explorer_val_seen
+split: val_seen
+max_actions: 15
+defaults:
+  planner: [hli]
+  perceiver: annotations
+  demo_selector: tfidf
+  policy: explorer
+  seed: 0
+matrix:
+  perceiver: [annotations, roasp-clip-labels]
+  planner: [[hli], [hli, gosp-prior], [hli, gosp-prior, sodp-retrieval]]
+include:
+  - {perceiver: roasp-clip-labels, planner: [hli], policy: random}
+  - {perceiver: roasp-clip-labels, planner: [hli], policy: oracle}
