@@ -188,7 +188,10 @@ torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tenso
     torch::Tensor q = qkv.select(2, 0).transpose(1, 2);  // [B, H, T, D]
     cache.keys[l].narrow(2, past, T).copy_(qkv.select(2, 1).transpose(1, 2));
     cache.values[l].narrow(2, past, T).copy_(qkv.select(2, 2).transpose(1, 2));
-    torch::Tensor k = cache.keys[l].narrow(2, 0, S), v = cache.values[l].narrow(2, 0, S);
+    // A prompt with an empty cache attends to its own keys: batched matmul
+    // over views of the preallocated cache takes a slow strided path (5x).
+    torch::Tensor k = past == 0 ? qkv.select(2, 1).transpose(1, 2) : cache.keys[l].narrow(2, 0, S);
+    torch::Tensor v = past == 0 ? qkv.select(2, 2).transpose(1, 2) : cache.values[l].narrow(2, 0, S);
     torch::Tensor scores = torch::matmul(q, k.transpose(2, 3)).mul_(scale);
     if (mask.defined()) scores.add_(mask);
     torch::Tensor att = torch::matmul(scores.softmax(-1), v);  // [B, H, T, D]
