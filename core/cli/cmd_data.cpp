@@ -210,12 +210,7 @@ int run_data(const std::vector<std::string>& args) {
     return 2;
   }
   po::variables_map vm;
-  po::store(po::command_line_parser(std::vector<std::string>(args.begin() + 1, args.end())).options(opts).run(), vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
-  po::notify(vm);
+  if (!mic::cli::parse_options(std::vector<std::string>(args.begin() + 1, args.end()), opts, vm)) return 0;
   check_data(DataPaths::from_cli(data, config));
   return 0;
 }

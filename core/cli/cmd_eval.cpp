@@ -32,12 +32,7 @@ int run_eval(const std::vector<std::string>& args) {
   po::positional_options_description positional;
   positional.add("submission", 1);
   po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
-  po::notify(vm);
+  if (!mic::cli::parse_options(args, opts, positional, vm)) return 0;  // --help was printed
   if (submission.empty()) {
     std::cerr << "mic eval: --submission FILE is required (see mic eval --help)\n";
     return 2;

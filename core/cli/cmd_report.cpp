@@ -25,12 +25,7 @@ int run_report(const std::vector<std::string>& args) {
   po::positional_options_description positional;
   positional.add("dir", 1);
   po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
-  po::notify(vm);
+  if (!mic::cli::parse_options(args, opts, positional, vm)) return 0;  // --help was printed
   if (dir.empty()) {
     std::cerr << "mic report: the output folder of a run is required (see mic report --help)\n";
     return 2;

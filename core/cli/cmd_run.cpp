@@ -44,12 +44,7 @@ int run_run(const std::vector<std::string>& args) {
   po::positional_options_description positional;
   positional.add("experiment", 1);
   po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
-  po::notify(vm);
+  if (!mic::cli::parse_options(args, opts, positional, vm)) return 0;  // --help was printed
   if (experiment.empty()) {
     std::cerr << "mic run: an experiment file is required (see mic run --help; ready ones are in configs/)\n";
     return 2;

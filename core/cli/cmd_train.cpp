@@ -41,12 +41,7 @@ int run_train(const std::vector<std::string>& args) {
   po::positional_options_description positional;
   positional.add("experiment", 1);
   po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
-  po::notify(vm);
+  if (!mic::cli::parse_options(args, opts, positional, vm)) return 0;  // --help was printed
   if (experiment.empty()) {
     std::cerr << "mic train: an experiment file is required (see mic train --help; ready ones are configs/train_*.yaml)\n";
     return 2;

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <boost/program_options.hpp>
+
 namespace mic::cli {
 
 struct Command {
@@ -16,6 +18,14 @@ struct Command {
 };
 
 std::vector<Command>& commands();
+
+// Parses a subcommand's arguments into `vm` and runs notify(). Returns false
+// after printing `opts` when --help was given (the command then exits 0).
+bool parse_options(const std::vector<std::string>& args, const boost::program_options::options_description& opts,
+                   const boost::program_options::positional_options_description& positional,
+                   boost::program_options::variables_map& vm);
+bool parse_options(const std::vector<std::string>& args, const boost::program_options::options_description& opts,
+                   boost::program_options::variables_map& vm);
 
 struct CommandRegistrar {
   explicit CommandRegistrar(Command c) { commands().push_back(std::move(c)); }

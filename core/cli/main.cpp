@@ -10,6 +10,23 @@ std::vector<Command>& commands() {
   static std::vector<Command> all;
   return all;
 }
+
+namespace po = boost::program_options;
+
+bool parse_options(const std::vector<std::string>& args, const po::options_description& opts,
+                   const po::positional_options_description& positional, po::variables_map& vm) {
+  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
+  if (vm.count("help")) {
+    std::cout << opts << "\n";
+    return false;
+  }
+  po::notify(vm);
+  return true;
+}
+
+bool parse_options(const std::vector<std::string>& args, const po::options_description& opts, po::variables_map& vm) {
+  return parse_options(args, opts, po::positional_options_description(), vm);
+}
 }  // namespace mic::cli
 
 namespace {

@@ -112,6 +112,8 @@ std::vector<fs::path> PluginRegistry::default_search_path() {
 
 void PluginRegistry::discover(const std::vector<fs::path>& folders) {
   for (const auto& folder : folders) {
+    // A folder searched twice (several experiment files on one registry) is listed once.
+    if (std::find(searched_.begin(), searched_.end(), folder) != searched_.end()) continue;
     searched_.push_back(folder);
     std::error_code ec;
     if (!fs::is_directory(folder, ec)) continue;
