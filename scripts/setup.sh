@@ -19,5 +19,5 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 [ "${1:-}" = "--no-build" ] && exit 0
-cmake -S "$here" -B "$here/build" -DCMAKE_BUILD_TYPE=Release
+cmake -S "$here" -B "$here/build" -DCMAKE_BUILD_TYPE=Release -DMIC_BUILD_BENCH=ON
 cmake --build "$here/build" -j"$(nproc)"
