@@ -191,34 +191,32 @@ std::unique_ptr<mic::TrainingEpisode> CellTrainingWorld::start(const std::string
 }
 
 namespace {
-void add_score(mic::NavMetrics& m, const EpisodeScore& s) {
-  m.tl += s.trajectory_length;
-  m.osr += s.oracle_success;
-  m.sr += s.success;
-  m.spl += s.spl;
-  m.rgs += s.rgs;
-  m.rgspl += s.rgspl;
-  ++m.episodes;
-}
-// Means over episodes, as the official script reports them.
-mic::NavMetrics averaged(mic::NavMetrics m) {
-  if (m.episodes > 0)
-    for (double* v : {&m.tl, &m.osr, &m.sr, &m.spl, &m.rgs, &m.rgspl}) *v /= static_cast<double>(m.episodes);
-  return m;
+// The official means (core/world summarize()), in the training interface's type.
+mic::NavMetrics nav_metrics(const std::vector<EpisodeScore>& scores) {
+  const Metrics m = summarize(scores);
+  mic::NavMetrics out;
+  out.tl = m.tl;
+  out.osr = m.osr;
+  out.sr = m.sr;
+  out.spl = m.spl;
+  out.rgs = m.rgs;
+  out.rgspl = m.rgspl;
+  out.episodes = m.episodes;
+  return out;
 }
 }  // namespace
 
 mic::NavMetrics CellTrainingWorld::score(const std::string& split,
                                          const std::vector<const mic::TrainingEpisode*>& finished) const {
-  mic::NavMetrics sum;
+  std::vector<EpisodeScore> scores;
   for (const mic::TrainingEpisode* t : finished) {
     const auto* ep = dynamic_cast<const CellTrainingEpisode*>(t);
     if (!ep) throw std::invalid_argument("training world: score() takes episodes made by start()");
     if (!ep->done()) throw std::invalid_argument("training world: score(): episode " + ep->view().instr_id + " has not ended");
     find(split, ep->episode().instr_id);  // it belongs to the split
-    add_score(sum, score_episode(*world_, ep->episode(), ep->submission()));
+    scores.push_back(score_episode(*world_, ep->episode(), ep->submission()));
   }
-  return averaged(sum);
+  return nav_metrics(scores);
 }
 
 mic::NavMetrics CellTrainingWorld::evaluate(std::shared_ptr<mic::Policy> policy, const std::string& split,
@@ -232,20 +230,20 @@ mic::NavMetrics CellTrainingWorld::evaluate(std::shared_ptr<mic::Policy> policy,
   agent.policy_name = options_.policy_name;
   agent.perceiver = perceiver_;
   agent.perceiver_name = options_.perceiver_name;
-  mic::NavMetrics sum;
+  std::vector<EpisodeScore> scores;
   std::size_t failed = 0;
   std::string first_error;
   for (const auto& id : ids) {
     const Episode& e = find(split, id);
     const EpisodeResult r = run_episode(*world_, e, options_.max_actions, agent);
     if (r.failed() && failed++ == 0) first_error = id + ": " + r.error;
-    add_score(sum, score_episode(*world_, e, {e.instr_id, r.trajectory, r.pred_obj_id}));
+    scores.push_back(score_episode(*world_, e, {e.instr_id, r.trajectory, r.pred_obj_id}));
   }
   give_back(std::move(agent.planners));
   if (failed > 0)
     log(std::to_string(failed) + " of " + std::to_string(ids.size()) + " " + split +
         " episodes failed (scored as they ended); first: " + first_error);
-  return averaged(sum);
+  return nav_metrics(scores);
 }
 
 PlannerChain CellTrainingWorld::borrow_planners() {
