@@ -20,7 +20,8 @@ extern "C" void on_signal(int) {
 }
 
 int run_run(const std::vector<std::string>& args) {
-  std::string experiment, out, shard, data, cache_dir, lm_cache, lm;
+  std::string experiment, out, shard, lm;
+  mic::cli::CellLocations where;
   int jobs = 0;
   po::options_description opts(
       "mic run EXPERIMENT.yaml [options]\n\n"
@@ -37,10 +38,8 @@ int run_run(const std::vector<std::string>& args) {
       ("resume", "require that the output folder holds this experiment already (resuming is otherwise automatic)")
       ("dry-run", "validate the file and the data, list the cells and what is left to run; run nothing")
       ("shard", po::value(&shard), "K/N: run only the K-th of N slices of the (cell, episode) list; join with `mic merge`")
-      ("data", po::value(&data), "data root (default: the file's data.root, $MIC_DATA, else ../shared/data)")
-      ("lm", po::value(&lm), "replace the file's defaults.lm, e.g. '{name: gpt2, params: {model_dir: /models/gpt2-xl}}'")
-      ("cache-dir", po::value(&cache_dir), "plugins' cache folder (default: $MIC_CACHE_DIR, else ~/.cache/mic)")
-      ("lm-cache", po::value(&lm_cache), "the SQLite LM response cache (default: the file's lm_cache, else <cache-dir>/lm_cache.sqlite)");
+      ("lm", po::value(&lm), "replace the file's defaults.lm, e.g. '{name: gpt2, params: {model_dir: /models/gpt2-xl}}'");
+  mic::cli::add_cell_location_options(opts, where);
   po::positional_options_description positional;
   positional.add("experiment", 1);
   po::variables_map vm;
@@ -56,10 +55,10 @@ int run_run(const std::vector<std::string>& args) {
   o.require_resume = vm.count("resume") > 0;
   o.dry_run = vm.count("dry-run") > 0;
   if (!shard.empty()) o.shard = mic::core::parse_shard(shard);
-  o.data_root = data;
+  o.data_root = where.data;
   o.lm_override = lm;
-  o.cache_root = cache_dir;
-  o.lm_cache = lm_cache;
+  o.cache_root = where.cache_dir;
+  o.lm_cache = where.lm_cache;
   o.stop = &g_stop;
 
   struct sigaction sa {};

@@ -17,7 +17,8 @@ namespace po = boost::program_options;
 namespace {
 
 int run_train(const std::vector<std::string>& args) {
-  std::string experiment, out, data, cache_dir, lm_cache, device, only_cell;
+  std::string experiment, out, device, only_cell;
+  mic::cli::CellLocations where;
   int threads = 2, heldout = 6;
   po::options_description opts(
       "mic train EXPERIMENT.yaml [options]\n\n"
@@ -34,10 +35,8 @@ int run_train(const std::vector<std::string>& args) {
       ("device", po::value(&device)->default_value("auto"), "cpu, cuda, or auto (CUDA when libtorch sees one)")
       ("threads", po::value(&threads)->default_value(2), "CPU threads for libtorch")
       ("heldout-scans", po::value(&heldout)->default_value(6), "train scans held out for validation")
-      ("no-eval", "skip scoring the selected model on val_seen through the episode loop")
-      ("data", po::value(&data), "data root (default: the file's data.root, $MIC_DATA, else ../shared/data)")
-      ("cache-dir", po::value(&cache_dir), "plugins' cache folder (default: $MIC_CACHE_DIR, else ~/.cache/mic)")
-      ("lm-cache", po::value(&lm_cache), "the SQLite LM response cache (default: the file's lm_cache, else <cache-dir>/lm_cache.sqlite)");
+      ("no-eval", "skip scoring the selected model on val_seen through the episode loop");
+  mic::cli::add_cell_location_options(opts, where);
   po::positional_options_description positional;
   positional.add("experiment", 1);
   po::variables_map vm;
@@ -54,7 +53,7 @@ int run_train(const std::vector<std::string>& args) {
 
   mic::core::PluginRegistry registry;
   mic::core::ExperimentOptions eo;
-  eo.data_root = data;
+  eo.data_root = where.data;
   const mic::core::Experiment ex = mic::core::load_experiment(experiment, registry, eo);
   std::vector<const mic::core::CellConfig*> cells;
   for (const auto& c : ex.cells)
@@ -70,13 +69,13 @@ int run_train(const std::vector<std::string>& args) {
 
   mic::core::TrainCellOptions o;
   o.out = out;
-  o.cache_root = cache_dir.empty() ? mic::core::default_cache_root() : std::filesystem::path(cache_dir);
+  o.cache_root = where.cache_dir.empty() ? mic::core::default_cache_root() : std::filesystem::path(where.cache_dir);
   o.device = device;
   o.threads = threads;
   o.heldout_scans = heldout;
   o.evaluate = vm.count("no-eval") == 0;
   const auto world = mic::core::World::load(ex.data, {"train", "val_seen"});
-  mic::core::LanguageModelPool lms(registry, ex.data, o.cache_root, !lm_cache.empty() ? std::filesystem::path(lm_cache) : ex.lm_cache);
+  mic::core::LanguageModelPool lms(registry, ex.data, o.cache_root, !where.lm_cache.empty() ? std::filesystem::path(where.lm_cache) : ex.lm_cache);
 
   std::set<std::string> trained;  // cells differing only in their evaluation split share a model
   std::vector<std::pair<std::string, mic::core::TrainCellResult>> results;

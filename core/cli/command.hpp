@@ -27,6 +27,15 @@ bool parse_options(const std::vector<std::string>& args, const boost::program_op
 bool parse_options(const std::vector<std::string>& args, const boost::program_options::options_description& opts,
                    boost::program_options::variables_map& vm);
 
+// Where the commands that build experiment cells (run, train) find data and caches.
+struct CellLocations {
+  std::string data;       // --data
+  std::string cache_dir;  // --cache-dir
+  std::string lm_cache;   // --lm-cache
+};
+// Adds --data, --cache-dir and --lm-cache to `opts`, stored into `where`.
+void add_cell_location_options(boost::program_options::options_description& opts, CellLocations& where);
+
 struct CommandRegistrar {
   explicit CommandRegistrar(Command c) { commands().push_back(std::move(c)); }
 };

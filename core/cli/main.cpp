@@ -27,6 +27,14 @@ bool parse_options(const std::vector<std::string>& args, const po::options_descr
 bool parse_options(const std::vector<std::string>& args, const po::options_description& opts, po::variables_map& vm) {
   return parse_options(args, opts, po::positional_options_description(), vm);
 }
+
+void add_cell_location_options(po::options_description& opts, CellLocations& where) {
+  opts.add_options()
+      ("data", po::value(&where.data), "data root (default: the file's data.root, $MIC_DATA, else ../shared/data)")
+      ("cache-dir", po::value(&where.cache_dir), "plugins' cache folder (default: $MIC_CACHE_DIR, else ~/.cache/mic)")
+      ("lm-cache", po::value(&where.lm_cache),
+       "the SQLite LM response cache (default: the file's lm_cache, else <cache-dir>/lm_cache.sqlite)");
+}
 }  // namespace mic::cli
 
 namespace {
