@@ -16,7 +16,7 @@ defaults:
   policy: explorer
   seed: 0
 matrix:
-  perceiver: [roasp-clip-labels, annotations, none]
+  perceiver: [roasp-clip-labels, {name: annotations, params: {top_k: 10}}, none]
   demo_selector: [tfidf, glove, fixed, random]
 include:
   - {policy: random, seed: 0}

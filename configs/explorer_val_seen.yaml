@@ -13,7 +13,8 @@ defaults:
   policy: explorer
   seed: 0
 matrix:
-  perceiver: [annotations, roasp-clip-labels]
+  # top_k 10: the upper bound reports the ten largest annotated objects (ROASP's CLIP labels are a top-3)
+  perceiver: [{name: annotations, params: {top_k: 10}}, roasp-clip-labels]
   planner: [[hli], [hli, gosp-prior], [hli, gosp-prior, sodp-retrieval]]
 include:
   - {perceiver: roasp-clip-labels, planner: [hli], policy: random}

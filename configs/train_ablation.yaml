@@ -11,7 +11,7 @@ max_actions: 15
 defaults:
   perceiver: roasp-clip-labels
   demo_selector: tfidf
-  policy: {name: learned, params: {epochs: 8, teacher_epochs: 3}}
+  policy: {name: learned, params: {epochs: 4, teacher_epochs: 3}}
   seed: 0
 matrix:
   planner: [[hli], [hli, gosp-prior], [hli, gosp-prior, sodp-retrieval]]

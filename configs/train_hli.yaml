@@ -10,5 +10,6 @@ max_actions: 15
 defaults:
   planner: [hli]
   perceiver: roasp-clip-labels
-  policy: {name: learned, params: {epochs: 8, teacher_epochs: 3}}
+  demo_selector: tfidf  # as train_ablation's HLI row, so that the two share one model
+  policy: {name: learned, params: {epochs: 4, teacher_epochs: 3}}
   seed: 0

@@ -1,11 +1,13 @@
 // `mic run EXPERIMENT.yaml`: runs an ablation matrix (see docs/experiments.md).
 #include <csignal>
+#include <cstdlib>
 #include <iostream>
 
 #include <boost/program_options.hpp>
 
 #include "cli/command.hpp"
 #include "runner/runner.hpp"
+#include "training/train_cell.hpp"
 
 namespace po = boost::program_options;
 
@@ -22,7 +24,7 @@ extern "C" void on_signal(int) {
 int run_run(const std::vector<std::string>& args) {
   std::string experiment, out, shard, lm;
   mic::cli::CellLocations where;
-  int jobs = 0;
+  int jobs = 0, heldout = 6;
   po::options_description opts(
       "mic run EXPERIMENT.yaml [options]\n\n"
       "Expands the experiment's matrix into cells, validates every plugin and parameter,\n"
@@ -38,7 +40,9 @@ int run_run(const std::vector<std::string>& args) {
       ("resume", "require that the output folder holds this experiment already (resuming is otherwise automatic)")
       ("dry-run", "validate the file and the data, list the cells and what is left to run; run nothing")
       ("shard", po::value(&shard), "K/N: run only the K-th of N slices of the (cell, episode) list; join with `mic merge`")
-      ("lm", po::value(&lm), "replace the file's defaults.lm, e.g. '{name: gpt2, params: {model_dir: /models/gpt2-xl}}'");
+      ("lm", po::value(&lm), "replace the file's defaults.lm, e.g. '{name: gpt2, params: {model_dir: /models/gpt2-xl}}'")
+      ("no-train", "do not train a trainable policy (e.g. `learned`) that has no checkpoint; its cell fails instead")
+      ("heldout-scans", po::value(&heldout)->default_value(6), "for such training: train scans held out (as mic train)");
   mic::cli::add_cell_location_options(opts, where);
   po::positional_options_description positional;
   positional.add("experiment", 1);
@@ -68,6 +72,17 @@ int run_run(const std::vector<std::string>& args) {
   sigaction(SIGTERM, &sa, nullptr);
 
   mic::core::PluginRegistry registry;
+  if (!vm.count("no-train") && !o.dry_run) {
+    // A `learned` policy with no checkpoint runs with its cell's model from
+    // the model cache, trained first (as `mic train` would) when missing or
+    // unfinished; a finished model is only loaded.
+    ::setenv("OMP_WAIT_POLICY", "passive", 0);  // see mic train
+    mic::core::TrainCellOptions t;
+    t.cache_root = where.cache_dir.empty() ? mic::core::default_cache_root() : std::filesystem::path(where.cache_dir);
+    t.threads = jobs > 0 ? jobs : 2;
+    t.heldout_scans = heldout;
+    o.prepare_policy = mic::core::model_preparer(registry, t);
+  }
   const mic::core::RunResult result = mic::core::run_experiment(o, registry);
   if (!result.table.empty()) std::cout << result.table;
   return result.exit_code();

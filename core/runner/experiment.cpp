@@ -23,6 +23,19 @@ std::string yaml_location(const std::string& file, const YAML::Mark& mark) {
 ConfigError::ConfigError(const std::string& file, const YAML::Mark& mark, const std::string& message)
     : std::runtime_error(yaml_location(file, mark) + ": " + message) {}
 
+// A policy that declares a `max_actions` parameter plans against the
+// environment's limit (explorer, torchscript): unless the file sets it, it
+// takes the experiment's max_actions, so the two cannot disagree silently.
+void bind_max_actions(PluginChoice& policy, int max_actions) {
+  const auto& declared = policy.info->descriptor.params;
+  const bool declares = std::any_of(declared.begin(), declared.end(), [](const auto& s) { return s.name == "max_actions"; });
+  const auto& given = policy.given_params;
+  if (!declares || std::find(given.begin(), given.end(), "max_actions") != given.end()) return;
+  auto values = policy.params.values();
+  values["max_actions"] = std::int64_t{max_actions};
+  policy.params = mic::Params(values);
+}
+
 std::string config_hash(const json& resolved) { return sha256_hex(resolved.dump()).substr(0, 16); }
 
 std::string folder_safe(const std::string& name) {
@@ -550,6 +563,7 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
     const Entry* policy = value("policy");
     if (!policy) p.fail(root.Mark(), "no policy: set `policy:` in defaults (see `mic plugins policy`)");
     cell.policy = one("policy", policy->value);
+    bind_max_actions(cell.policy, cell.max_actions);
     for (const char* axis : {"demo_selector", "lm"}) {
       const Entry* e = value(axis);
       if (!e || e->value.IsNull()) continue;

@@ -111,6 +111,22 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
 
   // Shared per cell: context, perceiver (and lazily the selector and LM);
   // per worker: the planner chain and the policy.
+  // A trainable policy without a checkpoint gets its cell's model (trained now if missing).
+  PluginChoice policy_choice = cell.policy;
+  if (opt.prepare_policy && cell.policy.params.has("checkpoint") && cell.policy.params.get_string("checkpoint").empty()) {
+    try {
+      if (auto dir = opt.prepare_policy(cell, ex.data, lms)) {
+        auto values = policy_choice.params.values();
+        values["checkpoint"] = dir->string();
+        policy_choice.params = mic::Params(values);
+        log << "cell " << cell.name << ": policy model " << dir->string() << "\n";
+      }
+    } catch (const std::exception& e) {
+      outcome.error = std::string("training its policy failed: ") + e.what();
+      log << "cell " << cell.name << ": cannot start: " << outcome.error << "\n";
+      return;
+    }
+  }
   CellContext ctx(cell, world, ex.data, cache_root, lms, registry);
   const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(pending.size())));
   std::vector<Agent> agents(workers);
@@ -121,7 +137,7 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
         a.planners.push_back(ctx.create<mic::Planner>(p));
         a.planner_names.push_back(p.label());
       }
-      a.policy = ctx.create<mic::Policy>(cell.policy);
+      a.policy = ctx.create<mic::Policy>(policy_choice);
       a.policy_name = cell.policy.label();
       a.perceiver = perceiver;
       a.perceiver_name = cell.perceiver.label();

@@ -112,4 +112,19 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   return result;
 }
 
+std::function<std::optional<fs::path>(const CellConfig&, const DataPaths&, LanguageModelPool&)> model_preparer(
+    PluginRegistry& registry, TrainCellOptions options) {
+  options.evaluate = false;  // the run scores it
+  auto world = std::make_shared<std::shared_ptr<const World>>();
+  return [&registry, options, world](const CellConfig& cell, const DataPaths& data,
+                                     LanguageModelPool& lms) -> std::optional<fs::path> {
+    if (!*world) *world = World::load(data, {"train", "val_seen"});
+    try {
+      return train_cell(cell, data, *world, registry, lms, options).dir;
+    } catch (const NotTrainableError&) {
+      return std::nullopt;
+    }
+  };
+}
+
 }  // namespace mic::core

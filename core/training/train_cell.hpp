@@ -7,7 +7,9 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -58,5 +60,12 @@ class NotTrainableError : public std::runtime_error {
 // val_seen. Resumes an interrupted run in the same folder.
 TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::shared_ptr<const World> world,
                            PluginRegistry& registry, LanguageModelPool& lms, const TrainCellOptions& options);
+
+// What `mic run` sets as RunOptions::prepare_policy: a cell whose policy is
+// trainable gets its model folder (default_model_dir), trained first when
+// missing or unfinished (train_cell resumes; a finished model only loads);
+// nullopt for a policy that cannot be trained. Loads train + val_seen once.
+std::function<std::optional<std::filesystem::path>(const CellConfig&, const DataPaths&, LanguageModelPool&)>
+model_preparer(PluginRegistry& registry, TrainCellOptions options);
 
 }  // namespace mic::core

@@ -90,10 +90,11 @@ struct GospPriorTest : ::testing::Test {
   }
 };
 
-TEST_F(GospPriorTest, RealInstructionsGiveTheLongestCodebookNameAndItsTrainRoom) {
+TEST_F(GospPriorTest, RealInstructionsGiveTheTargetTheyNameAndItsTrainRoom) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"Go to the laundryroom and switch on the washing machine on the left", "washing machine"},
-      {"Go to the laundry room and get the trash can next to the read washing machines", "washing machine"},
+      // The object acted on, not the longest name (the old rule said "washing machine").
+      {"Go to the laundry room and get the trash can next to the read washing machines", "trash can"},
       {"go to the family room on level 1 and clean the coffee table", "coffee table"},
       {"Go to the living room and water the potted plant on the coffee table", "potted plant"},
   };

@@ -170,11 +170,18 @@ struct TinyHouse {
 std::shared_ptr<mic::Policy> explorer(mic::testing::TestContext& ctx, const std::string& params = "") {
   return mic::testing::load_plugin<mic::Policy>("explorer", params, ctx);
 }
+// The tiny house is 2 m across: its goals lie nearer than REVERIE's, and
+// only the test that says so weighs meaning.
+std::shared_ptr<mic::Policy> tiny_explorer(mic::testing::TestContext& ctx, double min_stop_distance = 0,
+                                           double semantic_weight = 0) {
+  return explorer(ctx, "{min_stop_distance: " + std::to_string(min_stop_distance) +
+                           ", semantic_weight: " + std::to_string(semantic_weight) + "}");
+}
 
 TEST(ExplorerPolicy, GoalChangesTheTrajectoryAndGroundsTheMatchingName) {
   TinyHouse house;
   mic::testing::TestContext ctx;
-  auto policy = explorer(ctx);
+  auto policy = tiny_explorer(ctx);
   mic::Instruction w{house.episode.instruction, "Goal: The target object is a sink. It is usually in a kitchen", {}};
   const auto to_sink = house.run(*policy, w);
   EXPECT_EQ(to_sink.viewpoints, (std::vector<std::string>{"S", "B"}));
@@ -190,7 +197,7 @@ TEST(ExplorerPolicy, GoalChangesTheTrajectoryAndGroundsTheMatchingName) {
 TEST(ExplorerPolicy, FallsBackToTheInstructionWithoutGoal) {
   TinyHouse house;
   mic::testing::TestContext ctx;
-  auto policy = explorer(ctx);
+  auto policy = tiny_explorer(ctx);
   const auto run = house.run(*policy, {"Go to the bedroom and make the bed", "", {}});
   EXPECT_EQ(run.viewpoints, (std::vector<std::string>{"S", "C"}));
   EXPECT_EQ(run.predicted_obj_id, 11);
@@ -199,7 +206,7 @@ TEST(ExplorerPolicy, FallsBackToTheInstructionWithoutGoal) {
 TEST(ExplorerPolicy, StepCueChoosesTheStairs) {
   TinyHouse house;
   mic::testing::TestContext ctx;
-  auto policy = explorer(ctx);
+  auto policy = tiny_explorer(ctx);
   // A target perceived nowhere: only the step (and distance) decide.
   mic::Instruction w{house.episode.instruction, "Goal: The target object is a piano.", {"Step 1: Walk up the stairs"}};
   const auto up = house.run(*policy, w);
@@ -215,7 +222,7 @@ TEST(ExplorerPolicy, StepCueChoosesTheStairs) {
 TEST(ExplorerPolicy, StopsInTheRoomTheInstructionNamesNotTheLikelyOne) {
   TinyHouse house;
   mic::testing::TestContext ctx;
-  auto policy = explorer(ctx);
+  auto policy = tiny_explorer(ctx);
   // The piano is perceived nowhere; W_G's likely room (entry-way, C) guides
   // the search but the agent stops only in the room W_I names (bedroom, C2).
   const std::string goal = "Goal: The target object is a piano. It is usually in a entry-way";
@@ -225,6 +232,34 @@ TEST(ExplorerPolicy, StopsInTheRoomTheInstructionNamesNotTheLikelyOne) {
   // Without a room in W_I, W_G's room decides: it stops on reaching C.
   const auto likely = house.run(*policy, {"Play the piano", goal, {}});
   EXPECT_EQ(likely.viewpoints.back(), "C");
+}
+
+TEST(ExplorerPolicy, NoStopNearTheStartUnlessNothingBetterIsFound) {
+  TinyHouse house;
+  mic::testing::TestContext ctx;
+  auto policy = tiny_explorer(ctx, 3);
+  // The sink at B is 2 m out: seen, not stopped at; the rest of the house is
+  // searched, and B is where it stops once nothing farther shows evidence.
+  const auto run = house.run(*policy, {house.episode.instruction, "Goal: The target object is a sink.", {}});
+  EXPECT_GT(run.viewpoints.size(), 3u);
+  EXPECT_EQ(run.viewpoints[1], "B");
+  EXPECT_EQ(run.viewpoints.back(), "B");
+  EXPECT_EQ(run.end_reason, "stop");
+  EXPECT_EQ(run.predicted_obj_id, 10);
+}
+
+TEST(ExplorerPolicy, MeaningOfTheObjectsTowardAFrontierGuidesTheSearch) {
+  TinyHouse house;
+  mic::testing::TestContext ctx;  // GloVe from the data root
+  auto policy = tiny_explorer(ctx, 0, 2);
+  // Neither target is perceived anywhere: only GloVe says a pillow goes with
+  // the bed seen toward C, and a faucet with the sink seen toward B.
+  const auto pillow = house.run(*policy, {house.episode.instruction, "Goal: The target object is a pillow.", {}});
+  ASSERT_GE(pillow.viewpoints.size(), 2u);
+  EXPECT_EQ(pillow.viewpoints[1], "C");
+  const auto faucet = house.run(*policy, {house.episode.instruction, "Goal: The target object is a faucet.", {}});
+  ASSERT_GE(faucet.viewpoints.size(), 2u);
+  EXPECT_EQ(faucet.viewpoints[1], "B");
 }
 
 // ---- explorer on val_seen, with annotation perception ----------------

@@ -83,6 +83,25 @@ TEST(Experiment, HashDependsOnTheResolvedConfigOnly) {
   EXPECT_FALSE(b->ex.warnings.empty());
 }
 
+TEST(Experiment, APolicysMaxActionsFollowsTheExperimentUnlessSet) {
+  auto dir = mic::testing::scratch("max_actions");
+  auto p = parse(dir,
+                 "max_actions: 9\n"
+                 "defaults: {perceiver: test-rooms, policy: explorer}\n"
+                 "include:\n"
+                 "  - {name: follows}\n"
+                 "  - {name: own, policy: {name: explorer, params: {max_actions: 20}}}\n"
+                 "  - {name: longer, max_actions: 12}\n"
+                 "  - {name: undeclared, policy: test-walker}\n");
+  const auto& cells = p->ex.cells;
+  ASSERT_EQ(cells.size(), 4u);
+  EXPECT_EQ(cells[0].policy.params.get_int("max_actions"), 9);
+  EXPECT_EQ(cells[1].policy.params.get_int("max_actions"), 20) << "a value the file sets is kept";
+  EXPECT_EQ(cells[2].policy.params.get_int("max_actions"), 12);
+  EXPECT_EQ(cells[2].resolved["policy"]["params"]["max_actions"], 12);
+  EXPECT_FALSE(cells[3].policy.params.has("max_actions")) << "only a policy that declares it gets it";
+}
+
 TEST(Experiment, LmOverrideReplacesTheDefault) {
   auto dir = mic::testing::scratch("lm_override");
   auto p = std::make_unique<Parsed>();

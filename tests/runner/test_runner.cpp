@@ -11,7 +11,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-mic::core::RunResult run(const fs::path& dir, const std::string& body, const std::string& out, int jobs) {
+mic::core::RunResult run(const fs::path& dir, const std::string& body, const std::string& out, int jobs,
+                         decltype(mic::core::RunOptions::prepare_policy) prepare = {}) {
   const fs::path file = dir / "exp.yaml";
   mic::testing::write_file(file, mic::testing::fixture_header(dir) + body);
   mic::core::RunOptions o;
@@ -21,6 +22,7 @@ mic::core::RunResult run(const fs::path& dir, const std::string& body, const std
   o.cache_root = dir / "cache";
   o.plugin_search_path = std::vector<fs::path>{MIC_TEST_PLUGIN_DIR};
   o.tty = false;
+  o.prepare_policy = std::move(prepare);
   std::ostringstream log;
   o.log = &log;
   mic::core::PluginRegistry registry;
@@ -174,3 +176,32 @@ TEST(Runner, TornLastLineIsDroppedOnResume) {
 }
 
 }  // namespace
+
+TEST(Runner, APolicyWithoutCheckpointGetsThePreparedModelOrItsCellFails) {
+  auto dir = mic::testing::scratch("prepare");
+  fs::create_directories(dir / "model");
+  mic::testing::write_file(dir / "model" / "steps.txt", "0\n");
+  std::vector<std::string> asked;
+  auto prepare = [&](const mic::core::CellConfig& cell, const mic::core::DataPaths&,
+                     mic::core::LanguageModelPool&) -> std::optional<fs::path> {
+    asked.push_back(cell.name);
+    if (cell.name == "broken") throw std::runtime_error("no training data");
+    return dir / "model";
+  };
+  const std::string exp = "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {steps: 3}}}\n"
+                          "include:\n"
+                          "  - {name: prepared}\n"
+                          "  - {name: own, policy: {name: test-walker, params: {steps: 3, checkpoint: " +
+                          (dir / "model").string() + "}}}\n"
+                          "  - {name: broken, seed: 1}\n";
+  auto r = run(dir, exp, "out", 1, prepare);
+  EXPECT_EQ(asked, (std::vector<std::string>{"prepared", "broken"})) << "only an empty checkpoint asks";
+  ASSERT_EQ(r.cells.size(), 3u);
+  EXPECT_TRUE(r.cells[0].finished);
+  for (const auto& rec : mic::core::read_episode_log(r.cells[0].dir / "episodes.jsonl"))
+    EXPECT_EQ(rec["actions"], 0) << "the prepared model (0 steps) acted, not the configured 3";
+  EXPECT_TRUE(r.cells[1].finished);
+  EXPECT_FALSE(r.cells[2].finished);
+  EXPECT_NE(r.cells[2].error.find("training its policy failed: no training data"), std::string::npos) << r.cells[2].error;
+  EXPECT_EQ(r.exit_code(), 1);
+}

@@ -1,14 +1,14 @@
 // gosp-prior: a no-model GOSP baseline. W_G has gosp's form, "Goal: The
 // target object is a {object}. It is usually in a {room}", with
-//   object = the longest name of the object codebook C_obj
-//            (mic/ROASP/reverie_label_name_clean.json) found in the
-//            instruction: whole words, after mic_support::normalize_name and
-//            words(), singular forms on both sides ("washing machines" finds
-//            "washing machine"). Codebook names that differ only in number
-//            ("picture", "pictures") are one object, written as its singular
-//            codebook name when there is one; length is measured on that
-//            singular form; ties go to the earlier position in the
-//            instruction, then to codebook order;
+//   object = the target the instruction names, read with the object
+//            codebook C_obj (mic/ROASP/reverie_label_name_clean.json) by
+//            mic_support::ObjectLexicon::target_in_instruction: the head of
+//            the noun phrase after the action verb ("Go to the bathroom and
+//            clean the SINK near the tub"), whole words, singular forms on
+//            both sides ("washing machines" finds "washing machine").
+//            Codebook names that differ only in number ("picture",
+//            "pictures") are one object, written as its singular codebook
+//            name when there is one;
 //   room   = the room most often predicted (mic/ROASP/room-VitB32.json, the
 //            MiC authors' CLIP room per viewpoint, class names as written
 //            there, e.g. "laundryroom") at the goal viewpoints of the
@@ -38,6 +38,7 @@
 #include "mic/mic.hpp"
 #include "mic_support/codebook.hpp"
 #include "mic_support/files.hpp"
+#include "mic_support/navigation_goal.hpp"
 #include "mic_support/prompting.hpp"
 #include "mic_support/text.hpp"
 
@@ -178,45 +179,36 @@ std::shared_ptr<const RoomPrior> load_prior(mic::PluginContext& ctx, const mic_s
   return fresh;
 }
 
-// A codebook object: the clean name W_G shows, its key and the key's words.
+// A codebook object: the clean name W_G shows and its key.
 struct Name {
   std::string text, key;
-  std::vector<std::string> words;
 };
 
 class GoalPriorPlanner : public mic::Planner {
  public:
-  GoalPriorPlanner(const mic::Params&, mic::PluginContext& ctx) {
-    const std::string codebook_file = ctx.data_path(mic_support::kObjectCodebookFile);
-    const auto codebook = mic_support::ObjectCodebook::load(codebook_file);
-    std::map<std::string, std::size_t> by_key;  // object key -> index in names_
-    for (const auto& name : codebook.class_names()) {
+  GoalPriorPlanner(const mic::Params&, mic::PluginContext& ctx)
+      : codebook_file_(ctx.data_path(mic_support::kObjectCodebookFile)),
+        codebook_(mic_support::ObjectCodebook::load(codebook_file_)),
+        lexicon_(codebook_.class_names()) {
+    for (const auto& name : codebook_.class_names()) {
       const std::string key = object_key(name);
       if (key.empty()) continue;
-      auto [it, fresh] = by_key.emplace(key, names_.size());
+      auto [it, fresh] = by_key_.emplace(key, names_.size());
       if (fresh) {
-        names_.push_back({name, key, singular_words(name)});
+        names_.push_back({name, key});
       } else if (mic_support::normalize_name(name) == key) {
         names_[it->second].text = name;  // the singular spelling names the object
       }
     }
-    prior_ = load_prior(ctx, codebook, codebook_file);
+    prior_ = load_prior(ctx, codebook_, codebook_file_);
     overall_ = most_common(prior_->overall);
   }
 
-  // The longest codebook object in the instruction (nullptr when none).
+  // The target object the instruction names (nullptr when none).
   const Name* target_object(const std::string& instruction) const {
-    const std::vector<std::string> words = singular_words(instruction);
-    const Name* best = nullptr;
-    std::size_t best_pos = 0;
-    for (const Name& n : names_) {
-      if (best && n.key.size() < best->key.size()) continue;
-      const auto hit = std::search(words.begin(), words.end(), n.words.begin(), n.words.end());
-      if (hit == words.end()) continue;
-      const auto pos = static_cast<std::size_t>(hit - words.begin());
-      if (!best || n.key.size() > best->key.size() || pos < best_pos) best = &n, best_pos = pos;
-    }
-    return best;
+    const std::string name = lexicon_.target_in_instruction(instruction);
+    const auto it = by_key_.find(object_key(name));
+    return name.empty() || it == by_key_.end() ? nullptr : &names_[it->second];
   }
 
   void begin_episode(const mic::EpisodeView& episode, mic::Instruction& w,
@@ -248,7 +240,11 @@ class GoalPriorPlanner : public mic::Planner {
   }
 
  private:
+  std::string codebook_file_;
+  mic_support::ObjectCodebook codebook_;
+  mic_support::ObjectLexicon lexicon_;
   std::vector<Name> names_;  // one per object key, codebook order
+  std::map<std::string, std::size_t> by_key_;  // object key -> index in names_
   std::shared_ptr<const RoomPrior> prior_;
   std::pair<std::string, int> overall_;
 };
@@ -256,5 +252,5 @@ class GoalPriorPlanner : public mic::Planner {
 }  // namespace
 
 MIC_PLUGIN(GoalPriorPlanner, "gosp-prior", "1.0.0",
-           "no-model GOSP baseline: object = longest codebook name in the instruction, room = its most common "
+           "no-model GOSP baseline: object = the target the instruction names (codebook), room = its most common "
            "goal room in REVERIE train");

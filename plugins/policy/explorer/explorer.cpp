@@ -34,12 +34,15 @@
 //   here(c)  = max over perceived objects of m(target, label)
 //   stop(c)  = here(c) + room_weight * [room(c) is the room to stop in]
 //                      + context_weight * (share of context names perceived)
-// It STOPs when here(c) >= stop_match and stop(c) >= stop_score. With the
-// defaults (0, 1, room_weight 1) that is where the target's name is
-// perceived exactly, or where the perceived room is the target room, or
-// where a partial name match and the context add up: tuned on val_seen,
-// where CLIP's top-3 labels almost never name the target (stopping on the
-// room doubles SPL there) while annotated names do.
+// It STOPs when here(c) >= stop_match, stop(c) >= stop_score and c lies at
+// least min_stop_distance metres from the start (over the observed edges).
+// With the defaults (0, 1, 5 m, room_weight 1) that is where the target's
+// name is perceived exactly, or where the perceived room is the target room,
+// or where a partial name match and the context add up, once 5 m out: REVERIE
+// goals are 4-6 hops (~10 m) from the start, and without the rule none of
+// the 172 val_seen stops made in the first three actions was a success.
+// Stopping on the room is for CLIP labels, whose top-3 almost never name the
+// target (it doubles SPL there); annotated names rarely need it.
 //
 // Otherwise it moves to the frontier viewpoint f maximising
 //   toward_weight  * max over sightings of m(target, objects toward f)
@@ -47,17 +50,24 @@
 // + room_weight    * max over sightings of [room(observer) in either room]
 // + context_weight * max over sightings of share of context names toward f
 // + step_weight    * the current step's cue for that sighting
+// + semantic_weight * max over sightings of the GloVe cosine between an
+//                    object toward f and the target or a room W names
+//                    (a sofa toward f when W wants a coffee table or a
+//                    living room; 0 when the perceiver gives nothing toward f)
 // + depth_weight   * d(start, f)
 // - distance_weight * d(c, f)
 // where d is the Dijkstra distance over the observed edges (metres): the
 // environment walks the shortest path and TL counts it; depth pushes the
 // search away from the start (REVERIE goals lie ~10 m away) rather than
 // sweeping the start's surroundings. Ties keep the frontier observed first.
+// The defaults were tuned on val_seen and a 1,500-instruction slice of train
+// (configs/explorer_tuning.yaml).
 //
 // Budget: the environment ends an episode at max_actions moves with no object
 // predicted, so with two actions left the explorer goes back to the visited
-// viewpoint with the best stop(c) (if not there already; any evidence
-// counts: the target's name, the target room, context objects) and stops
+// viewpoint with the best stop(c), preferring those min_stop_distance out
+// (if not there already; any evidence counts: the target's name, the target
+// room, context objects) and stops
 // there on its last action.
 //
 // Grounding (STOP): among the annotated objects visible here
@@ -72,12 +82,17 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
+#include <unordered_map>
+
+#include <Eigen/Core>
 
 #include "mic/mic.hpp"
 #include "mic_support/codebook.hpp"
 #include "mic_support/graph_memory.hpp"
 #include "mic_support/navigation_goal.hpp"
+#include "mic_support/word_vectors.hpp"
 
 namespace {
 
@@ -110,7 +125,12 @@ class ExplorerPolicy : public mic::Policy {
         context_weight_(p.get_double("context_weight")),
         step_weight_(p.get_double("step_weight")),
         depth_weight_(p.get_double("depth_weight")),
-        distance_weight_(p.get_double("distance_weight")) {
+        distance_weight_(p.get_double("distance_weight")),
+        min_stop_distance_(p.get_double("min_stop_distance")),
+        semantic_weight_(p.get_double("semantic_weight")) {
+    if (semantic_weight_ != 0.0)
+      vectors_ = mic_support::WordVectors::load(ctx.data_path(p.get_string("glove_npy")),
+                                                ctx.data_path(p.get_string("glove_vocab")));
     if (max_actions_ < 1) throw std::runtime_error("explorer: max_actions must be at least 1");
   }
 
@@ -131,7 +151,7 @@ class ExplorerPolicy : public mic::Policy {
 
     const NodeInfo& at = nodes_[here];
     const int left = max_actions_ - obs.step;  // moves the environment still allows
-    if (at.here >= stop_match_ && at.stop >= stop_score_) return ground(obs);
+    if (at.here >= stop_match_ && at.stop >= stop_score_ && at.depth >= min_stop_distance_) return ground(obs);
     if (left <= 1) return ground(obs);
     if (left <= 2) {
       const int best = best_stop_node();
@@ -156,6 +176,7 @@ class ExplorerPolicy : public mic::Policy {
     bool perceived = false;
     std::string room;  // room key
     double here = 0.0, stop = 0.0;
+    double depth = 0.0;  // metres from the start over the observed edges, when first perceived
     bool room_match = false;
     std::vector<Sighting> sightings;
   };
@@ -169,12 +190,38 @@ class ExplorerPolicy : public mic::Policy {
       likely_rooms_ = mic_support::first_room_in_text(goal.room);
       if (likely_rooms_.empty()) likely_rooms_ = {mic_support::room_key(goal.room)};
     }
+    queries_.clear();
+    if (vectors_) {
+      for (const std::string& text : {target_, join_rooms(named_rooms_), join_rooms(likely_rooms_)})
+        if (!text.empty() && embed(text).norm() > 0.0) queries_.push_back(embed(text));
+    }
     context_.clear();
     for (const auto& name : lexicon_.names_in_text(w.high_level)) {
       if (name_match(target_, name) < 1.0 && mic_support::first_room_in_text(name).empty() &&
           std::find(context_.begin(), context_.end(), name) == context_.end())
         context_.push_back(name);
     }
+  }
+
+  static std::string join_rooms(const std::vector<std::string>& rooms) {
+    std::string out;
+    for (const auto& r : rooms) out += (out.empty() ? "" : " ") + r;
+    return out;
+  }
+
+  const Eigen::VectorXd& embed(const std::string& text) const {
+    auto it = embedded_.find(text);
+    if (it == embedded_.end()) it = embedded_.emplace(text, vectors_->embed(text)).first;
+    return it->second;
+  }
+
+  // How close the labels are in meaning to the target or the rooms W names:
+  // the best GloVe cosine (0 without vectors or queries).
+  double semantic(const std::vector<mic::ScoredLabel>& labels) const {
+    double best = 0.0;
+    for (const auto& l : labels)
+      for (const auto& q : queries_) best = std::max(best, q.dot(embed(l.label)));
+    return best;
   }
 
   static bool in_rooms(const std::string& room, const std::vector<std::string>& rooms) {
@@ -185,6 +232,7 @@ class ExplorerPolicy : public mic::Policy {
     NodeInfo& n = nodes_[here];
     if (!n.perceived) {
       n.perceived = true;
+      n.depth = memory_.distances_from(memory_.visit_order().front())[here];
       n.room = mic_support::room_key(perception.room);
       n.room_match = in_rooms(n.room, named_rooms_) || in_rooms(n.room, likely_rooms_);
       const bool stop_room = in_rooms(n.room, named_rooms_.empty() ? likely_rooms_ : named_rooms_);
@@ -237,16 +285,18 @@ class ExplorerPolicy : public mic::Policy {
     double best_score = -std::numeric_limits<double>::infinity();
     for (int f : memory_.frontier()) {
       if (!std::isfinite(dist[f])) continue;
-      double toward = 0, near = 0, room = 0, context = 0, step = 0;
+      double toward = 0, near = 0, room = 0, context = 0, step = 0, meaning = 0;
       for (const auto& s : nodes_[f].sightings) {
         toward = std::max(toward, target_.empty() ? 0.0 : best_match(target_, s.toward));
         near = std::max(near, nodes_[s.from].here);
         room = std::max(room, nodes_[s.from].room_match ? 1.0 : 0.0);
         context = std::max(context, context_share(context_, s.toward));
         step = std::max(step, step_score(s));
+        if (!queries_.empty()) meaning = std::max(meaning, semantic(s.toward));
       }
       const double score = toward_weight_ * toward + near_weight_ * near + room_weight_ * room +
-                           context_weight_ * context + step_weight_ * step + depth_weight_ * depth[f] -
+                           context_weight_ * context + step_weight_ * step + semantic_weight_ * meaning +
+                           depth_weight_ * depth[f] -
                            distance_weight_ * dist[f];
       if (score > best_score) {
         best_score = score;
@@ -256,13 +306,15 @@ class ExplorerPolicy : public mic::Policy {
     return best;
   }
 
-  // The visited node with the best stop score; -1 when no visited node shows
-  // any evidence (stop score 0). Ties keep the first visited.
+  // The visited node with the best stop score, preferring those at least
+  // min_stop_distance from the start; -1 when no visited node shows any
+  // evidence (stop score 0). Ties keep the first visited.
   int best_stop_node() const {
     int best = -1;
+    const auto rank = [this](int v) { return std::make_pair(nodes_[v].depth >= min_stop_distance_, nodes_[v].stop); };
     for (int v : memory_.visit_order()) {
       if (nodes_[v].stop <= 0.0) continue;
-      if (best < 0 || nodes_[v].stop > nodes_[best].stop) best = v;
+      if (best < 0 || rank(v) > rank(best)) best = v;
     }
     return best;
   }
@@ -286,11 +338,14 @@ class ExplorerPolicy : public mic::Policy {
   mic_support::ObjectLexicon lexicon_;
   int max_actions_;
   double stop_match_, stop_score_, toward_weight_, near_weight_, room_weight_, context_weight_, step_weight_,
-      depth_weight_, distance_weight_;
+      depth_weight_, distance_weight_, min_stop_distance_, semantic_weight_;
+  std::optional<mic_support::WordVectors> vectors_;
+  mutable std::unordered_map<std::string, Eigen::VectorXd> embedded_;  // label -> GloVe mean
 
   // Per episode.
   std::string target_;
   std::vector<std::string> named_rooms_, likely_rooms_, context_;
+  std::vector<Eigen::VectorXd> queries_;  // embedded target and rooms
   mic_support::GraphMemory memory_;
   std::vector<NodeInfo> nodes_;  // parallel to memory_'s nodes
   std::size_t seen_steps_ = 0, step_cursor_ = 0;
@@ -312,4 +367,8 @@ MIC_PLUGIN(ExplorerPolicy, "explorer", "1.0.0",
            mic::param("context_weight", 0.5, "frontier and stop: share of W_I's other objects perceived"),
            mic::param("step_weight", 0.5, "frontier: agrees with the current step's cue"),
            mic::param("depth_weight", 0.3, "frontier: bonus per metre of its distance from the start"),
-           mic::param("distance_weight", 1.0, "frontier: cost per metre of the path there"));
+           mic::param("distance_weight", 1.0, "frontier: cost per metre of the path there"),
+           mic::param("semantic_weight", 0.75, "frontier: GloVe cosine of the objects toward it to the target and rooms"),
+           mic::param("glove_npy", "glove/train_glove.npy", "word vectors for semantic_weight (.npy, a row per word)"),
+           mic::param("glove_vocab", "glove/train_vocab.txt", "the words of glove_npy, one a line"),
+           mic::param("min_stop_distance", 5.0, "stop on evidence only this many metres (observed graph) from the start"));

@@ -86,4 +86,4 @@ MIC_PLUGIN(LearnedPolicy, "learned", "1.0.0",
            mic::param("grad_clip", 5.0, "gradient norm clip"),
            mic::param("train_episodes", 0, "training episodes per epoch, evenly spaced (0: all)"),
            mic::param("val_episodes", 0, "validation episodes per split per epoch, evenly spaced (0: all)"),
-           mic::param("select_on", "train_heldout", "split whose SPL selects best.pt: train_heldout or val_seen"));
+           mic::param("select_on", "val_seen", "split whose SPL selects best.pt: val_seen (tuning split) or train_heldout"));
