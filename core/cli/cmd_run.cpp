@@ -31,7 +31,9 @@ int run_run(const std::vector<std::string>& args) {
       "then runs each cell's episodes on a thread pool and writes, per cell, the official\n"
       "submission, per-episode records and metrics, and the matrix table (table.md, table.csv).\n"
       "Finished episodes are kept: running the same command again resumes where it stopped,\n"
-      "and a finished cell is never recomputed. Ctrl-C stops after the episodes in flight.\n\n"
+      "and a finished cell is never recomputed. Ctrl-C stops after the episodes in flight.\n"
+      "A trainable policy (e.g. `learned`) without a checkpoint uses its cell's model from the\n"
+      "model cache, trained first (as `mic train` would) when it is missing.\n\n"
       "options");
   opts.add_options()("help,h", "this text")
       ("experiment", po::value(&experiment), "the experiment YAML file")

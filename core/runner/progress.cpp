@@ -76,6 +76,9 @@ std::string Progress::line() const {
 void Progress::loop() {
   std::unique_lock<std::mutex> lock(mutex_);
   while (!cv_.wait_for(lock, interval_, [this] { return stopping_; })) {
+    // A log file gets a line only when episodes finished since the last
+    // one (not every 5 s while, e.g., a cell's model trains).
+    if (!tty_ && printed_ == done_) continue;
     lock.unlock();
     const std::string l = line();
     printed_ = done_;
