@@ -111,11 +111,20 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
 
   // Shared per cell: context, perceiver (and lazily the selector and LM);
   // per worker: the planner chain and the policy.
+  CellContext ctx(cell, world, ex.data, cache_root, lms, registry);
   // A trainable policy without a checkpoint gets its cell's model (trained now if missing).
   PluginChoice policy_choice = cell.policy;
   if (opt.prepare_policy && cell.policy.params.has("checkpoint") && cell.policy.params.get_string("checkpoint").empty()) {
+    bool trainable = false;
     try {
-      if (auto dir = opt.prepare_policy(cell, ex.data, lms)) {
+      trainable = ctx.create<mic::Policy>(cell.policy)->as_trainable() != nullptr;
+    } catch (const std::exception& e) {
+      outcome.error = e.what();
+      log << "cell " << cell.name << ": cannot start: " << e.what() << "\n";
+      return;
+    }
+    try {
+      if (auto dir = trainable ? opt.prepare_policy(cell, ex.data, lms) : std::nullopt) {
         auto values = policy_choice.params.values();
         values["checkpoint"] = dir->string();
         policy_choice.params = mic::Params(values);
@@ -127,7 +136,6 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
       return;
     }
   }
-  CellContext ctx(cell, world, ex.data, cache_root, lms, registry);
   const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(pending.size())));
   std::vector<Agent> agents(workers);
   try {

@@ -52,9 +52,10 @@ struct RunOptions {
   std::ostream* log = nullptr;       // messages and progress; default std::cerr
   std::optional<bool> tty;           // the progress bar; default: whether stderr is a terminal
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT): finish the episodes in flight, then return
-  // Called before a cell whose policy has an empty `checkpoint` parameter
-  // runs: returns the model folder to load (training the model first when
-  // it is missing), or nullopt to run the cell as configured. `mic run` sets
+  // Called before a cell runs whose policy is trainable (as_trainable()) and
+  // has an empty `checkpoint` parameter: returns the model folder to load
+  // (training the model first when it is missing), or nullopt to run the
+  // cell as configured. `mic run` sets
   // it from core/training, which the runner cannot depend on.
   std::function<std::optional<std::filesystem::path>(const CellConfig&, const DataPaths&, LanguageModelPool&)>
       prepare_policy;

@@ -188,15 +188,18 @@ TEST(Runner, APolicyWithoutCheckpointGetsThePreparedModelOrItsCellFails) {
     if (cell.name == "broken") throw std::runtime_error("no training data");
     return dir / "model";
   };
-  const std::string exp = "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {steps: 3}}}\n"
+  const std::string exp = "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n"
                           "include:\n"
                           "  - {name: prepared}\n"
-                          "  - {name: own, policy: {name: test-walker, params: {steps: 3, checkpoint: " +
+                          "  - {name: own, policy: {name: test-walker, params: {trainable: true, checkpoint: " +
                           (dir / "model").string() + "}}}\n"
-                          "  - {name: broken, seed: 1}\n";
+                          "  - {name: broken, seed: 1}\n"
+                          "  - {name: untrainable, policy: test-walker}\n";
   auto r = run(dir, exp, "out", 1, prepare);
-  EXPECT_EQ(asked, (std::vector<std::string>{"prepared", "broken"})) << "only an empty checkpoint asks";
-  ASSERT_EQ(r.cells.size(), 3u);
+  EXPECT_EQ(asked, (std::vector<std::string>{"prepared", "broken"}))
+      << "only a trainable policy with an empty checkpoint asks";
+  ASSERT_EQ(r.cells.size(), 4u);
+  EXPECT_TRUE(r.cells[3].finished);
   EXPECT_TRUE(r.cells[0].finished);
   for (const auto& rec : mic::core::read_episode_log(r.cells[0].dir / "episodes.jsonl"))
     EXPECT_EQ(rec["actions"], 0) << "the prepared model (0 steps) acted, not the configured 3";
