@@ -1,6 +1,5 @@
 // `mic run EXPERIMENT.yaml`: runs an ablation matrix (see docs/experiments.md).
 #include <csignal>
-#include <cstdlib>
 #include <iostream>
 
 #include <boost/program_options.hpp>
@@ -43,8 +42,8 @@ int run_run(const std::vector<std::string>& args) {
       ("dry-run", "validate the file and the data, list the cells and what is left to run; run nothing")
       ("shard", po::value(&shard), "K/N: run only the K-th of N slices of the (cell, episode) list; join with `mic merge`")
       ("lm", po::value(&lm), "replace the file's defaults.lm, e.g. '{name: gpt2, params: {model_dir: /models/gpt2-xl}}'")
-      ("no-train", "do not train a trainable policy (e.g. `learned`) that has no checkpoint; its cell fails instead")
-      ("heldout-scans", po::value(&heldout)->default_value(6), "for such training: train scans held out (as mic train)");
+      ("no-train", "do not train a trainable policy (e.g. `learned`) that has no checkpoint; its cell fails instead");
+  mic::cli::add_training_options(opts, heldout);
   mic::cli::add_cell_location_options(opts, where);
   po::positional_options_description positional;
   positional.add("experiment", 1);
@@ -78,9 +77,9 @@ int run_run(const std::vector<std::string>& args) {
     // A `learned` policy with no checkpoint runs with its cell's model from
     // the model cache, trained first (as `mic train` would) when missing or
     // unfinished; a finished model is only loaded.
-    ::setenv("OMP_WAIT_POLICY", "passive", 0);  // see mic train
+    mic::cli::quiet_openmp_workers();
     mic::core::TrainCellOptions t;
-    t.cache_root = where.cache_dir.empty() ? mic::core::default_cache_root() : std::filesystem::path(where.cache_dir);
+    t.cache_root = where.cache_dir;  // empty: the default
     t.threads = jobs > 0 ? jobs : 2;
     t.heldout_scans = heldout;
     o.prepare_policy = mic::core::model_preparer(registry, t);

@@ -34,8 +34,8 @@ int run_train(const std::vector<std::string>& args) {
       ("out,o", po::value(&out), "checkpoint folder (one cell only; default: <cache-dir>/models/<policy>-<hash>)")
       ("device", po::value(&device)->default_value("auto"), "cpu, cuda, or auto (CUDA when libtorch sees one)")
       ("threads", po::value(&threads)->default_value(2), "CPU threads for libtorch")
-      ("heldout-scans", po::value(&heldout)->default_value(6), "train scans held out for validation")
       ("no-eval", "skip scoring the selected model on val_seen through the episode loop");
+  mic::cli::add_training_options(opts, heldout);
   mic::cli::add_cell_location_options(opts, where);
   po::positional_options_description positional;
   positional.add("experiment", 1);
@@ -46,10 +46,7 @@ int run_train(const std::vector<std::string>& args) {
     return 2;
   }
   if (threads < 1) throw std::invalid_argument("--threads must be at least 1");
-  // Training runs many small tensor ops: OpenMP workers that spin between
-  // them burn the shared cores (measured 8x slower on 2 loaded cores). Set
-  // before any plugin loads libgomp, which reads it once; a user's value wins.
-  ::setenv("OMP_WAIT_POLICY", "passive", 0);
+  mic::cli::quiet_openmp_workers();
 
   mic::core::PluginRegistry registry;
   mic::core::ExperimentOptions eo;

@@ -36,6 +36,15 @@ struct CellLocations {
 // Adds --data, --cache-dir and --lm-cache to `opts`, stored into `where`.
 void add_cell_location_options(boost::program_options::options_description& opts, CellLocations& where);
 
+// Training options shared by `mic train` and `mic run` (which trains a
+// missing model): --heldout-scans, stored into `heldout_scans` (default 6).
+void add_training_options(boost::program_options::options_description& opts, int& heldout_scans);
+// Training runs many small tensor ops: OpenMP workers that spin between them
+// burn the shared cores (measured 8x slower on 2 loaded cores). Sets
+// OMP_WAIT_POLICY=passive unless the user set it; call before any plugin
+// loads libgomp, which reads it once.
+void quiet_openmp_workers();
+
 struct CommandRegistrar {
   explicit CommandRegistrar(Command c) { commands().push_back(std::move(c)); }
 };

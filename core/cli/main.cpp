@@ -1,5 +1,6 @@
 // mic: the command-line front end. Subcommands register in cmd_*.cpp.
 #include <algorithm>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 
@@ -35,6 +36,13 @@ void add_cell_location_options(po::options_description& opts, CellLocations& whe
       ("lm-cache", po::value(&where.lm_cache),
        "the SQLite LM response cache (default: the file's lm_cache, else <cache-dir>/lm_cache.sqlite)");
 }
+
+void add_training_options(po::options_description& opts, int& heldout_scans) {
+  opts.add_options()("heldout-scans", po::value(&heldout_scans)->default_value(6),
+                     "train scans held out from training, for validation");
+}
+
+void quiet_openmp_workers() { ::setenv("OMP_WAIT_POLICY", "passive", 0); }
 }  // namespace mic::cli
 
 namespace {

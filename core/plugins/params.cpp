@@ -207,4 +207,10 @@ nlohmann::json plugin_json(const PluginInfo& info) {
 
 std::string describe_json(const PluginInfo& info) { return plugin_json(info).dump(2); }
 
+mic::Params with_param(const mic::Params& params, const std::string& key, mic::ParamValue value) {
+  auto values = params.values();
+  values[key] = std::move(value);
+  return mic::Params(std::move(values));
+}
+
 }  // namespace mic::core

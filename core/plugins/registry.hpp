@@ -132,6 +132,9 @@ std::string format_param_value(const mic::ParamValue& value);
 nlohmann::json param_value_json(const mic::ParamValue& value);
 // Validated parameters as a JSON object (for results and stored configs).
 nlohmann::json params_json(const mic::Params& params);
+// A copy of `params` with `key` set to `value` (a value the runner fills in:
+// a trained model's folder, the experiment's max_actions).
+mic::Params with_param(const mic::Params& params, const std::string& key, mic::ParamValue value);
 
 // The descriptor (and file) as JSON: {"kind", "name", "version", "doc",
 // "abi_version", "flags": [...], "file", "params": [{"name", "type",

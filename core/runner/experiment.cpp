@@ -31,9 +31,7 @@ void bind_max_actions(PluginChoice& policy, int max_actions) {
   const bool declares = std::any_of(declared.begin(), declared.end(), [](const auto& s) { return s.name == "max_actions"; });
   const auto& given = policy.given_params;
   if (!declares || std::find(given.begin(), given.end(), "max_actions") != given.end()) return;
-  auto values = policy.params.values();
-  values["max_actions"] = std::int64_t{max_actions};
-  policy.params = mic::Params(values);
+  policy.params = with_param(policy.params, "max_actions", std::int64_t{max_actions});
 }
 
 std::string config_hash(const json& resolved) { return sha256_hex(resolved.dump()).substr(0, 16); }

@@ -125,9 +125,7 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
     }
     try {
       if (auto dir = trainable ? opt.prepare_policy(cell, ex.data, lms) : std::nullopt) {
-        auto values = policy_choice.params.values();
-        values["checkpoint"] = dir->string();
-        policy_choice.params = mic::Params(values);
+        policy_choice.params = with_param(policy_choice.params, "checkpoint", dir->string());
         log << "cell " << cell.name << ": policy model " << dir->string() << "\n";
       }
     } catch (const std::exception& e) {

@@ -95,9 +95,7 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
     std::shared_ptr<mic::Policy> reloaded = policy;
     if (cell.policy.params.has("checkpoint")) {
       CellConfig eval_cell = cell;
-      auto values = cell.policy.params.values();
-      values["checkpoint"] = result.dir.string();
-      eval_cell.policy.params = mic::Params(values);
+      eval_cell.policy.params = with_param(cell.policy.params, "checkpoint", result.dir.string());
       reloaded = ctx.create<mic::Policy>(eval_cell.policy);
     }
     result.val_seen = training.evaluate(reloaded, "val_seen", evaluation_ids(cell, training.episodes("val_seen")));

@@ -167,10 +167,12 @@ class ExplorerPolicy : public mic::Policy {
   }
 
  private:
+  // What the view toward a frontier showed, scored once when it is seen
+  // (the target, rooms and context are fixed for the episode).
   struct Sighting {
-    int from;                                  // the visited node it was seen from
-    std::vector<mic::ScoredLabel> toward;      // perceived in the view toward it
-    double elevation;                          // of the edge, radians
+    int from;          // the visited node it was seen from
+    double elevation;  // of the edge, radians
+    double target = 0.0, context = 0.0, meaning = 0.0;  // of the objects perceived toward it
   };
   struct NodeInfo {
     bool perceived = false;
@@ -241,9 +243,14 @@ class ExplorerPolicy : public mic::Policy {
                context_weight_ * context_share(context_, perception.objects);
       for (std::size_t i = 0; i < obs.candidates.size(); ++i) {
         const int to = memory_.index(obs.candidates[i].viewpoint);
-        Sighting s{here, {}, obs.candidates[i].rel_elevation};
-        if (i < perception.toward_candidates.size()) s.toward = perception.toward_candidates[i];
-        nodes_[to].sightings.push_back(std::move(s));
+        Sighting s{here, obs.candidates[i].rel_elevation};
+        if (i < perception.toward_candidates.size()) {
+          const auto& toward = perception.toward_candidates[i];
+          s.target = target_.empty() ? 0.0 : best_match(target_, toward);
+          s.context = context_share(context_, toward);
+          s.meaning = semantic(toward);
+        }
+        nodes_[to].sightings.push_back(s);
       }
     }
   }
@@ -287,12 +294,12 @@ class ExplorerPolicy : public mic::Policy {
       if (!std::isfinite(dist[f])) continue;
       double toward = 0, near = 0, room = 0, context = 0, step = 0, meaning = 0;
       for (const auto& s : nodes_[f].sightings) {
-        toward = std::max(toward, target_.empty() ? 0.0 : best_match(target_, s.toward));
+        toward = std::max(toward, s.target);
         near = std::max(near, nodes_[s.from].here);
         room = std::max(room, nodes_[s.from].room_match ? 1.0 : 0.0);
-        context = std::max(context, context_share(context_, s.toward));
-        step = std::max(step, step_score(s));
-        if (!queries_.empty()) meaning = std::max(meaning, semantic(s.toward));
+        context = std::max(context, s.context);
+        step = std::max(step, step_score(s));  // the cue changes with the step: not cached
+        meaning = std::max(meaning, s.meaning);
       }
       const double score = toward_weight_ * toward + near_weight_ * near + room_weight_ * room +
                            context_weight_ * context + step_weight_ * step + semantic_weight_ * meaning +
