@@ -2,11 +2,16 @@
 // namespace) whenever any type in interfaces/ changes layout or a virtual
 // function is added, removed or reordered: the loader refuses plugins built
 // against another value before it touches anything else in them.
+//
+// History: 1 = the first contract; 2 = observations without annotated names
+// (mic::Annotations), a structured W (mic::Goal, mic::Step), capabilities as
+// descriptor data (mic::Capability), max_actions()/model_dir() in the context.
 #pragma once
 
-#define MIC_PLUGIN_ABI_VERSION 1u
+#define MIC_PLUGIN_ABI_VERSION 2u
 
-// Every public type lives in mic::v1, reached as mic::. A future v2 can sit
-// beside it so that mismatched plugins fail to link instead of misbehaving.
-#define MIC_ABI_NAMESPACE_BEGIN inline namespace v1 {
+// Every public type lives in mic::v2, reached as mic::. A plugin built
+// against v1 names mic::v1 symbols and fails to link or is refused by the
+// loader instead of misbehaving.
+#define MIC_ABI_NAMESPACE_BEGIN inline namespace v2 {
 #define MIC_ABI_NAMESPACE_END }

@@ -1,11 +1,14 @@
 // The plugin contract: the base class, the descriptor every plugin library
-// exports, what a plugin may ask of the core (PluginContext), and the one
-// registration macro. Read this header first when writing a plugin.
+// exports (its parameters and capabilities, as data), what a plugin may ask
+// of the core (PluginContext), and the one registration macro. Read this
+// header first when writing a plugin.
 #pragma once
 
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
 #include <boost/dll/alias.hpp>
@@ -36,12 +39,42 @@ class Plugin {
   virtual ~Plugin() = default;
 };
 
-// Facts about a plugin that tables must show.
-enum PluginFlags : unsigned {
-  kNoFlags = 0,
-  kUsesOracle = 1u << 0,       // reads ground truth through mic::Oracle
-  kUsesAnnotations = 1u << 1,  // reads REVERIE object annotations (an upper bound)
+// What a plugin reads or needs, declared where it registers. The core answers
+// every question about a plugin from these (which rows to mark, which cells
+// need a model trained or a language model) without constructing it, and
+// grants the matching accessors of PluginContext only to plugins that declare
+// them.
+enum Capability : unsigned {
+  kNoCapabilities = 0,
+  kReadsOracle = 1u << 0,         // ground truth through PluginContext::oracle(): rows marked "(oracle)"
+  kReadsAnnotations = 1u << 1,    // annotated object names through PluginContext::annotations(): "(annotations)"
+  kTrainable = 1u << 2,           // a Policy whose as_trainable() is non-null; `mic train` trains it
+  kNeedsLanguageModel = 1u << 3,  // calls PluginContext::language_model()
+  kNeedsDemoSelector = 1u << 4,   // calls PluginContext::demo_selector()
 };
+
+// Capabilities a plugin has always (param empty), or only when its validated
+// parameter `param` has the value `equals` (as YAML spells it: a string as
+// is, true/false, an integer in decimal). Example: a policy that reads the
+// annotated names only with `object_names: annotations`.
+struct CapabilityRule {
+  unsigned capabilities = kNoCapabilities;
+  std::string param;
+  std::string equals;
+};
+
+inline CapabilityRule capability(unsigned capabilities) { return {capabilities, {}, {}}; }
+inline CapabilityRule capability_when(unsigned capabilities, std::string param, std::string equals) {
+  return {capabilities, std::move(param), std::move(equals)};
+}
+
+// The value of a parameter as CapabilityRule::equals spells it ("" for a list).
+inline std::string rule_text(const ParamValue& v) {
+  if (const auto* s = std::get_if<std::string>(&v)) return *s;
+  if (const auto* b = std::get_if<bool>(&v)) return *b ? "true" : "false";
+  if (const auto* i = std::get_if<std::int64_t>(&v)) return std::to_string(*i);
+  return "";
+}
 
 // What a plugin library exports. abi_version and descriptor_size come first
 // and are checked by the loader before any other field is read.
@@ -53,13 +86,29 @@ struct PluginDescriptor {
   std::string version;  // the plugin's own version
   std::string doc;      // one line
   std::vector<ParamSpec> params;
-  unsigned flags = kNoFlags;
+  std::vector<CapabilityRule> capabilities;
 
-  bool uses_oracle() const { return (flags & kUsesOracle) != 0; }
-  bool uses_annotations() const { return (flags & kUsesAnnotations) != 0; }
+  // Every capability the plugin may have, whatever its parameters.
+  unsigned possible_capabilities() const {
+    unsigned out = kNoCapabilities;
+    for (const auto& r : capabilities) out |= r.capabilities;
+    return out;
+  }
+  // The capabilities of the plugin configured with validated `params`.
+  unsigned capabilities_for(const Params& params) const {
+    unsigned out = kNoCapabilities;
+    for (const auto& r : capabilities) {
+      if (r.param.empty()) {
+        out |= r.capabilities;
+      } else if (auto it = params.values().find(r.param); it != params.values().end() && rule_text(it->second) == r.equals) {
+        out |= r.capabilities;
+      }
+    }
+    return out;
+  }
 };
 
-// Ground truth, for the oracle policy alone (descriptor flag kUsesOracle).
+// Ground truth, for plugins that declare kReadsOracle (the oracle policy).
 struct GroundTruth {
   std::vector<std::string> path;  // start .. goal viewpoint
   int obj_id = -1;                // the target object
@@ -74,11 +123,23 @@ class Oracle {
                                                  const std::string& to) const = 0;
 };
 
+// The REVERIE object annotations beyond ids, views and boxes, for plugins
+// that declare kReadsAnnotations (an upper bound: rows are marked).
+class Annotations {
+ public:
+  virtual ~Annotations() = default;
+  // The annotated name of object `obj_id` seen from `viewpoint` of `scan`
+  // ('#' as ' ', e.g. "kitchen cabinet"); "" when no such object is
+  // annotated there.
+  virtual std::string object_name(const std::string& scan, const std::string& viewpoint, int obj_id) const = 0;
+};
+
 class LanguageModel;
 class DemoSelector;
 
 // What the core offers a plugin at construction. Valid for the plugin's
-// whole lifetime; its methods may be called from any thread.
+// whole lifetime; its methods may be called from any thread. Accessors tied
+// to a capability answer only for plugins whose resolved capabilities hold it.
 class PluginContext {
  public:
   virtual ~PluginContext() = default;
@@ -89,13 +150,22 @@ class PluginContext {
   virtual std::string cache_dir() const = 0;
   // The experiment cell's seed; combine with episode_seed() per episode.
   virtual std::uint64_t seed() const = 0;
-  // The cell's language model, behind the shared response cache. Throws
-  // std::runtime_error naming what is missing when the cell configures none.
+  // The environment's action limit for this cell (moves before the episode
+  // ends with no object): policies that plan against a budget read it here.
+  virtual int max_actions() const = 0;
+  // kTrainable: the folder of this cell's model (`mic train` writes it,
+  // `mic run` trains it first when unfinished); "" for other plugins.
+  virtual std::string model_dir() const = 0;
+  // kNeedsLanguageModel: the cell's language model, behind the shared
+  // response cache. Throws std::runtime_error naming what is missing when the
+  // cell configures none, or when the plugin did not declare the capability.
   virtual std::shared_ptr<LanguageModel> language_model() = 0;
-  // The cell's demonstration selector (same error contract).
+  // kNeedsDemoSelector: the cell's demonstration selector (same contract).
   virtual std::shared_ptr<DemoSelector> demo_selector() = 0;
-  // Non-null only for plugins whose descriptor carries kUsesOracle.
+  // kReadsOracle: non-null only for plugins that declare it.
   virtual const Oracle* oracle() const = 0;
+  // kReadsAnnotations: non-null only for plugins whose configuration declares it.
+  virtual const Annotations* annotations() const = 0;
 };
 
 using PluginFactory = std::unique_ptr<Plugin> (*)(const Params&, PluginContext&);
@@ -107,10 +177,18 @@ inline constexpr const char* kAbiSymbol = "mic_plugin_abi_version";
 inline constexpr const char* kDescriptorSymbol = "mic_plugin_descriptor";
 inline constexpr const char* kFactorySymbol = "mic_plugin_create";
 
+// One entry of MIC_PLUGIN's declaration list: a parameter (mic::param,
+// mic::required) or a capability (mic::capability, mic::capability_when).
+struct Declaration {
+  std::variant<ParamSpec, CapabilityRule> item;
+  Declaration(ParamSpec p) : item(std::move(p)) {}       // NOLINT: implicit by design
+  Declaration(CapabilityRule r) : item(std::move(r)) {}  // NOLINT
+};
+
 namespace detail {
 template <class T>
-PluginDescriptor make_descriptor(const char* name, const char* version, const char* doc, unsigned flags,
-                                 std::vector<ParamSpec> params) {
+PluginDescriptor make_descriptor(const char* name, const char* version, const char* doc,
+                                 std::vector<Declaration> declarations) {
   static_assert(std::is_base_of<Plugin, T>::value, "a plugin class must implement a mic interface");
   PluginDescriptor d;
   d.descriptor_size = sizeof(PluginDescriptor);
@@ -118,8 +196,10 @@ PluginDescriptor make_descriptor(const char* name, const char* version, const ch
   d.name = name;
   d.version = version;
   d.doc = doc;
-  d.params = std::move(params);
-  d.flags = flags;
+  for (auto& decl : declarations) {
+    if (auto* p = std::get_if<ParamSpec>(&decl.item)) d.params.push_back(std::move(*p));
+    else d.capabilities.push_back(std::get<CapabilityRule>(std::move(decl.item)));
+  }
   return d;
 }
 }  // namespace detail
@@ -130,18 +210,16 @@ MIC_ABI_NAMESPACE_END
 // Registers the one plugin of a shared library. Class must derive from one of
 // mic::Planner, Perceiver, DemoSelector, Policy, LanguageModel and have a
 // constructor Class(const mic::Params&, mic::PluginContext&). The variadic
-// tail is the parameter schema:
+// tail declares its parameters and capabilities:
 //   MIC_PLUGIN(GospPlanner, "gosp", "1.0.0", "Goal-oriented static planning",
+//              mic::capability(mic::kNeedsLanguageModel),
 //              mic::param("max_new_tokens", 16, "tokens per answer"));
-#define MIC_PLUGIN(Class, Name, Version, Doc, ...) \
-  MIC_PLUGIN_WITH_FLAGS(Class, ::mic::kNoFlags, Name, Version, Doc, __VA_ARGS__)
-
-#define MIC_PLUGIN_WITH_FLAGS(Class, Flags, Name, Version, Doc, ...)                                      \
+#define MIC_PLUGIN(Class, Name, Version, Doc, ...)                                                        \
   namespace mic_plugin_registration {                                                                     \
   static std::uint32_t abi_version() { return MIC_PLUGIN_ABI_VERSION; }                                    \
   static const ::mic::PluginDescriptor& descriptor() {                                                    \
     static const ::mic::PluginDescriptor d =                                                              \
-        ::mic::detail::make_descriptor<Class>(Name, Version, Doc, Flags, std::vector<::mic::ParamSpec>{__VA_ARGS__}); \
+        ::mic::detail::make_descriptor<Class>(Name, Version, Doc, std::vector<::mic::Declaration>{__VA_ARGS__}); \
     return d;                                                                                             \
   }                                                                                                       \
   static std::unique_ptr<::mic::Plugin> create(const ::mic::Params& p, ::mic::PluginContext& c) {         \

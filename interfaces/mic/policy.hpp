@@ -18,7 +18,8 @@ class Policy : public Plugin {
   virtual void begin_episode(const EpisodeView& episode, const Instruction& w) = 0;
   virtual Action act(const Observation& obs, const Perception& perception, const Instruction& w) = 0;
 
-  // Policies that `mic train` can train return themselves here.
+  // Policies that `mic train` can train (descriptor capability kTrainable)
+  // return themselves here.
   virtual Trainable* as_trainable() { return nullptr; }
 };
 

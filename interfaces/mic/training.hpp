@@ -33,6 +33,9 @@ class TrainingEpisode {
   virtual const Observation& observation() const = 0;
   virtual const Perception& perception() const = 0;
   virtual bool done() const = 0;
+  // Why the episode failed ("planner gosp: update threw: ..." or the refused
+  // action), with the same labels as at evaluation; "" unless it failed.
+  virtual std::string error() const = 0;
   // Applies an action (the environment walks global moves). A refused action
   // ends the episode as failed, as at evaluation.
   virtual void step(const Action& action) = 0;
@@ -62,8 +65,8 @@ class TrainingWorld {
   // The official metrics of finished episodes of `split` (started by start()).
   virtual NavMetrics score(const std::string& split, const std::vector<const TrainingEpisode*>& finished) const = 0;
 
-  // Folder for checkpoints (exists). Resume from it when it holds one whose
-  // config_hash() matches.
+  // Folder for checkpoints (exists; the policy's PluginContext::model_dir()).
+  // Resume from it when it holds one whose config_hash() matches.
   virtual std::string checkpoint_dir() const = 0;
   // Identifies everything that shapes the trained model (planner chain,
   // perceiver, policy parameters, data, seed): a hex digest.
@@ -78,8 +81,8 @@ class TrainingWorld {
   virtual void log(const std::string& line) = 0;
 };
 
-// Policies that `mic train` can train return themselves from
-// Policy::as_trainable(). train() writes its checkpoints under
+// Policies that `mic train` can train declare mic::kTrainable and return
+// themselves from Policy::as_trainable(). train() writes its checkpoints under
 // world.checkpoint_dir() and, on return, the policy holds the selected
 // (best) model, which the same folder reloads through the policy's own
 // parameters.

@@ -2,6 +2,7 @@
 // behaviour beyond small helpers, so that a reader sees the whole contract here.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -26,10 +27,13 @@ struct Box {
   int x = 0, y = 0, w = 0, h = 0;
 };
 
-// An annotated object visible from the agent's viewpoint.
+// An object visible from the agent's viewpoint: its id, the views it is seen
+// in and its boxes (the object proposals DUET's agents are given). Its
+// annotated name is NOT here: a plugin that declares kReadsAnnotations asks
+// mic::Annotations for it (PluginContext::annotations()), so that every row
+// that uses annotated names is marked "(annotations)".
 struct VisibleObject {
   int obj_id = -1;
-  std::string name;               // as annotated, '#' replaced by ' '
   std::vector<int> view_indices;  // 0..35 (12 headings x 3 elevations)
   std::vector<Box> boxes;         // parallel to view_indices
 };
@@ -70,14 +74,70 @@ struct Perception {
   std::vector<std::vector<ScoredLabel>> toward_candidates;
 };
 
+// W_G, GOSP's goal, as fields: policies read these; nothing parses the
+// rendered sentence back. render_goal() is the one English rendering (for
+// prompts, tables and models that read text).
+struct Goal {
+  std::string object;                  // the target object, e.g. "washing machine"; "" = none
+  std::string room;                    // where such objects usually are, e.g. "laundry room"; "" = none
+  std::vector<std::string> landmarks;  // other objects expected near the target (may be empty)
+  std::string source;                  // the planner that set it, e.g. "gosp"
+
+  bool empty() const { return object.empty() && room.empty() && landmarks.empty(); }
+};
+
+// One step of W_S (SODP), without its "Step k:" number, and where it came from.
+struct Step {
+  std::string text;    // e.g. "Walk up the stairs"
+  std::string origin;  // e.g. "sodp/lm", "sodp-retrieval/<pool> #17"
+};
+
+inline bool operator==(const Goal& a, const Goal& b) {
+  return a.object == b.object && a.room == b.room && a.landmarks == b.landmarks && a.source == b.source;
+}
+inline bool operator!=(const Goal& a, const Goal& b) { return !(a == b); }
+inline bool operator==(const Step& a, const Step& b) { return a.text == b.text && a.origin == b.origin; }
+inline bool operator!=(const Step& a, const Step& b) { return !(a == b); }
+
+// "Goal: The target object is a X. It is usually in a Y" (the paper's GOSP
+// wording), then " Objects near it: A, B." when landmarks are given; "" when
+// the goal names no object.
+inline std::string render_goal(const Goal& g) {
+  if (g.object.empty()) return "";
+  std::string out = "Goal: The target object is a " + g.object + ".";
+  if (!g.room.empty()) out += " It is usually in a " + g.room;
+  if (!g.landmarks.empty()) {
+    out += g.room.empty() ? " Objects near it: " : ". Objects near it: ";
+    for (std::size_t i = 0; i < g.landmarks.size(); ++i) out += (i ? ", " : "") + g.landmarks[i];
+    out += ".";
+  }
+  return out;
+}
+
+// "Step k: text" (k counts from 1).
+inline std::string render_step(std::size_t k, const Step& s) { return "Step " + std::to_string(k) + ": " + s.text; }
+
 // The assembled instruction W = [W_I, W_G, W_S]; parts are kept apart so that
 // policies and tables can tell them apart. join() is the one way to flatten.
 struct Instruction {
-  std::string high_level;          // W_I
-  std::string goal;                // W_G ("Goal: The target object is ...")
-  std::vector<std::string> steps;  // W_S, each "Step k: ..."
+  std::string high_level;   // W_I
+  Goal goal;                // W_G
+  std::vector<Step> steps;  // W_S, in order
 };
 
+inline bool operator==(const Instruction& a, const Instruction& b) {
+  return a.high_level == b.high_level && a.goal == b.goal && a.steps == b.steps;
+}
+inline bool operator!=(const Instruction& a, const Instruction& b) { return !(a == b); }
+
+// W_S rendered, one "Step k: ..." per step.
+inline std::vector<std::string> rendered_steps(const Instruction& w) {
+  std::vector<std::string> out;
+  for (std::size_t k = 0; k < w.steps.size(); ++k) out.push_back(render_step(k + 1, w.steps[k]));
+  return out;
+}
+
+// W_I, render_goal(W_G) and the rendered steps, one per line (empty parts skipped).
 inline std::string join(const Instruction& w) {
   std::string out = w.high_level;
   auto add = [&out](const std::string& part) {
@@ -85,8 +145,8 @@ inline std::string join(const Instruction& w) {
     if (!out.empty()) out += '\n';
     out += part;
   };
-  add(w.goal);
-  for (const auto& s : w.steps) add(s);
+  add(render_goal(w.goal));
+  for (const auto& s : rendered_steps(w)) add(s);
   return out;
 }
 
@@ -152,15 +212,26 @@ struct PromptRecord {
   bool cached = false;
 };
 
-// A deterministic per-episode seed: results do not depend on which worker
-// runs an episode or in what order.
-inline std::uint64_t episode_seed(std::uint64_t seed, const std::string& instr_id) {
-  std::uint64_t h = 1469598103934665603ull ^ seed;  // FNV-1a over the id
-  for (unsigned char c : instr_id) {
-    h ^= c;
+// FNV-1a (64 bit): the one cheap, stable fingerprint of strings and bytes
+// that core and plugins share (seeds, held-out scan order, model ids). Not
+// cryptographic.
+inline constexpr std::uint64_t kFnv1aOffset = 1469598103934665603ull;
+inline std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = kFnv1aOffset) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= p[i];
     h *= 1099511628211ull;
   }
   return h;
+}
+inline std::uint64_t fnv1a(const std::string& text, std::uint64_t h = kFnv1aOffset) {
+  return fnv1a(text.data(), text.size(), h);
+}
+
+// A deterministic per-episode seed: results do not depend on which worker
+// runs an episode or in what order.
+inline std::uint64_t episode_seed(std::uint64_t seed, const std::string& instr_id) {
+  return fnv1a(instr_id, kFnv1aOffset ^ seed);
 }
 
 MIC_ABI_NAMESPACE_END
