@@ -23,8 +23,9 @@ void print_human(const std::vector<const mic::core::PluginInfo*>& plugins) {
         std::cout << (plugins.front() == info ? "" : "\n") << mic::to_string(kind) << ":\n";
         header = true;
       }
-      std::cout << "  " << d.name << " " << d.version << (d.uses_oracle() ? " [oracle]" : "")
-                << (d.uses_annotations() ? " [annotations]" : "") << "  " << d.doc << "\n"
+      std::string caps;
+      for (const auto& c : mic::core::capability_rules_text(d)) caps += " [" + c + "]";
+      std::cout << "  " << d.name << " " << d.version << caps << "  " << d.doc << "\n"
                 << "    " << info->file.string() << "\n";
       for (const auto& p : d.params) {
         std::cout << "    " << p.name << " (" << mic::to_string(p.type) << ", "

@@ -31,8 +31,8 @@ int run_run(const std::vector<std::string>& args) {
       "submission, per-episode records and metrics, and the matrix table (table.md, table.csv).\n"
       "Finished episodes are kept: running the same command again resumes where it stopped,\n"
       "and a finished cell is never recomputed. Ctrl-C stops after the episodes in flight.\n"
-      "A trainable policy (e.g. `learned`) without a checkpoint uses its cell's model from the\n"
-      "model cache, trained first (as `mic train` would) when it is missing.\n\n"
+      "A trainable policy (e.g. `learned`) uses its cell's model from the model cache,\n"
+      "trained first (as `mic train` would) when it is missing.\n\n"
       "options");
   opts.add_options()("help,h", "this text")
       ("experiment", po::value(&experiment), "the experiment YAML file")
@@ -42,7 +42,7 @@ int run_run(const std::vector<std::string>& args) {
       ("dry-run", "validate the file and the data, list the cells and what is left to run; run nothing")
       ("shard", po::value(&shard), "K/N: run only the K-th of N slices of the (cell, episode) list; join with `mic merge`")
       ("lm", po::value(&lm), "replace the file's defaults.lm, e.g. '{name: gpt2, params: {model_dir: /models/gpt2-xl}}'")
-      ("no-train", "do not train a trainable policy (e.g. `learned`) that has no checkpoint; its cell fails instead");
+      ("no-train", "do not train a missing model of a trainable policy (e.g. `learned`): its cell is not run (a finished model loads)");
   mic::cli::add_training_options(opts, heldout);
   mic::cli::add_cell_location_options(opts, where);
   po::positional_options_description positional;
@@ -73,12 +73,13 @@ int run_run(const std::vector<std::string>& args) {
   sigaction(SIGTERM, &sa, nullptr);
 
   mic::core::PluginRegistry registry;
-  if (!vm.count("no-train") && !o.dry_run) {
-    // A `learned` policy with no checkpoint runs with its cell's model from
-    // the model cache, trained first (as `mic train` would) when missing or
-    // unfinished; a finished model is only loaded.
+  if (!o.dry_run) {
+    // A trainable policy runs with its cell's model from the model cache,
+    // trained first (as `mic train` would) when missing or unfinished, unless
+    // --no-train; a finished model is only loaded.
     mic::cli::quiet_openmp_workers();
     mic::core::TrainCellOptions t;
+    t.train = !vm.count("no-train");
     t.cache_root = where.cache_dir;  // empty: the default
     t.threads = jobs > 0 ? jobs : 2;
     t.heldout_scans = heldout;

@@ -26,12 +26,12 @@ int run_train(const std::vector<std::string>& args) {
       "REVERIE train with the cell's own planner chain and perceiver, validating each epoch on\n"
       "val_seen and on a scan-disjoint slice of train. Checkpoints go to a folder named by the hash\n"
       "of what shapes the model; running the command again resumes an interrupted training and\n"
-      "skips finished ones. Use the printed folder as the policy's `checkpoint` parameter.\n\n"
+      "skips finished ones. `mic run` finds each cell's model there by itself.\n\n"
       "options");
   opts.add_options()("help,h", "this text")
       ("experiment", po::value(&experiment), "the experiment YAML file (configs/train_*.yaml)")
       ("cell", po::value(&only_cell), "train only the cell of this name")
-      ("out,o", po::value(&out), "checkpoint folder (one cell only; default: <cache-dir>/models/<policy>-<hash>)")
+      ("out,o", po::value(&out), "model folder (one cell only; default: <cache-dir>/models/<policy>-<hash>, where `mic run` looks)")
       ("device", po::value(&device)->default_value("auto"), "cpu, cuda, or auto (CUDA when libtorch sees one)")
       ("threads", po::value(&threads)->default_value(2), "CPU threads for libtorch")
       ("no-eval", "skip scoring the selected model on val_seen through the episode loop");
@@ -86,7 +86,7 @@ int run_train(const std::vector<std::string>& args) {
     }
   }
   if (results.empty()) throw std::runtime_error(experiment + ": no cell has a trainable policy");
-  std::cout << "| cell | checkpoint | minutes | TL | OSR | SR | SPL | RGS | RGSPL |\n|---|---|---|---|---|---|---|---|---|\n";
+  std::cout << "| cell | model folder | minutes | TL | OSR | SR | SPL | RGS | RGSPL |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, r] : results) {
     const auto& m = r.val_seen;
     char row[256];

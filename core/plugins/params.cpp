@@ -187,11 +187,37 @@ nlohmann::json params_json(const mic::Params& params) {
   return out;
 }
 
+std::vector<std::string> capability_names(unsigned c) {
+  static const std::pair<mic::Capability, const char*> names[] = {
+      {mic::kReadsOracle, "reads_oracle"},
+      {mic::kReadsAnnotations, "reads_annotations"},
+      {mic::kTrainable, "trainable"},
+      {mic::kNeedsLanguageModel, "needs_language_model"},
+      {mic::kNeedsDemoSelector, "needs_demo_selector"}};
+  std::vector<std::string> out;
+  for (const auto& [bit, name] : names) {
+    if (c & bit) out.push_back(name);
+  }
+  return out;
+}
+
+std::vector<std::string> capability_rules_text(const mic::PluginDescriptor& d) {
+  std::vector<std::string> out;
+  for (const auto& r : d.capabilities) {
+    for (const auto& name : capability_names(r.capabilities))
+      out.push_back(r.param.empty() ? name : name + " when " + r.param + "=" + r.equals);
+  }
+  return out;
+}
+
 nlohmann::json plugin_json(const PluginInfo& info) {
   const auto& d = info.descriptor;
-  nlohmann::json flags = nlohmann::json::array();
-  if (d.uses_oracle()) flags.push_back("oracle");
-  if (d.uses_annotations()) flags.push_back("annotations");
+  nlohmann::json capabilities = nlohmann::json::array();
+  for (const auto& r : d.capabilities) {
+    capabilities.push_back({{"capabilities", capability_names(r.capabilities)},
+                            {"when", r.param.empty() ? nlohmann::json()
+                                                     : nlohmann::json{{"param", r.param}, {"equals", r.equals}}}});
+  }
   nlohmann::json params = nlohmann::json::array();
   for (const auto& spec : d.params) {
     params.push_back({{"name", spec.name},
@@ -201,16 +227,10 @@ nlohmann::json plugin_json(const PluginInfo& info) {
                       {"doc", spec.doc}});
   }
   return {{"kind", mic::to_string(d.kind)}, {"name", d.name},   {"version", d.version},
-          {"doc", d.doc},                   {"abi_version", d.abi_version}, {"flags", flags},
+          {"doc", d.doc},                   {"abi_version", d.abi_version}, {"capabilities", capabilities},
           {"file", info.file.string()},     {"params", params}};
 }
 
 std::string describe_json(const PluginInfo& info) { return plugin_json(info).dump(2); }
-
-mic::Params with_param(const mic::Params& params, const std::string& key, mic::ParamValue value) {
-  auto values = params.values();
-  values[key] = std::move(value);
-  return mic::Params(std::move(values));
-}
 
 }  // namespace mic::core

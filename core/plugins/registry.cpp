@@ -62,6 +62,17 @@ std::string schema_problem(const mic::PluginDescriptor& d) {
       if (d.params[j].name == spec.name) return "parameter '" + spec.name + "' is declared twice";
     }
   }
+  // Capability rules the core can resolve from parameters alone.
+  for (const auto& rule : d.capabilities) {
+    if (rule.param.empty()) continue;
+    auto it = std::find_if(d.params.begin(), d.params.end(), [&](const auto& p) { return p.name == rule.param; });
+    if (it == d.params.end()) return "a capability depends on parameter '" + rule.param + "', which is not declared";
+    if (it->type == mic::ParamType::StringList || it->type == mic::ParamType::Double)
+      return "a capability depends on parameter '" + rule.param + "' of type " + mic::to_string(it->type) +
+             " (only string, bool and int parameters can decide a capability)";
+  }
+  if ((d.possible_capabilities() & mic::kTrainable) && d.kind != mic::PluginKind::Policy)
+    return std::string("only a policy can be trainable (this is a ") + mic::to_string(d.kind) + ")";
   return "";
 }
 

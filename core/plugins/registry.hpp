@@ -132,12 +132,17 @@ std::string format_param_value(const mic::ParamValue& value);
 nlohmann::json param_value_json(const mic::ParamValue& value);
 // Validated parameters as a JSON object (for results and stored configs).
 nlohmann::json params_json(const mic::Params& params);
-// A copy of `params` with `key` set to `value` (a value the runner fills in:
-// a trained model's folder, the experiment's max_actions).
-mic::Params with_param(const mic::Params& params, const std::string& key, mic::ParamValue value);
+
+// Capability bits as names: "reads_oracle", "reads_annotations",
+// "trainable", "needs_language_model", "needs_demo_selector".
+std::vector<std::string> capability_names(unsigned capabilities);
+// The descriptor's capability rules in words: "reads_annotations",
+// "reads_annotations when object_names=annotations", ...
+std::vector<std::string> capability_rules_text(const mic::PluginDescriptor& d);
 
 // The descriptor (and file) as JSON: {"kind", "name", "version", "doc",
-// "abi_version", "flags": [...], "file", "params": [{"name", "type",
+// "abi_version", "capabilities": [{"capabilities": [...], "when":
+// {"param", "equals"} or null}], "file", "params": [{"name", "type",
 // "required", "default", "doc"}]}. Used by `mic plugins --json`.
 nlohmann::json plugin_json(const PluginInfo& info);
 std::string describe_json(const PluginInfo& info);

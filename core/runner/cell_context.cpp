@@ -51,6 +51,10 @@ class LanguageModelPool::Context : public mic::PluginContext {
     return cache_.string();
   }
   std::uint64_t seed() const override { return 0; }
+  int max_actions() const override {
+    throw std::logic_error("a language model plugin has no action limit (it serves every cell of a run)");
+  }
+  std::string model_dir() const override { return ""; }
   std::shared_ptr<mic::LanguageModel> language_model() override {
     throw std::runtime_error("a language model plugin cannot ask for a language model");
   }
@@ -58,6 +62,7 @@ class LanguageModelPool::Context : public mic::PluginContext {
     throw std::runtime_error("a language model plugin cannot ask for a demonstration selector");
   }
   const mic::Oracle* oracle() const override { return nullptr; }
+  const mic::Annotations* annotations() const override { return nullptr; }
 
  private:
   const DataPaths& data_;
@@ -103,28 +108,49 @@ LmCacheStats LanguageModelPool::stats() const {
   return total;
 }
 
-// One plugin's view of its cell: its own cache folder, and the oracle only
-// when its descriptor carries kUsesOracle.
+// One plugin's view of its cell: its own cache folder, and what its resolved
+// capabilities declare (the oracle, the annotated names, the model folder, the
+// LM and the selector); nothing else.
 class CellContext::Scoped : public mic::PluginContext {
  public:
-  Scoped(CellContext& cell, std::string cache, bool oracle) : cell_(cell), cache_(std::move(cache)), oracle_(oracle) {}
+  Scoped(CellContext& cell, std::string cache, std::string plugin, unsigned capabilities)
+      : cell_(cell), cache_(std::move(cache)), plugin_(std::move(plugin)), capabilities_(capabilities) {}
   std::string data_path(const std::string& path) const override { return cell_.data_path(path); }
   std::string cache_dir() const override { return cache_; }
   std::uint64_t seed() const override { return cell_.seed(); }
-  std::shared_ptr<mic::LanguageModel> language_model() override { return cell_.language_model(); }
-  std::shared_ptr<mic::DemoSelector> demo_selector() override { return cell_.demo_selector(); }
-  const mic::Oracle* oracle() const override { return oracle_ ? &cell_.oracle_ : nullptr; }
+  int max_actions() const override { return cell_.max_actions(); }
+  std::string model_dir() const override { return has(mic::kTrainable) ? cell_.model_dir_ : ""; }
+  std::shared_ptr<mic::LanguageModel> language_model() override {
+    require(mic::kNeedsLanguageModel, "kNeedsLanguageModel", "language_model()");
+    return cell_.language_model();
+  }
+  std::shared_ptr<mic::DemoSelector> demo_selector() override {
+    require(mic::kNeedsDemoSelector, "kNeedsDemoSelector", "demo_selector()");
+    return cell_.demo_selector();
+  }
+  const mic::Oracle* oracle() const override { return has(mic::kReadsOracle) ? &cell_.oracle_ : nullptr; }
+  const mic::Annotations* annotations() const override {
+    return has(mic::kReadsAnnotations) ? &cell_.annotations_ : nullptr;
+  }
 
  private:
+  bool has(mic::Capability c) const { return (capabilities_ & c) != 0; }
+  void require(mic::Capability c, const char* name, const char* call) const {
+    if (!has(c))
+      throw std::logic_error(plugin_ + " calls PluginContext::" + call + " but does not declare mic::" + name +
+                             " in its MIC_PLUGIN list (mic::capability(mic::" + name + "))");
+  }
+
   CellContext& cell_;
   std::string cache_;
-  bool oracle_;
+  std::string plugin_;
+  unsigned capabilities_;
 };
 
 CellContext::CellContext(const CellConfig& cell, const World& world, const DataPaths& data, fs::path cache_root,
-                         LanguageModelPool& lms, PluginRegistry& registry)
+                         LanguageModelPool& lms, PluginRegistry& registry, std::string model_dir)
     : cell_(cell), data_(data), cache_root_(std::move(cache_root)), lms_(lms), registry_(registry),
-      oracle_(world, cell.split) {}
+      model_dir_(std::move(model_dir)), oracle_(world, cell.split), annotations_(world.objects()) {}
 
 CellContext::~CellContext() {
   selector_.reset();  // before the contexts it may hold
@@ -167,7 +193,8 @@ std::shared_ptr<mic::DemoSelector> CellContext::demo_selector() {
 }
 
 mic::PluginContext& CellContext::scoped(const PluginChoice& choice) {
-  auto ctx = std::make_unique<Scoped>(*this, plugin_cache_dir(cache_root_, choice), choice.info->descriptor.uses_oracle());
+  const std::string plugin = std::string(mic::to_string(choice.info->descriptor.kind)) + " " + choice.name;
+  auto ctx = std::make_unique<Scoped>(*this, plugin_cache_dir(cache_root_, choice), plugin, choice.capabilities());
   std::lock_guard<std::mutex> lock(scoped_mutex_);
   scoped_.push_back(std::move(ctx));
   return *scoped_.back();

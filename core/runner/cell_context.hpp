@@ -1,6 +1,7 @@
 // What the runner offers plugins: a PluginContext per cell (seed, data,
-// cache folder, the cell's LM and demonstration selector) and an Oracle
-// backed by the World, handed only to plugins flagged kUsesOracle.
+// cache folder, action limit, model folder, the cell's LM and demonstration
+// selector), an Oracle backed by the World and the World's object names,
+// each handed only to plugins whose resolved capabilities declare it.
 #pragma once
 
 #include <deque>
@@ -67,16 +68,22 @@ class LanguageModelPool {
 // it created.
 class CellContext : public mic::PluginContext {
  public:
+  // `model_dir`: the folder of the cell's trained model, given to a policy
+  // with kTrainable ("" when the cell's policy has none).
   CellContext(const CellConfig& cell, const World& world, const DataPaths& data,
-              std::filesystem::path cache_root, LanguageModelPool& lms, PluginRegistry& registry);
+              std::filesystem::path cache_root, LanguageModelPool& lms, PluginRegistry& registry,
+              std::string model_dir = "");
   ~CellContext() override;
 
   std::string data_path(const std::string& path) const override;
   std::string cache_dir() const override;
   std::uint64_t seed() const override { return cell_.seed; }
+  int max_actions() const override { return cell_.max_actions; }
+  std::string model_dir() const override { return ""; }
   std::shared_ptr<mic::LanguageModel> language_model() override;
   std::shared_ptr<mic::DemoSelector> demo_selector() override;
   const mic::Oracle* oracle() const override { return nullptr; }
+  const mic::Annotations* annotations() const override { return nullptr; }
 
   template <class T>
   std::shared_ptr<T> create(const PluginChoice& choice) {
@@ -92,7 +99,9 @@ class CellContext : public mic::PluginContext {
   std::filesystem::path cache_root_;
   LanguageModelPool& lms_;
   PluginRegistry& registry_;
+  std::string model_dir_;
   WorldOracle oracle_;
+  IndexAnnotations annotations_;
   std::mutex scoped_mutex_, selector_mutex_;
   std::deque<std::unique_ptr<Scoped>> scoped_;
   std::shared_ptr<mic::DemoSelector> selector_;

@@ -1,40 +1,11 @@
 #include "runner/episode_loop.hpp"
 
-#include <chrono>
-#include <exception>
+#include <stdexcept>
 
 namespace mic::core {
 using nlohmann::json;
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-// Adds the time spent in `fn` to `total`.
-template <class Fn>
-void timed(double& total, Fn&& fn) {
-  const auto t0 = Clock::now();
-  struct Add {
-    double& total;
-    Clock::time_point t0;
-    ~Add() { total += std::chrono::duration<double>(Clock::now() - t0).count(); }
-  } add{total, t0};
-  fn();
-}
-
-bool same(const mic::Instruction& a, const mic::Instruction& b) {
-  return a.high_level == b.high_level && a.goal == b.goal && a.steps == b.steps;
-}
-
-std::string what_of(std::exception_ptr e) {
-  try {
-    std::rethrow_exception(e);
-  } catch (const std::exception& ex) {
-    return ex.what();
-  } catch (...) {
-    return "an exception that is not a std::exception";
-  }
-}
 
 json labels_json(const std::vector<mic::ScoredLabel>& labels) {
   json out = json::array();
@@ -46,73 +17,111 @@ std::vector<mic::ScoredLabel> labels_from(const json& j) {
   for (const auto& l : j) out.push_back({l.at(0).get<std::string>(), l.at(1).get<double>()});
   return out;
 }
+// W as stored with results: the fields, and W_G / W_S as the model saw them.
 json w_json(const mic::Instruction& w) {
-  return {{"high_level", w.high_level}, {"goal", w.goal}, {"steps", w.steps}};
+  json steps = json::array();
+  for (const auto& s : w.steps) steps.push_back({{"text", s.text}, {"origin", s.origin}});
+  return {{"high_level", w.high_level},
+          {"goal", {{"object", w.goal.object}, {"room", w.goal.room}, {"landmarks", w.goal.landmarks},
+                    {"source", w.goal.source}}},
+          {"steps", steps},
+          {"rendered", {{"goal", mic::render_goal(w.goal)}, {"steps", mic::rendered_steps(w)}}}};
 }
 mic::Instruction w_from(const json& j) {
-  return {j.at("high_level").get<std::string>(), j.at("goal").get<std::string>(),
-          j.at("steps").get<std::vector<std::string>>()};
+  mic::Instruction w;
+  w.high_level = j.at("high_level").get<std::string>();
+  const json& g = j.at("goal");
+  w.goal = {g.at("object").get<std::string>(), g.at("room").get<std::string>(),
+            g.at("landmarks").get<std::vector<std::string>>(), g.at("source").get<std::string>()};
+  for (const auto& s : j.at("steps")) w.steps.push_back({s.at("text").get<std::string>(), s.at("origin").get<std::string>()});
+  return w;
 }
 
 }  // namespace
 
-EpisodeResult run_episode(const World& world, const Episode& episode, int max_actions, Agent& agent) {
-  EpisodeResult r;
-  r.instr_id = episode.instr_id;
-  const auto start = Clock::now();
-  Environment env(world, max_actions);
-  env.reset(episode);
-  const mic::EpisodeView view = episode.view();
-  r.w.high_level = episode.instruction;
-  std::string failing;  // which plugin call failed, for the message
-
-  auto snapshot = [&r](int step) {
-    if (r.w_history.empty() || !same(r.w_history.back().w, r.w)) r.w_history.push_back({step, r.w});
-  };
+std::string exception_text(std::exception_ptr e) {
   try {
-    for (size_t i = 0; i < agent.planners.size(); ++i) {
-      failing = "planner " + agent.planner_names[i] + ": begin_episode";
-      timed(r.timings.planner_s, [&] { agent.planners[i]->begin_episode(view, r.w, r.prompts); });
-    }
-    snapshot(-1);
-    failing = "policy " + agent.policy_name + ": begin_episode";
-    timed(r.timings.policy_s, [&] { agent.policy->begin_episode(view, r.w); });
-
-    while (!env.done()) {
-      StepRecord s;
-      mic::Observation obs;
-      failing = "environment: observe";
-      timed(r.timings.environment_s, [&] { obs = env.observe(); });
-      s.step = obs.step;
-      s.viewpoint = obs.viewpoint;
-      failing = "perceiver " + agent.perceiver_name + ": perceive";
-      timed(r.timings.perceiver_s, [&] { s.perception = agent.perceiver->perceive(obs); });
-      for (size_t i = 0; i < agent.planners.size(); ++i) {
-        failing = "planner " + agent.planner_names[i] + ": update";
-        timed(r.timings.planner_s, [&] { agent.planners[i]->update(obs, s.perception, r.w, r.prompts); });
-      }
-      snapshot(obs.step);
-      failing = "policy " + agent.policy_name + ": act";
-      timed(r.timings.policy_s, [&] { s.action = agent.policy->act(obs, s.perception, r.w); });
-      r.steps.push_back(s);
-      std::string refused;
-      failing = "environment: step";
-      timed(r.timings.environment_s, [&] { refused = env.step(s.action); });
-      if (!refused.empty()) {
-        r.error = "invalid action from policy " + agent.policy_name + " at step " + std::to_string(obs.step) + ": " +
-                  refused;
-        break;
-      }
-    }
+    std::rethrow_exception(e);
+  } catch (const std::exception& ex) {
+    return ex.what();
   } catch (...) {
-    r.error = failing + " threw: " + what_of(std::current_exception());
+    return "an exception that is not a std::exception";
   }
-  r.trajectory = env.trajectory();
-  r.pred_obj_id = r.error.empty() ? env.predicted_obj_id() : -1;
-  r.actions = env.actions_taken();
-  r.end_reason = r.error.empty() ? env.end_reason() : "error";
-  r.timings.total_s = std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+EpisodeStepper::EpisodeStepper(const World& world, const Episode& episode, int max_actions, Agent& agent)
+    : agent_(agent), env_(world, max_actions), view_(episode.view()), start_(std::chrono::steady_clock::now()) {
+  result_.instr_id = episode.instr_id;
+  env_.reset(episode);
+  result_.w.high_level = episode.instruction;
+  for (size_t i = 0; i < agent_.planners.size(); ++i) {
+    if (!guarded("planner " + agent_.planner_names[i] + ": begin_episode", result_.timings.planner_s,
+                 [&] { agent_.planners[i]->begin_episode(view_, result_.w, result_.prompts); }))
+      return;
+  }
+  snapshot(-1);
+}
+
+void EpisodeStepper::snapshot(int step) {
+  auto& h = result_.w_history;
+  if (h.empty() || h.back().w != result_.w) h.push_back({step, result_.w});
+}
+
+bool EpisodeStepper::sense() {
+  if (done()) return false;
+  current_ = StepRecord{};
+  if (!guarded("environment: observe", result_.timings.environment_s, [&] { observation_ = env_.observe(); }))
+    return false;
+  current_.step = observation_.step;
+  current_.viewpoint = observation_.viewpoint;
+  if (!guarded("perceiver " + agent_.perceiver_name + ": perceive", result_.timings.perceiver_s,
+               [&] { current_.perception = agent_.perceiver->perceive(observation_); }))
+    return false;
+  for (size_t i = 0; i < agent_.planners.size(); ++i) {
+    if (!guarded("planner " + agent_.planner_names[i] + ": update", result_.timings.planner_s,
+                 [&] { agent_.planners[i]->update(observation_, current_.perception, result_.w, result_.prompts); }))
+      return false;
+  }
+  snapshot(observation_.step);
+  sensed_ = true;
+  return true;
+}
+
+void EpisodeStepper::apply(const mic::Action& action) {
+  if (!sensed_) throw std::logic_error("EpisodeStepper::apply without a successful sense() before it");
+  sensed_ = false;
+  current_.action = action;
+  result_.steps.push_back(current_);
+  std::string refused;
+  if (!guarded("environment: step", result_.timings.environment_s, [&] { refused = env_.step(action); })) return;
+  if (!refused.empty())
+    result_.error = "invalid action from policy " + agent_.policy_name + " at step " +
+                    std::to_string(current_.step) + ": " + refused;
+}
+
+EpisodeResult EpisodeStepper::result() const {
+  EpisodeResult r = result_;
+  r.trajectory = env_.trajectory();
+  r.pred_obj_id = r.error.empty() ? env_.predicted_obj_id() : -1;
+  r.actions = env_.actions_taken();
+  r.end_reason = r.error.empty() ? env_.end_reason() : "error";
+  r.timings.total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   return r;
+}
+
+EpisodeResult run_episode(const World& world, const Episode& episode, int max_actions, Agent& agent) {
+  EpisodeStepper stepper(world, episode, max_actions, agent);
+  if (!stepper.policy_call("begin_episode", [&] { agent.policy->begin_episode(stepper.view(), stepper.instruction()); }))
+    return stepper.result();
+  while (stepper.sense()) {
+    mic::Action action;
+    if (!stepper.policy_call("act", [&] {
+          action = agent.policy->act(stepper.observation(), stepper.perception(), stepper.instruction());
+        }))
+      break;
+    stepper.apply(action);
+  }
+  return stepper.result();
 }
 
 json EpisodeResult::to_json(bool with_timings) const {

@@ -1,15 +1,21 @@
-// The episode loop: the one place where an agent meets the environment.
-// Every run (mic run, tests, benchmarks) goes through run_episode():
+// The episode stepper: the one place where an agent meets the environment.
+// mic run (run_episode), the training rollouts (core/training) and the tests
+// all step episodes through EpisodeStepper:
 //
-//   reset -> W_I = instruction -> planners begin (W_G, W_S) -> policy begins
-//   each step: observe -> perceive -> planners update -> policy acts -> step
+//   construct: reset -> W_I = instruction -> planners begin (W_G, W_S)
+//   sense():   observe -> perceive -> planners update      (false once over)
+//   the policy acts (run_episode, or a training loop choosing the action)
+//   apply():   the environment steps (global moves walk the shortest path)
 //   until STOP, the step limit, or a refused action / an exception.
 //
 // A plugin that throws, or an action the environment refuses, ends the
-// episode as failed with the reason in EpisodeResult::error; the result is
-// still returned (and written) with what happened up to there, never dropped.
+// episode as failed with the reason in error() ("planner gosp: update threw:
+// ..."), the same labels everywhere; the result is still returned (and
+// written) with what happened up to there, never dropped.
 #pragma once
 
+#include <chrono>
+#include <exception>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,6 +30,7 @@ namespace mic::core {
 
 // The agent of one worker: its own planner chain and policy (stateful), and
 // the cell's shared perceiver (thread-safe by contract).
+// (policy may be null when a training loop chooses the actions.)
 struct Agent {
   std::vector<std::shared_ptr<mic::Planner>> planners;
   std::vector<std::string> planner_names;  // parallel to planners, for error messages
@@ -70,8 +77,82 @@ struct EpisodeResult {
   static EpisodeResult from_json(const nlohmann::json& j);  // throws nlohmann::json::exception on bad input
 };
 
-// Runs one episode. Never throws for a plugin failure (see above); throws
-// only when the episode itself cannot be set up (scan not loaded).
+// Steps one episode with the agent's planners and perceiver; the caller's
+// policy (or training loop) chooses the actions. Never throws for a plugin
+// failure (see above); the constructor throws only when the episode itself
+// cannot be set up (scan not loaded). `agent` must outlive the stepper.
+class EpisodeStepper {
+ public:
+  EpisodeStepper(const World& world, const Episode& episode, int max_actions, Agent& agent);
+
+  // Observes, perceives and updates the planners; false when the episode is
+  // over (ended or failed), in which case there is nothing to act on.
+  bool sense();
+  // Runs the policy's call `what` (e.g. "act") timed and labelled; false
+  // (and the episode failed) when it threw.
+  template <class Fn>
+  bool policy_call(const char* what, Fn&& fn) {
+    return guarded("policy " + agent_.policy_name + ": " + what, result_.timings.policy_s, fn);
+  }
+  // Applies the action chosen on the last sense(); a refused action ends the
+  // episode as failed.
+  void apply(const mic::Action& action);
+
+  bool done() const { return env_.done() || !result_.error.empty(); }
+  const std::string& error() const { return result_.error; }
+  const mic::EpisodeView& view() const { return view_; }
+  const mic::Instruction& instruction() const { return result_.w; }
+  const mic::Observation& observation() const { return observation_; }
+  const mic::Perception& perception() const { return current_.perception; }
+  const Environment& environment() const { return env_; }
+  const std::vector<mic::PromptRecord>& prompts() const { return result_.prompts; }
+
+  // The result so far (final once done()).
+  EpisodeResult result() const;
+
+ private:
+  template <class Fn>
+  bool guarded(const std::string& label, double& seconds, Fn&& fn);
+  void snapshot(int step);
+
+  Agent& agent_;
+  Environment env_;
+  mic::EpisodeView view_;
+  EpisodeResult result_;
+  mic::Observation observation_;
+  StepRecord current_;
+  bool sensed_ = false;
+  std::chrono::steady_clock::time_point start_;
+};
+
+// Runs one episode: the stepper with the agent's policy. Throws only when the
+// episode cannot be set up (scan not loaded).
 EpisodeResult run_episode(const World& world, const Episode& episode, int max_actions, Agent& agent);
+
+// Adds the time spent in `fn` to `total`.
+template <class Fn>
+void timed(double& total, Fn&& fn) {
+  const auto t0 = std::chrono::steady_clock::now();
+  struct Add {
+    double& total;
+    std::chrono::steady_clock::time_point t0;
+    ~Add() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+  } add{total, t0};
+  fn();
+}
+
+std::string exception_text(std::exception_ptr e);
+
+template <class Fn>
+bool EpisodeStepper::guarded(const std::string& label, double& seconds, Fn&& fn) {
+  if (!result_.error.empty()) return false;
+  try {
+    timed(seconds, fn);
+    return true;
+  } catch (...) {
+    result_.error = label + " threw: " + exception_text(std::current_exception());
+    return false;
+  }
+}
 
 }  // namespace mic::core

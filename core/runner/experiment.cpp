@@ -23,17 +23,6 @@ std::string yaml_location(const std::string& file, const YAML::Mark& mark) {
 ConfigError::ConfigError(const std::string& file, const YAML::Mark& mark, const std::string& message)
     : std::runtime_error(yaml_location(file, mark) + ": " + message) {}
 
-// A policy that declares a `max_actions` parameter plans against the
-// environment's limit (explorer, torchscript): unless the file sets it, it
-// takes the experiment's max_actions, so the two cannot disagree silently.
-void bind_max_actions(PluginChoice& policy, int max_actions) {
-  const auto& declared = policy.info->descriptor.params;
-  const bool declares = std::any_of(declared.begin(), declared.end(), [](const auto& s) { return s.name == "max_actions"; });
-  const auto& given = policy.given_params;
-  if (!declares || std::find(given.begin(), given.end(), "max_actions") != given.end()) return;
-  policy.params = with_param(policy.params, "max_actions", std::int64_t{max_actions});
-}
-
 std::string config_hash(const json& resolved) { return sha256_hex(resolved.dump()).substr(0, 16); }
 
 std::string folder_safe(const std::string& name) {
@@ -73,23 +62,20 @@ json EpisodeSelection::to_json() const {
   return "all";
 }
 
+unsigned PluginChoice::capabilities() const { return info ? info->descriptor.capabilities_for(params) : 0u; }
+
 std::string CellConfig::folder() const { return folder_safe(name) + "-" + hash; }
 
-namespace {
-bool any_flag(const CellConfig& c, unsigned flag) {
-  auto has = [flag](const PluginChoice& p) { return p.info && (p.info->descriptor.flags & flag) != 0; };
-  bool any = has(c.perceiver) || has(c.policy) || (c.demo_selector && has(*c.demo_selector)) || (c.lm && has(*c.lm));
-  for (const auto& p : c.planners) any = any || has(p);
+bool CellConfig::any_has(mic::Capability c) const {
+  bool any = perceiver.has(c) || policy.has(c) || (demo_selector && demo_selector->has(c)) || (lm && lm->has(c));
+  for (const auto& p : planners) any = any || p.has(c);
   return any;
 }
-}  // namespace
 
-bool CellConfig::uses_oracle() const { return any_flag(*this, mic::kUsesOracle); }
-bool CellConfig::uses_annotations() const { return any_flag(*this, mic::kUsesAnnotations); }
 std::string CellConfig::marks() const {
   std::vector<std::string> m;
-  if (uses_oracle()) m.push_back("oracle");
-  if (uses_annotations()) m.push_back("annotations");
+  if (reads_oracle()) m.push_back("oracle");
+  if (reads_annotations()) m.push_back("annotations");
   if (m.empty()) return "";
   return "(" + m[0] + (m.size() > 1 ? ", " + m[1] : "") + ")";
 }
@@ -561,7 +547,6 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
     const Entry* policy = value("policy");
     if (!policy) p.fail(root.Mark(), "no policy: set `policy:` in defaults (see `mic plugins policy`)");
     cell.policy = one("policy", policy->value);
-    bind_max_actions(cell.policy, cell.max_actions);
     for (const char* axis : {"demo_selector", "lm"}) {
       const Entry* e = value(axis);
       if (!e || e->value.IsNull()) continue;
@@ -577,7 +562,10 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
 
     json planners = json::array();
     for (const auto& pc : cell.planners) planners.push_back(pc.to_json());
-    cell.resolved = {{"split", cell.split},
+    // "format": the plugin ABI, so results of another contract (another W
+    // and record layout) never share a folder with these.
+    cell.resolved = {{"format", MIC_PLUGIN_ABI_VERSION},
+                     {"split", cell.split},
                      {"episodes", cell.episodes.to_json()},
                      {"max_actions", cell.max_actions},
                      {"seed", cell.seed},

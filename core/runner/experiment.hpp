@@ -50,6 +50,10 @@ struct PluginChoice {
   mic::Params params;
   nlohmann::json to_json() const;  // {"name", "version", "params"}: what the hash covers
   std::string label() const;       // "sodp", or "sodp(mode=static)" when the config set parameters
+  // The capabilities of this configuration (mic::Capability bits), from the
+  // descriptor's rules and the validated parameters: nothing is constructed.
+  unsigned capabilities() const;
+  bool has(mic::Capability c) const { return (capabilities() & c) != 0; }
   std::vector<std::string> given_params;  // the keys the config set (for labels only)
 };
 
@@ -78,9 +82,12 @@ struct CellConfig {
   std::string hash;         // first 16 hex digits of SHA-256(resolved.dump())
 
   std::string folder() const;  // "<name, file-system safe>-<hash>"
-  bool uses_oracle() const;
-  bool uses_annotations() const;
-  // "(oracle)" / "(annotations)" / "(oracle, annotations)" or "".
+  // Whether any plugin of the cell, as configured, has capability `c`.
+  bool any_has(mic::Capability c) const;
+  bool reads_oracle() const { return any_has(mic::kReadsOracle); }
+  bool reads_annotations() const { return any_has(mic::kReadsAnnotations); }
+  // "(oracle)" / "(annotations)" / "(oracle, annotations)" or "": what the
+  // cell reads, from the resolved capabilities of its plugins.
   std::string marks() const;
 };
 

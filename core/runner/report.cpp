@@ -91,13 +91,18 @@ std::string table_html(const MatrixTable& t) {
   return s.str();
 }
 
+// W as results store it (episode_loop.cpp): fields plus their one rendering.
 std::string w_html(const json& w) {
   std::ostringstream s;
   s << "<div class='w'><div><b>W<sub>I</sub></b> " << esc(w.value("high_level", "")) << "</div>";
-  if (!w.value("goal", "").empty()) s << "<div><b>W<sub>G</sub></b> " << esc(w["goal"].get<std::string>()) << "</div>";
+  const json& rendered = w.at("rendered");
+  const std::string goal = rendered.value("goal", "");
+  if (!goal.empty()) s << "<div><b>W<sub>G</sub></b> " << esc(goal) << " <small>(" << esc(w["goal"].value("source", "")) << ")</small></div>";
   if (!w["steps"].empty()) {
     s << "<div><b>W<sub>S</sub></b><ol>";
-    for (const auto& st : w["steps"]) s << "<li>" << esc(st.get<std::string>()) << "</li>";
+    for (std::size_t k = 0; k < w["steps"].size(); ++k)
+      s << "<li>" << esc(rendered["steps"][k].get<std::string>()) << " <small>(" << esc(w["steps"][k].value("origin", ""))
+        << ")</small></li>";
     s << "</ol></div>";
   }
   return s.str() + "</div>";

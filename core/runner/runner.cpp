@@ -111,29 +111,25 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
 
   // Shared per cell: context, perceiver (and lazily the selector and LM);
   // per worker: the planner chain and the policy.
-  CellContext ctx(cell, world, ex.data, cache_root, lms, registry);
-  // A trainable policy without a checkpoint gets its cell's model (trained now if missing).
-  PluginChoice policy_choice = cell.policy;
-  if (opt.prepare_policy && cell.policy.params.has("checkpoint") && cell.policy.params.get_string("checkpoint").empty()) {
-    bool trainable = false;
-    try {
-      trainable = ctx.create<mic::Policy>(cell.policy)->as_trainable() != nullptr;
-    } catch (const std::exception& e) {
-      outcome.error = e.what();
-      log << "cell " << cell.name << ": cannot start: " << e.what() << "\n";
+  // A trainable policy (capability kTrainable, as configured) gets its cell's
+  // model folder from the hook (trained first when missing and allowed).
+  std::string model_dir;
+  if (cell.policy.has(mic::kTrainable)) {
+    if (!opt.prepare_policy) {
+      outcome.error = "policy " + cell.policy.label() + " is trainable, but this run has no way to find its model";
+      log << "cell " << cell.name << ": cannot start: " << outcome.error << "\n";
       return;
     }
     try {
-      if (auto dir = trainable ? opt.prepare_policy(cell, ex.data, lms) : std::nullopt) {
-        policy_choice.params = with_param(policy_choice.params, "checkpoint", dir->string());
-        log << "cell " << cell.name << ": policy model " << dir->string() << "\n";
-      }
+      model_dir = opt.prepare_policy(cell, ex.data, lms).string();
+      log << "cell " << cell.name << ": policy model " << model_dir << "\n";
     } catch (const std::exception& e) {
-      outcome.error = std::string("training its policy failed: ") + e.what();
+      outcome.error = std::string("preparing its policy's model failed: ") + e.what();
       log << "cell " << cell.name << ": cannot start: " << outcome.error << "\n";
       return;
     }
   }
+  CellContext ctx(cell, world, ex.data, cache_root, lms, registry, model_dir);
   const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(pending.size())));
   std::vector<Agent> agents(workers);
   try {
@@ -143,7 +139,7 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
         a.planners.push_back(ctx.create<mic::Planner>(p));
         a.planner_names.push_back(p.label());
       }
-      a.policy = ctx.create<mic::Policy>(policy_choice);
+      a.policy = ctx.create<mic::Policy>(cell.policy);
       a.policy_name = cell.policy.label();
       a.perceiver = perceiver;
       a.perceiver_name = cell.perceiver.label();

@@ -52,12 +52,12 @@ struct RunOptions {
   std::ostream* log = nullptr;       // messages and progress; default std::cerr
   std::optional<bool> tty;           // the progress bar; default: whether stderr is a terminal
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT): finish the episodes in flight, then return
-  // Called before a cell runs whose policy is trainable (as_trainable()) and
-  // has an empty `checkpoint` parameter: returns the model folder to load
-  // (training the model first when it is missing), or nullopt to run the
-  // cell as configured. `mic run` sets
-  // it from core/training, which the runner cannot depend on.
-  std::function<std::optional<std::filesystem::path>(const CellConfig&, const DataPaths&, LanguageModelPool&)>
+  // Called before a cell runs whose policy, as configured, has capability
+  // kTrainable: returns the folder of the cell's model, given to the policy as
+  // PluginContext::model_dir(); `mic run` sets it from core/training (which
+  // the runner cannot depend on), training the model first when it is
+  // missing unless --no-train. It throws when the model cannot be had.
+  std::function<std::filesystem::path(const CellConfig&, const DataPaths&, LanguageModelPool&)>
       prepare_policy;
 };
 

@@ -16,8 +16,6 @@ nlohmann::json training_config(const CellConfig& cell, int heldout_scans) {
   nlohmann::json j = cell.resolved;
   j.erase("split");  // the model is trained on train whatever split the cell is evaluated on
   j.erase("episodes");
-  if (j.contains("policy") && j["policy"].contains("params") && j["policy"]["params"].is_object())
-    j["policy"]["params"].erase("checkpoint");
   j["training"] = {{"split", "train"}, {"heldout_scans", heldout_scans}, {"validation", {"train_heldout", "val_seen"}}};
   return j;
 }
@@ -56,13 +54,20 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   TrainCellResult result;
   result.dir = options.out.empty() ? default_model_dir(cell, cache_root, options.heldout_scans) : options.out;
 
-  CellContext ctx(cell, *world, data, cache_root, lms, registry);
+  if (!cell.policy.has(mic::kTrainable))
+    throw NotTrainableError("cell " + cell.name + ": policy " + cell.policy.label() +
+                            " cannot be trained (its descriptor, as configured, has no mic::kTrainable); `mic train` "
+                            "trains policies such as 'learned'");
+  CellContext ctx(cell, *world, data, cache_root, lms, registry, result.dir.string());
   std::shared_ptr<mic::Policy> policy = ctx.create<mic::Policy>(cell.policy);
   mic::Trainable* trainable = policy->as_trainable();
   if (!trainable)
-    throw NotTrainableError("cell " + cell.name + ": policy '" + cell.policy.name +
-                             "' cannot be trained (Policy::as_trainable() is null); `mic train` trains policies "
-                             "such as 'learned'");
+    throw std::logic_error("policy " + cell.policy.name + " declares mic::kTrainable but as_trainable() is null");
+  const bool finished = trainable->has_model();
+  if (finished && !options.evaluate) return result;  // `mic run` only loads it
+  if (!finished && !options.train)
+    throw std::runtime_error("the model of cell " + cell.name + " is not trained (" + result.dir.string() +
+                             "); run `mic train` on this experiment, or `mic run` without --no-train");
   std::shared_ptr<mic::Perceiver> perceiver = ctx.create<mic::Perceiver>(cell.perceiver);
 
   TrainingOptions o;
@@ -73,9 +78,9 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   o.threads = options.threads;
   o.max_actions = cell.max_actions;
   o.heldout_scans = options.heldout_scans;
-  for (const auto& p : cell.planners) o.planner_names.push_back(p.name);
-  o.perceiver_name = cell.perceiver.name;
-  o.policy_name = cell.policy.name;
+  for (const auto& p : cell.planners) o.planner_names.push_back(p.label());
+  o.perceiver_name = cell.perceiver.label();
+  o.policy_name = cell.policy.label();
   CellTrainingWorld training(
       world,
       [&ctx, &cell] {
@@ -88,16 +93,11 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   for (const auto& s : training.heldout()) held += (held.empty() ? "" : " ") + s;
   training.log("training cell " + cell.name + " (" + std::to_string(training.episodes("train").size()) +
                " train episodes; held out for validation: " + held + ") into " + result.dir.string());
-  trainable->train(training);
+  if (!finished) trainable->train(training);
 
   if (options.evaluate) {
     // A fresh instance loaded from the folder, as `mic run` will load it.
-    std::shared_ptr<mic::Policy> reloaded = policy;
-    if (cell.policy.params.has("checkpoint")) {
-      CellConfig eval_cell = cell;
-      eval_cell.policy.params = with_param(cell.policy.params, "checkpoint", result.dir.string());
-      reloaded = ctx.create<mic::Policy>(eval_cell.policy);
-    }
+    std::shared_ptr<mic::Policy> reloaded = ctx.create<mic::Policy>(cell.policy);
     result.val_seen = training.evaluate(reloaded, "val_seen", evaluation_ids(cell, training.episodes("val_seen")));
     result.evaluated = true;
     const mic::NavMetrics& m = result.val_seen;
@@ -110,18 +110,13 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   return result;
 }
 
-std::function<std::optional<fs::path>(const CellConfig&, const DataPaths&, LanguageModelPool&)> model_preparer(
+std::function<fs::path(const CellConfig&, const DataPaths&, LanguageModelPool&)> model_preparer(
     PluginRegistry& registry, TrainCellOptions options) {
   options.evaluate = false;  // the run scores it
   auto world = std::make_shared<std::shared_ptr<const World>>();
-  return [&registry, options, world](const CellConfig& cell, const DataPaths& data,
-                                     LanguageModelPool& lms) -> std::optional<fs::path> {
+  return [&registry, options, world](const CellConfig& cell, const DataPaths& data, LanguageModelPool& lms) {
     if (!*world) *world = World::load(data, {"train", "val_seen"});
-    try {
-      return train_cell(cell, data, *world, registry, lms, options).dir;
-    } catch (const NotTrainableError&) {
-      return std::nullopt;
-    }
+    return train_cell(cell, data, *world, registry, lms, options).dir;
   };
 }
 

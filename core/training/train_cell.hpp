@@ -30,11 +30,11 @@ struct TrainCellOptions {
   int threads = 2;
   int heldout_scans = 6;
   bool evaluate = true;  // score the selected model on val_seen through the episode loop
+  bool train = true;     // false (`mic run --no-train`): an unfinished model is an error, not trained
 };
 
 // What a cell's trained model depends on: the cell's resolved config without
-// its evaluation split and episode selection, the policy's `checkpoint`
-// parameter left out, plus the training data (train, held-out scans).
+// its evaluation split and episode selection, plus the training data (train, held-out scans).
 nlohmann::json training_config(const CellConfig& cell, int heldout_scans);
 // SHA-256 hex of training_config(...).dump().
 std::string training_hash(const CellConfig& cell, int heldout_scans);
@@ -43,7 +43,7 @@ std::filesystem::path default_model_dir(const CellConfig& cell, const std::files
                                         int heldout_scans);
 
 struct TrainCellResult {
-  std::filesystem::path dir;  // the checkpoint folder: set the policy's `checkpoint` parameter to it
+  std::filesystem::path dir;  // the model folder (the policy's PluginContext::model_dir())
   bool evaluated = false;
   mic::NavMetrics val_seen;   // of the selected model, through the episode loop
   double minutes = 0;         // wall time of training (and evaluation)
@@ -55,17 +55,19 @@ class NotTrainableError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Trains the cell's policy; throws NotTrainableError when the policy is not
-// trainable (Policy::as_trainable() is null). `world` must hold train and
-// val_seen. Resumes an interrupted run in the same folder.
+// Trains the cell's policy into its model folder (the policy's
+// PluginContext::model_dir()); a finished model is only loaded (and scored
+// when `evaluate`). Throws NotTrainableError when the policy, as configured,
+// lacks mic::kTrainable. `world` must hold train and val_seen. Resumes an
+// interrupted run in the same folder.
 TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::shared_ptr<const World> world,
                            PluginRegistry& registry, LanguageModelPool& lms, const TrainCellOptions& options);
 
-// What `mic run` sets as RunOptions::prepare_policy: a cell whose policy is
-// trainable gets its model folder (default_model_dir), trained first when
-// missing or unfinished (train_cell resumes; a finished model only loads);
-// nullopt for a policy that cannot be trained. Loads train + val_seen once.
-std::function<std::optional<std::filesystem::path>(const CellConfig&, const DataPaths&, LanguageModelPool&)>
-model_preparer(PluginRegistry& registry, TrainCellOptions options);
+// What `mic run` sets as RunOptions::prepare_policy: the cell's model folder
+// (default_model_dir), trained first when missing or unfinished (unless
+// options.train is false: then an unfinished model is an error). Loads train
+// + val_seen once.
+std::function<std::filesystem::path(const CellConfig&, const DataPaths&, LanguageModelPool&)> model_preparer(
+    PluginRegistry& registry, TrainCellOptions options);
 
 }  // namespace mic::core

@@ -11,21 +11,11 @@
 
 #include "common/sha256.hpp"
 #include "runner/episode_loop.hpp"
-#include "world/environment.hpp"
 #include "world/evaluation.hpp"
 
 namespace mic::core {
 
 namespace {
-
-std::uint64_t fnv1a(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 void stderr_log(const std::string& line) {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -34,42 +24,40 @@ void stderr_log(const std::string& line) {
   std::cerr << "[" << stamp << "] " << line << std::endl;
 }
 
-// One rollout: the environment, W and the latest observation/perception, with
-// the planner chain borrowed from the world for the episode's lifetime.
+// One rollout: the shared episode stepper (the runner's), with the planner
+// chain borrowed from the world for the episode's lifetime; the training loop
+// chooses the actions.
 class CellTrainingEpisode : public mic::TrainingEpisode {
  public:
-  CellTrainingEpisode(CellTrainingWorld& owner, const World& world, const Episode& episode,
-                      const mic::Perceiver& perceiver, int max_actions, bool supervised)
+  CellTrainingEpisode(CellTrainingWorld& owner, const World& world, const Episode& episode, Agent agent,
+                      int max_actions, bool supervised)
       : owner_(owner),
         world_(world),
         episode_(episode),
-        perceiver_(perceiver),
-        env_(world, max_actions),
+        agent_(std::move(agent)),
         supervised_(supervised),
-        view_(episode.view()),
-        planners_(owner.borrow_planners()) {
-    env_.reset(episode);
-    w_.high_level = episode.instruction;
-    for (auto& p : planners_) p->begin_episode(view_, w_, prompts_);
-    sense();
+        stepper_(world, episode, max_actions, agent_) {
+    stepper_.sense();
   }
-  ~CellTrainingEpisode() override { owner_.give_back(std::move(planners_)); }
+  ~CellTrainingEpisode() override { owner_.give_back(std::move(agent_.planners)); }
 
-  const mic::EpisodeView& view() const override { return view_; }
-  const mic::Instruction& instruction() const override { return w_; }
-  const mic::Observation& observation() const override { return obs_; }
-  const mic::Perception& perception() const override { return perception_; }
-  bool done() const override { return env_.done(); }
+  const mic::EpisodeView& view() const override { return stepper_.view(); }
+  const mic::Instruction& instruction() const override { return stepper_.instruction(); }
+  const mic::Observation& observation() const override { return stepper_.observation(); }
+  const mic::Perception& perception() const override { return stepper_.perception(); }
+  bool done() const override { return stepper_.done(); }
+  std::string error() const override { return stepper_.error(); }
 
   void step(const mic::Action& action) override {
-    if (env_.done()) throw std::logic_error("TrainingEpisode::step after the episode ended (" + env_.end_reason() + ")");
-    env_.step(action);
-    if (!env_.done()) sense();
+    if (stepper_.done())
+      throw std::logic_error("TrainingEpisode::step after the episode ended (" + stepper_.result().end_reason + ")");
+    stepper_.apply(action);
+    stepper_.sense();
   }
 
   std::string teacher() const override {
     const Scan& s = scan();
-    const int here = s.graph.index(obs_.viewpoint);
+    const int here = s.graph.index(observation().viewpoint);
     const int next = s.paths.next_hop(here, goal(s));
     return next < 0 ? std::string() : s.graph.id(next);
   }
@@ -84,15 +72,13 @@ class CellTrainingEpisode : public mic::TrainingEpisode {
     return episode_.obj_id;
   }
 
-  SubmissionEntry submission() const { return {episode_.instr_id, env_.trajectory(), env_.predicted_obj_id()}; }
+  SubmissionEntry submission() const {
+    const Environment& env = stepper_.environment();
+    return {episode_.instr_id, env.trajectory(), stepper_.error().empty() ? env.predicted_obj_id() : -1};
+  }
   const Episode& episode() const { return episode_; }
 
  private:
-  void sense() {
-    obs_ = env_.observe();
-    perception_ = perceiver_.perceive(obs_);
-    for (auto& p : planners_) p->update(obs_, perception_, w_, prompts_);
-  }
   void require_supervision(const char* what) const {
     if (!supervised_)
       throw std::logic_error(std::string("TrainingEpisode::") + what + ": episode " + episode_.instr_id +
@@ -107,15 +93,9 @@ class CellTrainingEpisode : public mic::TrainingEpisode {
   CellTrainingWorld& owner_;
   const World& world_;
   const Episode& episode_;
-  const mic::Perceiver& perceiver_;
-  Environment env_;
+  Agent agent_;  // before stepper_: the stepper refers to it
   bool supervised_;
-  mic::EpisodeView view_;
-  PlannerChain planners_;
-  mic::Instruction w_;
-  std::vector<mic::PromptRecord> prompts_;
-  mic::Observation obs_;
-  mic::Perception perception_;
+  EpisodeStepper stepper_;
 };
 
 }  // namespace
@@ -129,7 +109,7 @@ std::vector<std::string> heldout_scans(const std::vector<Episode>& train, const 
   std::sort(order.begin(), order.end(), [&](const std::string& a, const std::string& b) {
     const bool sa = seen.count(a) != 0, sb = seen.count(b) != 0;
     if (sa != sb) return !sa;
-    return fnv1a(a) != fnv1a(b) ? fnv1a(a) < fnv1a(b) : a < b;
+    return mic::fnv1a(a) != mic::fnv1a(b) ? mic::fnv1a(a) < mic::fnv1a(b) : a < b;
   });
   if (n < 0 || n >= static_cast<int>(order.size()))
     throw std::invalid_argument("heldout_scans: " + std::to_string(n) + " held-out scans of " +
@@ -185,9 +165,21 @@ const Episode& CellTrainingWorld::find(const std::string& split, const std::stri
   return *e;
 }
 
+Agent CellTrainingWorld::agent(std::shared_ptr<mic::Policy> policy) {
+  Agent a;
+  a.planners = borrow_planners();
+  a.planner_names = options_.planner_names;
+  a.planner_names.resize(a.planners.size(), "planner");
+  a.policy = std::move(policy);
+  a.policy_name = options_.policy_name;
+  a.perceiver = perceiver_;
+  a.perceiver_name = options_.perceiver_name;
+  return a;
+}
+
 std::unique_ptr<mic::TrainingEpisode> CellTrainingWorld::start(const std::string& split, const std::string& instr_id) {
   const Episode& e = find(split, instr_id);
-  return std::make_unique<CellTrainingEpisode>(*this, *world_, e, *perceiver_, options_.max_actions, split == "train");
+  return std::make_unique<CellTrainingEpisode>(*this, *world_, e, agent(nullptr), options_.max_actions, split == "train");
 }
 
 namespace {
@@ -222,24 +214,17 @@ mic::NavMetrics CellTrainingWorld::score(const std::string& split,
 mic::NavMetrics CellTrainingWorld::evaluate(std::shared_ptr<mic::Policy> policy, const std::string& split,
                                             std::vector<std::string> ids) {
   if (ids.empty()) ids = episodes(split);
-  Agent agent;
-  agent.planners = borrow_planners();
-  agent.planner_names = options_.planner_names;
-  agent.planner_names.resize(agent.planners.size(), "planner");
-  agent.policy = std::move(policy);
-  agent.policy_name = options_.policy_name;
-  agent.perceiver = perceiver_;
-  agent.perceiver_name = options_.perceiver_name;
+  Agent a = agent(std::move(policy));
   std::vector<EpisodeScore> scores;
   std::size_t failed = 0;
   std::string first_error;
   for (const auto& id : ids) {
     const Episode& e = find(split, id);
-    const EpisodeResult r = run_episode(*world_, e, options_.max_actions, agent);
+    const EpisodeResult r = run_episode(*world_, e, options_.max_actions, a);
     if (r.failed() && failed++ == 0) first_error = id + ": " + r.error;
     scores.push_back(score_episode(*world_, e, {e.instr_id, r.trajectory, r.pred_obj_id}));
   }
-  give_back(std::move(agent.planners));
+  give_back(std::move(a.planners));
   if (failed > 0)
     log(std::to_string(failed) + " of " + std::to_string(ids.size()) + " " + split +
         " episodes failed (scored as they ended); first: " + first_error);

@@ -17,6 +17,7 @@
 #include "mic/perceiver.hpp"
 #include "mic/planner.hpp"
 #include "mic/training.hpp"
+#include "runner/episode_loop.hpp"
 #include "world/world.hpp"
 
 namespace mic::core {
@@ -74,6 +75,9 @@ class CellTrainingWorld : public mic::TrainingWorld {
 
   // Planner chains lent to episodes in flight.
   PlannerChain borrow_planners();
+  // The stepper's agent: a borrowed planner chain, the perceiver, `policy`
+  // (null when the training loop acts), with the cell's plugin labels.
+  Agent agent(std::shared_ptr<mic::Policy> policy);
   void give_back(PlannerChain chain);
 
  private:
@@ -81,7 +85,7 @@ class CellTrainingWorld : public mic::TrainingWorld {
 
   std::shared_ptr<const World> world_;
   std::function<PlannerChain()> make_planners_;
-  std::shared_ptr<mic::Perceiver> perceiver_;
+  std::shared_ptr<const mic::Perceiver> perceiver_;
   TrainingOptions options_;
   std::string hash_;
   std::vector<std::string> heldout_;

@@ -12,6 +12,7 @@ namespace fs = std::filesystem;
 
 namespace {
 const std::vector<mic::VisibleObject> kNone;
+const std::string kNoName;
 const std::vector<std::string> kNoViewpoints;
 
 std::string key_of(const std::string& scan, const std::string& viewpoint) { return scan + "_" + viewpoint; }
@@ -29,17 +30,18 @@ int parse_int(const std::string& s, const std::string& file, const std::string& 
 }
 
 // {objId: {name, visible_pos, bbox2d}} at JSON path `where` -> the visible objects, by objId.
-std::vector<mic::VisibleObject> parse_objects(const json& objs, const std::string& file, const std::string& where) {
+std::vector<AnnotatedObject> parse_objects(const json& objs, const std::string& file, const std::string& where) {
   if (!objs.is_object()) throw InputError(file, where, "expected an object mapping objId to its annotation");
-  std::vector<mic::VisibleObject> out;
+  std::vector<AnnotatedObject> out;
   for (const auto& [id, info] : objs.items()) {
     const std::string at = where + "." + id;
-    mic::VisibleObject o;
+    AnnotatedObject annotated;
+    mic::VisibleObject& o = annotated.object;
     o.obj_id = parse_int(id, file, at);
     const auto& views = require(info, "visible_pos", json::value_t::array, file, at);
     if (views.empty()) continue;  // listed but not visible: not an object the agent sees here
-    o.name = require(info, "name", json::value_t::string, file, at).get<std::string>();
-    std::replace(o.name.begin(), o.name.end(), '#', ' ');
+    annotated.name = require(info, "name", json::value_t::string, file, at).get<std::string>();
+    std::replace(annotated.name.begin(), annotated.name.end(), '#', ' ');
     const auto& boxes = require(info, "bbox2d", json::value_t::array, file, at);
     if (boxes.size() != views.size())
       throw InputError(file, at + ".bbox2d",
@@ -55,15 +57,14 @@ std::vector<mic::VisibleObject> parse_objects(const json& objs, const std::strin
       o.view_indices.push_back(views[k].get<int>());
       o.boxes.push_back({b[0].get<int>(), b[1].get<int>(), b[2].get<int>(), b[3].get<int>()});
     }
-    out.push_back(std::move(o));
+    out.push_back(std::move(annotated));
   }
-  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.obj_id < b.obj_id; });
   return out;
 }
 
 struct ParsedViewpoint {
   std::string scan, viewpoint;
-  std::vector<mic::VisibleObject> objects;
+  std::vector<AnnotatedObject> objects;
 };
 
 bool wanted(const std::set<std::string>& only, const std::string& scan) { return only.empty() || only.count(scan) != 0; }
@@ -119,18 +120,37 @@ ObjectIndex ObjectIndex::load_merged(const fs::path& file, const std::set<std::s
   return index;
 }
 
-void ObjectIndex::add(const std::string& scan, const std::string& viewpoint, std::vector<mic::VisibleObject> objects) {
-  objects.erase(std::remove_if(objects.begin(), objects.end(), [](const auto& o) { return o.view_indices.empty(); }),
+void ObjectIndex::add(const std::string& scan, const std::string& viewpoint, std::vector<AnnotatedObject> objects) {
+  objects.erase(std::remove_if(objects.begin(), objects.end(), [](const auto& o) { return o.object.view_indices.empty(); }),
                 objects.end());
-  std::sort(objects.begin(), objects.end(), [](const auto& a, const auto& b) { return a.obj_id < b.obj_id; });
-  for (const auto& o : objects) {
-    auto& vps = seen_from_[scan + "_" + std::to_string(o.obj_id)];
+  const std::string key = key_of(scan, viewpoint);
+  auto& slot = by_key_[key];
+  auto& names = names_[key];
+  std::vector<AnnotatedObject> merged;
+  for (std::size_t i = 0; i < slot.size(); ++i) merged.push_back({std::move(slot[i]), std::move(names[i])});
+  for (auto& o : objects) {
+    auto& vps = seen_from_[scan + "_" + std::to_string(o.object.obj_id)];
     auto at = std::lower_bound(vps.begin(), vps.end(), viewpoint);
     if (at == vps.end() || *at != viewpoint) vps.insert(at, viewpoint);
+    merged.push_back(std::move(o));
   }
-  auto& slot = by_key_[key_of(scan, viewpoint)];
-  slot.insert(slot.end(), std::make_move_iterator(objects.begin()), std::make_move_iterator(objects.end()));
-  std::sort(slot.begin(), slot.end(), [](const auto& a, const auto& b) { return a.obj_id < b.obj_id; });
+  std::stable_sort(merged.begin(), merged.end(), [](const auto& a, const auto& b) { return a.object.obj_id < b.object.obj_id; });
+  slot.clear();
+  names.clear();
+  for (auto& o : merged) {
+    slot.push_back(std::move(o.object));
+    names.push_back(std::move(o.name));
+  }
+}
+
+const std::string& ObjectIndex::name(const std::string& scan, const std::string& viewpoint, int obj_id) const {
+  const std::string key = key_of(scan, viewpoint);
+  auto it = by_key_.find(key);
+  if (it == by_key_.end()) return kNoName;
+  const auto& objs = it->second;
+  auto at = std::lower_bound(objs.begin(), objs.end(), obj_id, [](const auto& o, int id) { return o.obj_id < id; });
+  if (at == objs.end() || at->obj_id != obj_id) return kNoName;
+  return names_.at(key)[static_cast<std::size_t>(at - objs.begin())];
 }
 
 const std::vector<mic::VisibleObject>& ObjectIndex::visible(const std::string& scan, const std::string& viewpoint) const {

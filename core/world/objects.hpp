@@ -7,9 +7,16 @@
 #include <unordered_map>
 #include <vector>
 
-#include "mic/types.hpp"
+#include "mic/plugin.hpp"
 
 namespace mic::core {
+
+// One annotated object: what observations carry (id, views, boxes) and its
+// annotated name, which reaches plugins only through mic::Annotations.
+struct AnnotatedObject {
+  mic::VisibleObject object;
+  std::string name;  // '#' replaced by ' '
+};
 
 class ObjectIndex {
  public:
@@ -24,6 +31,8 @@ class ObjectIndex {
   // Objects with non-empty visible_pos at (scan, viewpoint), by objId; empty when none.
   const std::vector<mic::VisibleObject>& visible(const std::string& scan, const std::string& viewpoint) const;
   bool is_visible(const std::string& scan, const std::string& viewpoint, int obj_id) const;
+  // The annotated name of obj_id at (scan, viewpoint); "" when it is not visible there.
+  const std::string& name(const std::string& scan, const std::string& viewpoint, int obj_id) const;
   // Viewpoints of `scan` from which obj_id is visible (sorted); empty when none.
   const std::vector<std::string>& viewpoints_seeing(const std::string& scan, int obj_id) const;
   // Annotated viewpoints (files, or entries of the merged file), with or without visible objects.
@@ -33,11 +42,25 @@ class ObjectIndex {
 
   // For tests and loaders: add one viewpoint's objects (those with empty
   // view_indices are dropped, as they are not visible).
-  void add(const std::string& scan, const std::string& viewpoint, std::vector<mic::VisibleObject> objects);
+  void add(const std::string& scan, const std::string& viewpoint, std::vector<AnnotatedObject> objects);
 
  private:
-  std::unordered_map<std::string, std::vector<mic::VisibleObject>> by_key_;  // "{scan}_{viewpoint}"
+  std::unordered_map<std::string, std::vector<mic::VisibleObject>> by_key_;  // "{scan}_{viewpoint}", by obj_id
+  std::unordered_map<std::string, std::vector<std::string>> names_;         // parallel to by_key_
   std::unordered_map<std::string, std::vector<std::string>> seen_from_;     // "{scan}_{objId}" -> viewpoints
+};
+
+// The names of an ObjectIndex as the contract's mic::Annotations: what the
+// core hands to plugins that declare kReadsAnnotations, and to no other.
+class IndexAnnotations : public mic::Annotations {
+ public:
+  explicit IndexAnnotations(const ObjectIndex& index) : index_(index) {}
+  std::string object_name(const std::string& scan, const std::string& viewpoint, int obj_id) const override {
+    return index_.name(scan, viewpoint, obj_id);
+  }
+
+ private:
+  const ObjectIndex& index_;
 };
 
 }  // namespace mic::core

@@ -2,7 +2,7 @@
 // cell's planners and perceiver exactly as at evaluation; the plugin only
 // chooses actions and reads the supervision exposed here. Ground truth
 // reaches a policy through this header during training only: at evaluation
-// a Trainable policy is an ordinary mic::Policy (no kUsesOracle flag).
+// a Trainable policy is an ordinary mic::Policy (no kReadsOracle capability).
 #pragma once
 
 #include <cstddef>
@@ -90,6 +90,10 @@ class Trainable {
  public:
   virtual ~Trainable() = default;
   virtual void train(TrainingWorld& world) = 0;
+  // Whether PluginContext::model_dir() held a finished model when the policy
+  // was made (it then acts with it): `mic run --no-train` refuses a cell
+  // whose model is not finished instead of running it untrained.
+  virtual bool has_model() const = 0;
 };
 
 MIC_ABI_NAMESPACE_END
