@@ -1,7 +1,9 @@
 // `mic plugins`: every plugin found (build/install folder, MIC_PLUGIN_PATH,
-// --path), with its parameters and docs, without instantiating any. Refused
-// libraries are warnings on stderr (and a separate list in --json), so one
-// broken plugin never hides the others.
+// --path), with its parameters, capabilities and docs, without instantiating
+// any: descriptors come from the manifests, and only libraries without a
+// fresh one are loaded (each says so). Refused libraries are warnings on
+// stderr (and a separate list in --json), so one broken plugin never hides
+// the others.
 #include <iostream>
 
 #include <boost/program_options.hpp>
@@ -27,6 +29,8 @@ void print_human(const std::vector<const mic::core::PluginInfo*>& plugins) {
       for (const auto& c : mic::core::capability_rules_text(d)) caps += " [" + c + "]";
       std::cout << "  " << d.name << " " << d.version << caps << "  " << d.doc << "\n"
                 << "    " << info->file.string() << "\n";
+      if (!info->loaded_because.empty())
+        std::cout << "    (descriptor read by loading the library: " << info->loaded_because << ")\n";
       for (const auto& p : d.params) {
         std::cout << "    " << p.name << " (" << mic::to_string(p.type) << ", "
                   << (p.fallback ? "default " + mic::core::format_param_value(*p.fallback) : "required")
@@ -43,7 +47,8 @@ int run_plugins(const std::vector<std::string>& args) {
   std::vector<std::string> extra_folders;
   options.add_options()("help,h", "this text")(
       "kind", po::value(&kind_name), "only this kind: planner, perceiver, demo_selector, policy, lm")(
-      "json", "print {\"plugins\": [...], \"refused\": [{\"file\", \"reason\"}]}")(
+      "json", "print {\"plugins\": [...], \"refused\": [{\"file\", \"reason\"}]} (each plugin as in its "
+              "manifest, plus file, manifest and loaded_because)")(
       "path", po::value(&extra_folders), "also search this folder (repeatable)");
   po::variables_map vm;
   po::store(po::command_line_parser(args).options(options).run(), vm);

@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 
+#include "plugins/manifest.hpp"
 #include "plugins/registry.hpp"
 
 namespace mic::core {
@@ -187,18 +188,34 @@ nlohmann::json params_json(const mic::Params& params) {
   return out;
 }
 
+namespace {
+const std::pair<mic::Capability, const char*> kCapabilityNames[] = {
+    {mic::kReadsOracle, "reads_oracle"},
+    {mic::kReadsAnnotations, "reads_annotations"},
+    {mic::kTrainable, "trainable"},
+    {mic::kNeedsLanguageModel, "needs_language_model"},
+    {mic::kNeedsDemoSelector, "needs_demo_selector"}};
+}  // namespace
+
 std::vector<std::string> capability_names(unsigned c) {
-  static const std::pair<mic::Capability, const char*> names[] = {
-      {mic::kReadsOracle, "reads_oracle"},
-      {mic::kReadsAnnotations, "reads_annotations"},
-      {mic::kTrainable, "trainable"},
-      {mic::kNeedsLanguageModel, "needs_language_model"},
-      {mic::kNeedsDemoSelector, "needs_demo_selector"}};
   std::vector<std::string> out;
-  for (const auto& [bit, name] : names) {
+  for (const auto& [bit, name] : kCapabilityNames) {
     if (c & bit) out.push_back(name);
   }
   return out;
+}
+
+unsigned known_capabilities() {
+  unsigned all = 0;
+  for (const auto& entry : kCapabilityNames) all |= entry.first;
+  return all;
+}
+
+std::optional<unsigned> capability_of_name(const std::string& name) {
+  for (const auto& [bit, known] : kCapabilityNames) {
+    if (name == known) return bit;
+  }
+  return std::nullopt;
 }
 
 std::vector<std::string> capability_rules_text(const mic::PluginDescriptor& d) {
@@ -211,24 +228,11 @@ std::vector<std::string> capability_rules_text(const mic::PluginDescriptor& d) {
 }
 
 nlohmann::json plugin_json(const PluginInfo& info) {
-  const auto& d = info.descriptor;
-  nlohmann::json capabilities = nlohmann::json::array();
-  for (const auto& r : d.capabilities) {
-    capabilities.push_back({{"capabilities", capability_names(r.capabilities)},
-                            {"when", r.param.empty() ? nlohmann::json()
-                                                     : nlohmann::json{{"param", r.param}, {"equals", r.equals}}}});
-  }
-  nlohmann::json params = nlohmann::json::array();
-  for (const auto& spec : d.params) {
-    params.push_back({{"name", spec.name},
-                      {"type", mic::to_string(spec.type)},
-                      {"required", !spec.fallback.has_value()},
-                      {"default", spec.fallback ? param_value_json(*spec.fallback) : nlohmann::json()},
-                      {"doc", spec.doc}});
-  }
-  return {{"kind", mic::to_string(d.kind)}, {"name", d.name},   {"version", d.version},
-          {"doc", d.doc},                   {"abi_version", d.abi_version}, {"capabilities", capabilities},
-          {"file", info.file.string()},     {"params", params}};
+  nlohmann::json out = descriptor_json(info.descriptor);
+  out["file"] = info.file.string();
+  out["manifest"] = info.manifest.empty() ? nlohmann::json() : nlohmann::json(info.manifest.string());
+  out["loaded_because"] = info.loaded_because.empty() ? nlohmann::json() : nlohmann::json(info.loaded_because);
+  return out;
 }
 
 std::string describe_json(const PluginInfo& info) { return plugin_json(info).dump(2); }

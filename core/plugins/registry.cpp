@@ -1,6 +1,7 @@
 // Plugin discovery and loading. Nothing in a library is trusted before its
 // ABI hook has answered with our MIC_PLUGIN_ABI_VERSION: only then is the
-// descriptor (a C++ object whose layout depends on that version) read.
+// descriptor (a C++ object whose layout depends on that version) read. A
+// fresh manifest stands in for the descriptor until the first create().
 #include "plugins/registry.hpp"
 
 #include <algorithm>
@@ -9,6 +10,8 @@
 #include <system_error>
 
 #include <boost/dll/shared_library.hpp>
+
+#include "plugins/manifest.hpp"
 
 namespace mic::core {
 namespace fs = std::filesystem;
@@ -71,12 +74,82 @@ std::string schema_problem(const mic::PluginDescriptor& d) {
       return "a capability depends on parameter '" + rule.param + "' of type " + mic::to_string(it->type) +
              " (only string, bool and int parameters can decide a capability)";
   }
+  for (const auto& rule : d.capabilities) {
+    if (unsigned unknown = rule.capabilities & ~known_capabilities())
+      return "declares capability bits this mic does not know (" + std::to_string(unknown) + ")";
+  }
   if ((d.possible_capabilities() & mic::kTrainable) && d.kind != mic::PluginKind::Policy)
     return std::string("only a policy can be trainable (this is a ") + mic::to_string(d.kind) + ")";
   return "";
 }
 
+std::string abi_mismatch(std::uint32_t abi, std::uint32_t size) {
+  return "descriptor of plugin ABI " + std::to_string(abi) + " and size " + std::to_string(size) +
+         ", this mic expects ABI " + std::to_string(MIC_PLUGIN_ABI_VERSION) + " and size " +
+         std::to_string(sizeof(mic::PluginDescriptor)) + ": rebuild the plugin";
+}
+
+// A library loaded and checked up to its descriptor, or why not.
+struct Opened {
+  std::shared_ptr<boost::dll::shared_library> library;
+  mic::PluginDescriptor descriptor;
+  mic::PluginFactory factory = nullptr;
+  std::string problem;  // without the file
+};
+
+Opened open_library(const fs::path& file) {
+  Opened out;
+  auto fail = [&out](std::string why) {
+    out.problem = std::move(why);
+    out.library.reset();
+    return std::move(out);
+  };
+  out.library = std::make_shared<boost::dll::shared_library>();
+  try {
+    out.library->load(file, boost::dll::load_mode::default_mode);
+  } catch (const std::exception& e) {
+    return fail(std::string("cannot load: ") + e.what());
+  }
+  auto& library = *out.library;
+  if (!library.has(mic::kAbiSymbol)) {
+    return fail(std::string("not a mic plugin: no descriptor (missing ") + mic::kAbiSymbol +
+                " export; was it registered with MIC_PLUGIN?)");
+  }
+  const std::uint32_t abi = library.get_alias<std::uint32_t()>(mic::kAbiSymbol)();
+  if (abi != MIC_PLUGIN_ABI_VERSION) {
+    return fail("built against plugin ABI " + std::to_string(abi) + ", this mic loads ABI " +
+                std::to_string(MIC_PLUGIN_ABI_VERSION) + ": rebuild the plugin");
+  }
+  for (const char* symbol : {mic::kDescriptorSymbol, mic::kFactorySymbol}) {
+    if (!library.has(symbol)) {
+      return fail(std::string("incomplete mic plugin: exports ") + mic::kAbiSymbol + " but not " + symbol +
+                  " (register plugins with MIC_PLUGIN)");
+    }
+  }
+  try {
+    const mic::PluginDescriptor& d = library.get_alias<const mic::PluginDescriptor&()>(mic::kDescriptorSymbol)();
+    // Checked before any other field is read (a stale layout would garble them).
+    if (d.abi_version != MIC_PLUGIN_ABI_VERSION || d.descriptor_size != sizeof(mic::PluginDescriptor)) {
+      return fail(abi_mismatch(d.abi_version, d.descriptor_size));
+    }
+    if (!valid_kind(d.kind)) {
+      return fail("descriptor has an unknown plugin kind (" + std::to_string(static_cast<int>(d.kind)) + ")");
+    }
+    out.descriptor = d;
+  } catch (const std::exception& e) {
+    return fail(std::string("its descriptor threw: ") + e.what());
+  }
+  out.factory = &library.get_alias<std::unique_ptr<mic::Plugin>(const mic::Params&, mic::PluginContext&)>(
+      mic::kFactorySymbol);
+  return out;
+}
+
 }  // namespace
+
+bool PluginInfo::is_loaded() const {
+  std::lock_guard<std::mutex> lock(loaded->mutex);
+  return loaded->library != nullptr;
+}
 
 mic::PluginKind parse_plugin_kind(const std::string& text) {
   if (text == "language_model") return mic::PluginKind::LanguageModel;
@@ -140,73 +213,96 @@ void PluginRegistry::discover(const std::vector<fs::path>& folders) {
           std::any_of(refused_.begin(), refused_.end(), same)) {
         continue;
       }
-      add_library(file);
+      add(file);
     }
   }
 }
 
+std::string PluginRegistry::refuse(const fs::path& file, const std::string& why) {
+  std::string reason = file.string() + ": " + why;
+  refused_.push_back({file, reason});
+  return reason;
+}
+
 std::string PluginRegistry::add_library(const fs::path& file) {
-  auto refuse = [&](const std::string& why) {
-    std::string reason = file.string() + ": " + why;
-    refused_.push_back({file, reason});
-    return reason;
-  };
-
-  auto library = std::make_shared<boost::dll::shared_library>();
-  try {
-    library->load(file, boost::dll::load_mode::default_mode);
-  } catch (const std::exception& e) {
-    return refuse(std::string("cannot load: ") + e.what());
-  }
-
-  if (!library->has(mic::kAbiSymbol)) {
-    return refuse(std::string("not a mic plugin: no descriptor (missing ") + mic::kAbiSymbol +
-                  " export; was it registered with MIC_PLUGIN?)");
-  }
-  const std::uint32_t abi = library->get_alias<std::uint32_t()>(mic::kAbiSymbol)();
-  if (abi != MIC_PLUGIN_ABI_VERSION) {
-    return refuse("built against plugin ABI " + std::to_string(abi) + ", this mic loads ABI " +
-                  std::to_string(MIC_PLUGIN_ABI_VERSION) + ": rebuild the plugin");
-  }
-  for (const char* symbol : {mic::kDescriptorSymbol, mic::kFactorySymbol}) {
-    if (!library->has(symbol)) {
-      return refuse(std::string("incomplete mic plugin: exports ") + mic::kAbiSymbol + " but not " + symbol +
-                    " (register plugins with MIC_PLUGIN)");
-    }
-  }
-
+  Opened opened = open_library(file);
+  if (!opened.problem.empty()) return refuse(file, opened.problem);
   PluginInfo info;
   info.file = file;
-  info.library = library;
-  try {
-    const mic::PluginDescriptor& d =
-        library->get_alias<const mic::PluginDescriptor&()>(mic::kDescriptorSymbol)();
-    // Checked before any other field is read (a stale layout would garble them).
-    if (d.abi_version != MIC_PLUGIN_ABI_VERSION || d.descriptor_size != sizeof(mic::PluginDescriptor)) {
-      return refuse("descriptor of plugin ABI " + std::to_string(d.abi_version) + " and size " +
-                    std::to_string(d.descriptor_size) + ", this mic expects ABI " +
-                    std::to_string(MIC_PLUGIN_ABI_VERSION) + " and size " +
-                    std::to_string(sizeof(mic::PluginDescriptor)) + ": rebuild the plugin");
-    }
-    if (!valid_kind(d.kind)) {
-      return refuse("descriptor has an unknown plugin kind (" + std::to_string(static_cast<int>(d.kind)) + ")");
-    }
-    info.descriptor = d;
-  } catch (const std::exception& e) {
-    return refuse(std::string("its descriptor threw: ") + e.what());
-  }
-  info.factory = &library->get_alias<std::unique_ptr<mic::Plugin>(const mic::Params&, mic::PluginContext&)>(
-      mic::kFactorySymbol);
+  info.descriptor = std::move(opened.descriptor);
+  info.loaded->library = std::move(opened.library);
+  info.loaded->factory = opened.factory;
+  return accept(std::move(info));
+}
 
+std::string PluginRegistry::add(const fs::path& file) {
+  std::optional<Manifest> manifest;
+  try {
+    manifest = read_manifest(file);
+  } catch (const std::exception& e) {
+    return refuse(file, std::string("unreadable manifest: ") + e.what() +
+                            " (rebuild the plugin to rewrite it, or delete it)");
+  }
+  const std::string why = !manifest ? "no manifest" : "stale manifest: " + manifest->stale;
+  if (!manifest || !manifest->stale.empty()) {
+    std::string reason = add_library(file);
+    if (reason.empty()) plugins_.back().loaded_because = why;
+    return reason;
+  }
+  const mic::PluginDescriptor& d = manifest->descriptor;
+  if (d.abi_version != MIC_PLUGIN_ABI_VERSION || d.descriptor_size != sizeof(mic::PluginDescriptor)) {
+    return refuse(file, abi_mismatch(d.abi_version, d.descriptor_size) + " (from its manifest " +
+                            manifest->file.string() + ")");
+  }
+  PluginInfo info;
+  info.file = file;
+  info.descriptor = d;
+  info.manifest = manifest->file;
+  return accept(std::move(info));
+}
+
+std::string PluginRegistry::accept(PluginInfo info) {
   const auto& d = info.descriptor;
   const std::string label = std::string(mic::to_string(d.kind)) + " plugin '" + d.name + "'";
-  if (d.name.empty()) return refuse(std::string(mic::to_string(d.kind)) + " plugin without a name");
-  if (std::string problem = schema_problem(d); !problem.empty()) return refuse(label + ": " + problem);
+  if (d.name.empty()) return refuse(info.file, std::string(mic::to_string(d.kind)) + " plugin without a name");
+  if (std::string problem = schema_problem(d); !problem.empty()) return refuse(info.file, label + ": " + problem);
   if (const PluginInfo* other = try_find(d.kind, d.name)) {
-    return refuse("duplicate " + label + ": already provided by " + other->file.string());
+    return refuse(info.file, "duplicate " + label + ": already provided by " + other->file.string());
   }
   plugins_.push_back(std::move(info));
   return "";
+}
+
+std::vector<std::string> PluginRegistry::stale_manifests() const {
+  std::vector<std::string> out;
+  for (const auto& info : plugins_) {
+    if (info.loaded_because.rfind("stale manifest", 0) == 0) {
+      out.push_back(info.file.string() + ": " + info.loaded_because +
+                    "; its library was loaded to read its descriptor: rebuild the plugin");
+    }
+  }
+  return out;
+}
+
+std::shared_ptr<boost::dll::shared_library> PluginRegistry::load(const PluginInfo& info) const {
+  LoadedLibrary& slot = *info.loaded;
+  std::lock_guard<std::mutex> lock(slot.mutex);
+  if (slot.library) return slot.library;
+  if (!slot.error.empty()) throw std::runtime_error(slot.error);
+  Opened opened = open_library(info.file);
+  std::string diff;
+  if (opened.problem.empty()) diff = descriptor_difference(info.descriptor, opened.descriptor, "manifest", "library");
+  if (!opened.problem.empty()) {
+    slot.error = info.file.string() + ": " + opened.problem;
+  } else if (!diff.empty()) {
+    slot.error = info.file.string() + ": stale manifest, rebuild the plugin (" + info.manifest.string() +
+                 " differs from the library: " + diff + ")";
+  } else {
+    slot.library = std::move(opened.library);
+    slot.factory = opened.factory;
+    return slot.library;
+  }
+  throw std::runtime_error(slot.error);
 }
 
 const PluginInfo* PluginRegistry::try_find(mic::PluginKind kind, const std::string& name) const {

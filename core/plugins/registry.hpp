@@ -1,16 +1,22 @@
 // Finds plugin libraries, checks them before trusting them, and creates
 // plugin objects whose shared_ptr keeps their library loaded.
 //
-// A library is accepted only if (in this order) it exports the ABI hook,
-// the hook returns MIC_PLUGIN_ABI_VERSION, it exports the descriptor and the
-// factory, the descriptor's size matches, and no other library already
-// provides the same kind+name. Refused files are kept with the reason so that
-// `mic plugins` can show them and lookups can explain themselves.
+// A library's descriptor is read from its manifest (FILE.mic.json, see
+// manifest.hpp) when that is fresh, without loading the library; else from
+// the library itself, loaded for that. Either way the plugin is accepted only
+// if its ABI version and descriptor size are this mic's, its schema is
+// consistent, and no other library already provides the same kind+name. A
+// library loaded (for its descriptor, or at the first create() of its plugin)
+// must export the ABI hook, which must return MIC_PLUGIN_ABI_VERSION, then
+// the descriptor and the factory, and its descriptor must equal its
+// manifest's. Refused files are kept with the reason so that `mic plugins`
+// can show them and lookups can explain themselves.
 #pragma once
 
 #include <deque>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -27,11 +33,27 @@ class shared_library;
 
 namespace mic::core {
 
+// A plugin's library once loaded, or why it could not be (shared by the
+// copies of a PluginInfo; guarded by its mutex).
+struct LoadedLibrary {
+  std::mutex mutex;
+  std::shared_ptr<boost::dll::shared_library> library;
+  mic::PluginFactory factory = nullptr;
+  std::string error;  // "FILE: ..." once a load failed (not retried)
+};
+
 struct PluginInfo {
   std::filesystem::path file;
   mic::PluginDescriptor descriptor;
-  std::shared_ptr<boost::dll::shared_library> library;
-  mic::PluginFactory factory = nullptr;
+  // The manifest the descriptor was read from; empty when it was read from
+  // the loaded library.
+  std::filesystem::path manifest;
+  // Why the library was loaded to read its descriptor ("no manifest",
+  // "stale manifest: ..."); empty when its manifest was used.
+  std::string loaded_because;
+  std::shared_ptr<LoadedLibrary> loaded = std::make_shared<LoadedLibrary>();
+
+  bool is_loaded() const;
 };
 
 struct RefusedPlugin {
@@ -53,8 +75,9 @@ mic::PluginKind parse_plugin_kind(const std::string& text);
 // or point at its refusal.
 bool file_may_provide(const std::filesystem::path& file, const std::string& name);
 
-// Loading (discover, add_library) is not thread-safe; once loaded, find and
-// create may be called from any thread.
+// Adding libraries (discover, add, add_library) is not thread-safe; find
+// and create may be called from any thread (create loads a library under
+// its lock).
 class PluginRegistry {
  public:
   // The build's plugin folder when the running executable lies inside the
@@ -62,13 +85,22 @@ class PluginRegistry {
   // folder of $MIC_PLUGIN_PATH (':'-separated).
   static std::vector<std::filesystem::path> default_search_path();
 
-  // Loads every *.so in the folders (non-recursive, in name order). Folders
-  // that do not exist are skipped; refused files go to refused(). A file
-  // already loaded (the same folder named twice) is not loaded again.
+  // Adds every *.so in the folders (non-recursive, in name order) as add()
+  // does. Folders that do not exist are skipped; refused files go to
+  // refused(). A file already added (the same folder named twice) is not
+  // added again.
   void discover(const std::vector<std::filesystem::path>& folders);
-  // Loads one library; returns its reason for refusal ("FILE: ..."), or ""
-  // when accepted.
+  // Adds one library from its fresh manifest without loading it, or else by
+  // loading it (no manifest, or a stale one: see loaded_because). Returns its
+  // reason for refusal ("FILE: ..."), or "" when accepted.
+  std::string add(const std::filesystem::path& file);
+  // Loads one library now and reads its descriptor from it (its manifest, if
+  // any, is not read); returns the reason for refusal, or "" when accepted.
   std::string add_library(const std::filesystem::path& file);
+
+  // Stale manifests met while adding, one line each ("FILE: stale manifest
+  // (...); its library was loaded to read its descriptor: rebuild the plugin").
+  std::vector<std::string> stale_manifests() const;
 
   // Deques: a PluginInfo& from find() stays valid when more are loaded.
   const std::deque<PluginInfo>& plugins() const { return plugins_; }
@@ -85,16 +117,24 @@ class PluginRegistry {
 
   // Creates a plugin of interface T (mic::Planner, ...). `params` must be
   // validated (validate_params). The returned pointer keeps the library loaded.
+  // The first create() of a plugin loads its library (throws
+  // std::runtime_error "FILE: REASON" when that fails the checks, e.g.
+  // "FILE: stale manifest, rebuild the plugin (...)").
   template <class T>
   std::shared_ptr<T> create(const std::string& name, const mic::Params& params, mic::PluginContext& ctx) const {
     const PluginInfo& info = find(T::kKind, name);
-    std::unique_ptr<mic::Plugin> obj = info.factory(params, ctx);
-    auto lib = info.library;
+    auto lib = load(info);
+    std::unique_ptr<mic::Plugin> obj = info.loaded->factory(params, ctx);
     T* typed = static_cast<T*>(obj.release());  // safe: descriptor kind == T::kKind, checked at compile time in MIC_PLUGIN
     return std::shared_ptr<T>(typed, [lib](T* p) { delete p; });
   }
+  // Loads the plugin's library if it is not yet loaded and returns it; the
+  // checks and errors of create().
+  std::shared_ptr<boost::dll::shared_library> load(const PluginInfo& info) const;
 
  private:
+  std::string accept(PluginInfo info);
+  std::string refuse(const std::filesystem::path& file, const std::string& why);
   std::deque<PluginInfo> plugins_;
   std::deque<RefusedPlugin> refused_;
   std::vector<std::filesystem::path> searched_;
@@ -136,14 +176,18 @@ nlohmann::json params_json(const mic::Params& params);
 // Capability bits as names: "reads_oracle", "reads_annotations",
 // "trainable", "needs_language_model", "needs_demo_selector".
 std::vector<std::string> capability_names(unsigned capabilities);
+// Every bit that has a name, and the bit of a name (nullopt if none).
+unsigned known_capabilities();
+std::optional<unsigned> capability_of_name(const std::string& name);
 // The descriptor's capability rules in words: "reads_annotations",
 // "reads_annotations when object_names=annotations", ...
 std::vector<std::string> capability_rules_text(const mic::PluginDescriptor& d);
 
-// The descriptor (and file) as JSON: {"kind", "name", "version", "doc",
-// "abi_version", "capabilities": [{"capabilities": [...], "when":
-// {"param", "equals"} or null}], "file", "params": [{"name", "type",
-// "required", "default", "doc"}]}. Used by `mic plugins --json`.
+// The descriptor as JSON (descriptor_json in manifest.hpp: "abi_version",
+// "descriptor_size", "kind", "name", "version", "doc", "params",
+// "capabilities") plus "file", "manifest" (the .mic.json it was read from,
+// or null) and "loaded_because" (why the library was loaded to read it, or
+// null). Used by `mic plugins --json`.
 nlohmann::json plugin_json(const PluginInfo& info);
 std::string describe_json(const PluginInfo& info);
 

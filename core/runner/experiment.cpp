@@ -376,7 +376,8 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
   std::vector<fs::path> search = options.plugin_search_path ? *options.plugin_search_path
                                                             : PluginRegistry::default_search_path();
   search.insert(search.end(), ex.plugin_path.begin(), ex.plugin_path.end());
-  registry.discover(search);
+  registry.discover(search);  // descriptors from the manifests: no library is loaded for them
+  for (const auto& line : registry.stale_manifests()) ex.warnings.push_back(line);
 
   EpisodeSelection selection;
   if (YAML::Node ep = root["episodes"]) {
