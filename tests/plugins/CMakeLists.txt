@@ -21,6 +21,22 @@ mic_fixture_plugin(refused libnot_a_plugin no_descriptor.cpp)
 mic_fixture_plugin(refused mic_planner_fixture_incomplete incomplete.cpp)
 mic_fixture_plugin(refused mic_planner_fixture_bad_schema bad_schema.cpp)
 
+# Fixtures built by mic_plugin() itself, so with the manifest it writes
+# (the ones above have none: they test libraries read by loading them).
+function(mic_manifest_fixture folder target source)
+  set(MIC_PLUGIN_OUTPUT_DIR ${MIC_FIXTURE_DIR}/${folder})
+  unset(MIC_PLUGIN_INSTALL_DIR)  # never installed
+  mic_plugin(fixtures/${source} NAME ${target})
+endfunction()
+mic_manifest_fixture(manifest mic_planner_fixture_manifest manifest_planner.cpp)
+mic_manifest_fixture(crash mic_planner_fixture_crash crash_on_load.cpp)
+
+# Manifests, lazy loading, and experiments validated without loading.
+mic_test(test_plugin_manifest test_manifest.cpp test_dry_run.cpp LIBS mic_runner GTest::gmock)
+target_compile_definitions(test_plugin_manifest PRIVATE MIC_FIXTURE_DIR="${MIC_FIXTURE_DIR}")
+add_dependencies(test_plugin_manifest mic_planner_fixture_manifest mic_planner_fixture_crash mic
+                 mic_planner_hli mic_perceiver_none mic_policy_random)
+
 mic_test(test_plugin_registry test_registry.cpp test_params.cpp LIBS mic_plugin_registry GTest::gmock)
 target_compile_definitions(test_plugin_registry PRIVATE MIC_FIXTURE_DIR="${MIC_FIXTURE_DIR}")
 add_dependencies(test_plugin_registry ${fixture_targets} mic_planner_hli)
