@@ -83,23 +83,26 @@ TEST(Experiment, HashDependsOnTheResolvedConfigOnly) {
   EXPECT_FALSE(b->ex.warnings.empty());
 }
 
-TEST(Experiment, APolicysMaxActionsFollowsTheExperimentUnlessSet) {
-  auto dir = mic::testing::scratch("max_actions");
+TEST(Experiment, ACellsMarksFollowWhatItsPluginsReadAsConfigured) {
+  auto dir = mic::testing::scratch("marks");
   auto p = parse(dir,
-                 "max_actions: 9\n"
-                 "defaults: {perceiver: test-rooms, policy: explorer}\n"
+                 "defaults: {perceiver: none, policy: test-walker}\n"
                  "include:\n"
-                 "  - {name: follows}\n"
-                 "  - {name: own, policy: {name: explorer, params: {max_actions: 20}}}\n"
-                 "  - {name: longer, max_actions: 12}\n"
-                 "  - {name: undeclared, policy: test-walker}\n");
+                 "  - {name: plain}\n"
+                 "  - {name: names, policy: {name: test-walker, params: {read_names: true}}}\n"
+                 "  - {name: rooms, perceiver: test-rooms}\n"
+                 "  - {name: oracle, policy: oracle}\n"
+                 "  - {name: both, perceiver: test-rooms, policy: oracle}\n");
   const auto& cells = p->ex.cells;
-  ASSERT_EQ(cells.size(), 4u);
-  EXPECT_EQ(cells[0].policy.params.get_int("max_actions"), 9);
-  EXPECT_EQ(cells[1].policy.params.get_int("max_actions"), 20) << "a value the file sets is kept";
-  EXPECT_EQ(cells[2].policy.params.get_int("max_actions"), 12);
-  EXPECT_EQ(cells[2].resolved["policy"]["params"]["max_actions"], 12);
-  EXPECT_FALSE(cells[3].policy.params.has("max_actions")) << "only a policy that declares it gets it";
+  ASSERT_EQ(cells.size(), 5u);
+  EXPECT_EQ(cells[0].marks(), "");
+  EXPECT_EQ(cells[1].marks(), "(annotations)") << "capability_when(kReadsAnnotations, read_names, true)";
+  EXPECT_EQ(cells[2].marks(), "(annotations)");
+  EXPECT_EQ(cells[3].marks(), "(oracle)");
+  EXPECT_EQ(cells[4].marks(), "(oracle, annotations)");
+  EXPECT_FALSE(cells[0].policy.has(mic::kReadsAnnotations));
+  EXPECT_TRUE(cells[1].policy.has(mic::kReadsAnnotations));
+  EXPECT_FALSE(cells[1].policy.has(mic::kTrainable));
 }
 
 TEST(Experiment, LmOverrideReplacesTheDefault) {

@@ -177,13 +177,13 @@ TEST(Runner, TornLastLineIsDroppedOnResume) {
 
 }  // namespace
 
-TEST(Runner, APolicyWithoutCheckpointGetsThePreparedModelOrItsCellFails) {
+TEST(Runner, ATrainablePolicyGetsThePreparedModelDirOrItsCellFails) {
   auto dir = mic::testing::scratch("prepare");
   fs::create_directories(dir / "model");
   mic::testing::write_file(dir / "model" / "steps.txt", "0\n");
   std::vector<std::string> asked;
   auto prepare = [&](const mic::core::CellConfig& cell, const mic::core::DataPaths&,
-                     mic::core::LanguageModelPool&) -> std::optional<fs::path> {
+                     mic::core::LanguageModelPool&) -> fs::path {
     asked.push_back(cell.name);
     if (cell.name == "broken") throw std::runtime_error("no training data");
     return dir / "model";
@@ -191,20 +191,26 @@ TEST(Runner, APolicyWithoutCheckpointGetsThePreparedModelOrItsCellFails) {
   const std::string exp = "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n"
                           "include:\n"
                           "  - {name: prepared}\n"
-                          "  - {name: own, policy: {name: test-walker, params: {trainable: true, checkpoint: " +
-                          (dir / "model").string() + "}}}\n"
                           "  - {name: broken, seed: 1}\n"
                           "  - {name: untrainable, policy: test-walker}\n";
   auto r = run(dir, exp, "out", 1, prepare);
   EXPECT_EQ(asked, (std::vector<std::string>{"prepared", "broken"}))
-      << "only a trainable policy with an empty checkpoint asks";
-  ASSERT_EQ(r.cells.size(), 4u);
-  EXPECT_TRUE(r.cells[3].finished);
+      << "only a cell whose policy, as configured, has kTrainable asks (capability_when trainable=true)";
+  ASSERT_EQ(r.cells.size(), 3u);
   EXPECT_TRUE(r.cells[0].finished);
   for (const auto& rec : mic::core::read_episode_log(r.cells[0].dir / "episodes.jsonl"))
     EXPECT_EQ(rec["actions"], 0) << "the prepared model (0 steps) acted, not the configured 3";
-  EXPECT_TRUE(r.cells[1].finished);
-  EXPECT_FALSE(r.cells[2].finished);
-  EXPECT_NE(r.cells[2].error.find("training its policy failed: no training data"), std::string::npos) << r.cells[2].error;
+  EXPECT_FALSE(r.cells[1].finished);
+  EXPECT_NE(r.cells[1].error.find("preparing its policy's model failed: no training data"), std::string::npos)
+      << r.cells[1].error;
+  EXPECT_TRUE(r.cells[2].finished);
   EXPECT_EQ(r.exit_code(), 1);
+
+  // Without a hook, a trainable cell is refused rather than run untrained.
+  auto r2 = run(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n",
+                "out2", 1);
+  ASSERT_EQ(r2.cells.size(), 1u);
+  EXPECT_FALSE(r2.cells[0].finished);
+  EXPECT_NE(r2.cells[0].error.find("is trainable, but this run has no way to find its model"), std::string::npos)
+      << r2.cells[0].error;
 }

@@ -168,7 +168,9 @@ TEST(WorldObjects, FolderAndMergedFileGiveTheSameIndex) {
     const auto& c = idx->visible("tiny", "C");
     ASSERT_EQ(c.size(), 1u);
     EXPECT_EQ(c[0].obj_id, 7);
-    EXPECT_EQ(c[0].name, "coffee table");  // '#' -> ' '
+    EXPECT_EQ(idx->name("tiny", "C", 7), "coffee table");  // '#' -> ' '
+    EXPECT_EQ(idx->name("tiny", "C", 8), "") << "listed with empty visible_pos: not visible, no name";
+    EXPECT_EQ(mic::core::IndexAnnotations(*idx).object_name("tiny", "C", 7), "coffee table");
     EXPECT_EQ(c[0].view_indices, (std::vector<int>{3, 4}));
     ASSERT_EQ(c[0].boxes.size(), 2u);
     EXPECT_EQ(c[0].boxes[1].x, 10);
