@@ -1,5 +1,6 @@
 # Installs what an out-of-tree plugin needs: the headers, the interface
-# target, and mic_plugin() (find_package(mic) then mic_plugin(my.cpp)).
+# target, mic_plugin() (find_package(mic) then mic_plugin(my.cpp)) and the
+# manifest tool it runs (mic::manifest, installed by core/plugins/).
 # The `mic` executable and the in-tree plugins install themselves
 # (core/cli/, mic_plugin()); `mic` finds <prefix>/${MIC_PLUGIN_INSTALL_DIR}
 # relative to its own location, so the prefix can be moved.
