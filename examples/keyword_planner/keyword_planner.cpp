@@ -1,7 +1,9 @@
 // keyword: an LLM-free counterpart of GOSP, as an out-of-tree example.
-// It finds a known object name in the high-level instruction and writes the
-// goal W_G in GOSP's wording, so that a policy cannot tell the two apart:
+// It finds a known object name in the high-level instruction and sets the
+// goal W_G as fields, mic::Goal{object, room, {}, "keyword"}, which policies
+// read like GOSP's and mic::render_goal writes in GOSP's wording:
 //   "Empty the washing machine on level one" ->
+//   {object "washing machine", room "laundry room"}, rendered
 //   "Goal: The target object is a washing machine. It is usually in a laundry room"
 // The object -> room table is a parameter, so an ablation can compare a
 // hand-made prior with the language model's. An instruction that names no
@@ -26,11 +28,6 @@ std::vector<std::string> words_of(const std::string& text) {
   }
   if (words.back().empty()) words.pop_back();
   return words;
-}
-
-std::string with_article(const std::string& noun) {
-  const bool vowel = std::string("aeiouAEIOU").find(noun[0]) != std::string::npos;
-  return (vowel ? "an " : "a ") + noun;
 }
 
 // "towels" and "boxes" name a towel and a box.
@@ -80,8 +77,7 @@ class KeywordPlanner : public mic::Planner {
       }
     }
     if (!best) return;
-    w.goal = "Goal: The target object is " + with_article(best->object) + ".";
-    if (mention_room_) w.goal += " It is usually in " + with_article(best->room);
+    w.goal = mic::Goal{best->object, mention_room_ ? best->room : "", {}, "keyword"};
   }
 
  private:
@@ -103,4 +99,4 @@ MIC_PLUGIN(KeywordPlanner, "keyword", "1.0.0",
                           "dining table=dining room", "desk=office", "bookshelf=office", "plant=living room",
                           "picture=hallway", "car=garage"},
                       "object=room pairs; object names may have several words"),
-           mic::param("mention_room", true, "add \"It is usually in a ROOM\" to the goal"));
+           mic::param("mention_room", true, "give the goal the object's usual room (\"It is usually in a ROOM\")"));

@@ -20,15 +20,6 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-// "Step 3: turn left" -> "turn left"; a line without the prefix is kept whole.
-std::string step_body(const std::string& step) {
-  if (step.rfind("Step ", 0) != 0) return step;
-  std::size_t k = 5;
-  while (k < step.size() && std::isdigit(static_cast<unsigned char>(step[k]))) ++k;
-  if (k == 5 || k >= step.size() || step[k] != ':') return step;
-  return trim(step.substr(k + 1));
-}
-
 void add_unique(DemoPool& pool, std::unordered_set<std::string>& keys, mic::Demonstration demo) {
   if (!keys.insert(demo.key).second) return;
   demo.origin = pool.origin();
@@ -37,6 +28,14 @@ void add_unique(DemoPool& pool, std::unordered_set<std::string>& keys, mic::Demo
 }
 
 }  // namespace
+
+std::string step_text(const std::string& step) {
+  if (step.rfind("Step ", 0) != 0) return step;
+  std::size_t k = 5;
+  while (k < step.size() && std::isdigit(static_cast<unsigned char>(step[k]))) ++k;
+  if (k == 5 || k >= step.size() || step[k] != ':') return step;
+  return trim(step.substr(k + 1));
+}
 
 std::uint64_t DemoPool::content_hash() const {
   std::uint64_t h = fnv1a(name);
@@ -65,7 +64,7 @@ DemoPool load_mic_pool(const std::string& path, const std::string& shown_file) {
       line = trim(line);
       if (line.empty()) continue;
       if (!demo.key.empty()) demo.key += ' ';
-      demo.key += step_body(line);
+      demo.key += step_text(line);
       demo.steps.push_back(line);
     }
     if (demo.steps.empty()) throw FileError(path, where, "empty demonstration");

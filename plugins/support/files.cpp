@@ -58,14 +58,6 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   }
 }
 
-std::uint64_t fnv1a(const std::string& bytes, std::uint64_t h) {
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
 std::string hex64(std::uint64_t v) {
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));

@@ -116,27 +116,6 @@ const std::unordered_set<std::string>& phrase_ends() {
   return ends;
 }
 
-std::string strip_leading_article(std::string s) {
-  const auto first = s.find_first_not_of(" \t\r\n");
-  s = first == std::string::npos ? "" : s.substr(first);
-  for (const char* a : {"a ", "an ", "the ", "A ", "An ", "The "}) {
-    const std::string art(a);
-    if (s.compare(0, art.size(), art) == 0) return s.substr(art.size());
-  }
-  return s;
-}
-
-std::string until_period(const std::string& s) {
-  std::string out = s.substr(0, s.find_first_of(".\n"));
-  while (!out.empty() && std::isspace(static_cast<unsigned char>(out.back()))) out.pop_back();
-  return out;
-}
-
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
 }  // namespace
 
 std::string room_key(const std::string& label) {
@@ -150,22 +129,6 @@ std::string room_key(const std::string& label) {
 std::vector<std::string> first_room_in_text(const std::string& text) {
   const auto w = singular_words(text);
   return first_room_in_words(w, 0, w.size());
-}
-
-GoalSentence parse_goal_sentence(const std::string& goal) {
-  GoalSentence out;
-  const std::string low = lower(goal);
-  const std::string object_cue = "target object is";
-  if (auto p = low.find(object_cue); p != std::string::npos) {
-    std::string rest = goal.substr(p + object_cue.size());
-    if (!rest.empty() && rest.front() == ':') rest.erase(0, 1);
-    out.object = until_period(strip_leading_article(rest));
-  }
-  const std::string room_cue = "usually in";
-  if (auto p = low.find(room_cue); p != std::string::npos) {
-    out.room = until_period(strip_leading_article(goal.substr(p + room_cue.size())));
-  }
-  return out;
 }
 
 ObjectLexicon::ObjectLexicon(const std::vector<std::string>& names) {
@@ -261,10 +224,7 @@ double name_match(const std::string& target, const std::string& label) {
 
 StepCue parse_step(const std::string& step) {
   StepCue cue;
-  auto w = singular_words(step);
-  // Not the "Step 2:" label itself ("step" is also a stairs word).
-  if (w.size() >= 2 && w[0] == "step" && std::isdigit(static_cast<unsigned char>(w[1][0])))
-    w.erase(w.begin(), w.begin() + 2);
+  const auto w = singular_words(step);
   auto has = [&w](const char* x) { return std::find(w.begin(), w.end(), x) != w.end(); };
   const bool stairs = has("stair") || has("staircase") || has("stairway") || has("step") || has("flight");
   if (has("upstair") || has("ascend") || has("climb") || (has("up") && stairs)) cue.vertical = +1;

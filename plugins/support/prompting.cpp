@@ -38,13 +38,6 @@ std::string task_sentence(const std::string& instruction) {
   return "Task: " + i + ".";
 }
 
-std::string goal_sentence(const std::string& object, const std::string& room) {
-  if (object.empty()) return "";
-  std::string out = "Goal: The target object is a " + object + ".";
-  if (!room.empty()) out += " It is usually in a " + room;
-  return out;
-}
-
 mic::Decoding decoding_from_params(const mic::Params& params, std::uint64_t seed, const std::string& prefix) {
   mic::Decoding d;
   d.max_new_tokens = static_cast<int>(params.get_int(prefix + "max_new_tokens"));

@@ -1,5 +1,18 @@
-// A PluginContext for tests: a data root, a cache folder, a seed and, when a
-// test sets them, a language model, a demonstration selector and an oracle.
+// A PluginContext for tests: a data root, a cache folder, a seed, an action
+// limit and, when a test sets them, a language model, a demonstration
+// selector, an oracle and the object annotations.
+//
+// Capability-tied accessors answer as the core's context does, by `granted_`:
+// language_model() / demo_selector() throw naming the capability when it is
+// not granted, oracle() / annotations() return nullptr. By default every
+// capability is granted (a test sets only what it needs); grant_declared()
+// grants exactly what a plugin's descriptor declares for its validated
+// parameters, as the core does, so a test can check what a plugin gets
+// through the real loader path:
+//
+//   const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "explorer");
+//   const auto params = mic::testing::plugin_params(info, "{object_names: none}");
+//   ctx.grant_declared(info.descriptor, params);  // annotations() is now nullptr
 #pragma once
 
 #include <filesystem>
@@ -10,6 +23,9 @@
 #include "mic/mic.hpp"
 
 namespace mic::testing {
+
+inline constexpr unsigned kAllCapabilities = mic::kReadsOracle | mic::kReadsAnnotations | mic::kTrainable |
+                                             mic::kNeedsLanguageModel | mic::kNeedsDemoSelector;
 
 class TestContext : public mic::PluginContext {
  public:
@@ -26,22 +42,41 @@ class TestContext : public mic::PluginContext {
     return cache_.string();
   }
   std::uint64_t seed() const override { return seed_; }
+  int max_actions() const override { return max_actions_; }
+  std::string model_dir() const override { return granted(mic::kTrainable) ? model_dir_ : ""; }
   std::shared_ptr<mic::LanguageModel> language_model() override {
+    if (!granted(mic::kNeedsLanguageModel))
+      throw std::runtime_error("test context: language_model() asked for without kNeedsLanguageModel");
     if (!lm_) throw std::runtime_error("test context: no language model set");
     return lm_;
   }
   std::shared_ptr<mic::DemoSelector> demo_selector() override {
+    if (!granted(mic::kNeedsDemoSelector))
+      throw std::runtime_error("test context: demo_selector() asked for without kNeedsDemoSelector");
     if (!selector_) throw std::runtime_error("test context: no demonstration selector set");
     return selector_;
   }
-  const mic::Oracle* oracle() const override { return oracle_; }
+  const mic::Oracle* oracle() const override { return granted(mic::kReadsOracle) ? oracle_ : nullptr; }
+  const mic::Annotations* annotations() const override {
+    return granted(mic::kReadsAnnotations) ? annotations_ : nullptr;
+  }
+
+  bool granted(unsigned capability) const { return (granted_ & capability) == capability; }
+  // Grants what `descriptor` declares for `params` (validated), nothing else.
+  void grant_declared(const mic::PluginDescriptor& descriptor, const mic::Params& params) {
+    granted_ = descriptor.capabilities_for(params);
+  }
 
   std::filesystem::path data_root_;
   std::filesystem::path cache_;
   std::uint64_t seed_ = 0;
+  int max_actions_ = 15;  // REVERIE's limit, as the experiments use it
+  std::string model_dir_;
+  unsigned granted_ = kAllCapabilities;
   std::shared_ptr<mic::LanguageModel> lm_;
   std::shared_ptr<mic::DemoSelector> selector_;
   const mic::Oracle* oracle_ = nullptr;
+  const mic::Annotations* annotations_ = nullptr;
 };
 
 }  // namespace mic::testing

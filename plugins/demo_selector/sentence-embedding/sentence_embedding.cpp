@@ -44,10 +44,10 @@ class SentenceEmbeddingSelector : public mic::DemoSelector {
       throw mic_support::FileError(model_file_, "", std::string("not a TorchScript module: ") + e.what_without_backtrace());
     }
     module_.eval();
-    const std::string cache_key = mic_support::hex64(mic_support::fnv1a(
+    const std::string cache_key = mic_support::hex64(mic::fnv1a(
         mic_support::read_file(vocab_file_) + "|" + std::to_string(max_length_) + "|" +
             std::to_string(p.get_bool("lower_case")) + "|" + mic_support::hex64(pool_.content_hash()),
-        mic_support::fnv1a(mic_support::read_file(model_file_))));
+        mic::fnv1a(mic_support::read_file(model_file_))));
     const std::string cache_file = (fs::path(ctx.cache_dir()) / ("sentence-embedding-" + cache_key + ".npy")).string();
     const bool cache = p.get_bool("cache");
     if (cache && fs::exists(cache_file)) {

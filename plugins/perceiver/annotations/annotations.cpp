@@ -1,5 +1,7 @@
 // annotations: an upper-bound perceiver from the REVERIE object annotations
-// (Observation::objects, the objects annotated as visible from here).
+// (Observation::objects, the objects annotated as visible from here, named
+// through PluginContext::annotations(): it declares kReadsAnnotations, so
+// every row that uses it is marked "(annotations)").
 // Objects: the annotated names (through the MiC codebook by default), most
 // prominent first = largest box area summed over the 36 views (an object seen
 // in several views counts each box; objects sharing a name are summed); the
@@ -22,7 +24,11 @@ namespace {
 class AnnotationPerceiver : public mic::Perceiver {
  public:
   AnnotationPerceiver(const mic::Params& p, mic::PluginContext& ctx)
-      : top_k_(static_cast<std::size_t>(std::max<std::int64_t>(0, p.get_int("top_k")))) {
+      : top_k_(static_cast<std::size_t>(std::max<std::int64_t>(0, p.get_int("top_k")))),
+        annotations_(ctx.annotations()) {
+    if (!annotations_)
+      throw std::runtime_error("perceiver annotations: the context offers no mic::Annotations (the descriptor "
+                               "declares kReadsAnnotations; is the core granting it?)");
     if (p.get_int("top_k") < 0) throw std::runtime_error("parameter 'top_k': expected a value >= 0");
     if (p.get_bool("clean_names")) codebook_ = mic_support::ObjectCodebook::load(ctx.data_path(p.get_string("codebook")));
     if (!p.get_string("room_file").empty())
@@ -38,22 +44,35 @@ class AnnotationPerceiver : public mic::Perceiver {
         out.room_score = 1.0;
       }
     }
-    out.objects = ranked(obs, -1);
+    const std::vector<std::string> names = names_of(obs);
+    out.objects = ranked(obs, names, -1);
     out.toward_candidates.reserve(obs.candidates.size());
-    for (const auto& c : obs.candidates) out.toward_candidates.push_back(ranked(obs, c.view_index));
+    for (const auto& c : obs.candidates) out.toward_candidates.push_back(ranked(obs, names, c.view_index));
     return out;
   }
 
  private:
-  std::string name_of(const mic::VisibleObject& o) const {
-    return codebook_ ? codebook_->clean(o.name) : mic_support::normalize_name(o.name);
+  // The reported name of each visible object, parallel to obs.objects.
+  std::vector<std::string> names_of(const mic::Observation& obs) const {
+    std::vector<std::string> out;
+    out.reserve(obs.objects.size());
+    for (const auto& o : obs.objects) {
+      const std::string name = annotations_->object_name(obs.scan, obs.viewpoint, o.obj_id);
+      if (name.empty())
+        throw std::runtime_error("perceiver annotations: object " + std::to_string(o.obj_id) + " visible from " +
+                                 obs.scan + "/" + obs.viewpoint + " has no annotated name");
+      out.push_back(codebook_ ? codebook_->clean(name) : mic_support::normalize_name(name));
+    }
+    return out;
   }
 
   // Names by summed box area, over all views (view < 0) or one view.
-  std::vector<mic::ScoredLabel> ranked(const mic::Observation& obs, int view) const {
+  std::vector<mic::ScoredLabel> ranked(const mic::Observation& obs, const std::vector<std::string>& names,
+                                       int view) const {
     std::map<std::string, double> area;  // ordered: ties fall to the name, deterministically
     double total = 0.0;
-    for (const auto& o : obs.objects) {
+    for (std::size_t i = 0; i < obs.objects.size(); ++i) {
+      const auto& o = obs.objects[i];
       double a = 0.0;
       for (std::size_t k = 0; k < o.view_indices.size() && k < o.boxes.size(); ++k) {
         if (view >= 0 && o.view_indices[k] != view) continue;
@@ -63,7 +82,7 @@ class AnnotationPerceiver : public mic::Perceiver {
       const bool seen = view < 0 ? !o.view_indices.empty()
                                  : std::find(o.view_indices.begin(), o.view_indices.end(), view) != o.view_indices.end();
       if (!seen) continue;
-      area[name_of(o)] += a;
+      area[names[i]] += a;
       total += a;
     }
     std::vector<mic::ScoredLabel> out;
@@ -74,15 +93,17 @@ class AnnotationPerceiver : public mic::Perceiver {
   }
 
   std::size_t top_k_;
+  const mic::Annotations* annotations_;
   std::optional<mic_support::ObjectCodebook> codebook_;
   std::optional<mic_support::ViewpointLabels> rooms_;
 };
 
 }  // namespace
 
-MIC_PLUGIN_WITH_FLAGS(AnnotationPerceiver, mic::kUsesAnnotations, "annotations", "1.0.0",
-                      "upper bound: objects from the REVERIE annotations visible here (largest area first)",
-                      mic::param("top_k", 3, "objects reported, here and toward each candidate"),
-                      mic::param("clean_names", true, "map annotated labels through the MiC codebook"),
-                      mic::param("codebook", mic_support::kObjectCodebookFile, "label -> clean name, under the data root"),
-                      mic::param("room_file", "", "optional room table {\"{scan}_{viewpoint}\": [room]}; empty = no room"));
+MIC_PLUGIN(AnnotationPerceiver, "annotations", "1.0.0",
+           "upper bound: objects from the REVERIE annotations visible here (largest area first)",
+           mic::capability(mic::kReadsAnnotations),
+           mic::param("top_k", 3, "objects reported, here and toward each candidate"),
+           mic::param("clean_names", true, "map annotated labels through the MiC codebook"),
+           mic::param("codebook", mic_support::kObjectCodebookFile, "label -> clean name, under the data root"),
+           mic::param("room_file", "", "optional room table {\"{scan}_{viewpoint}\": [room]}; empty = no room"));

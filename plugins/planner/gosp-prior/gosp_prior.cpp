@@ -1,5 +1,6 @@
-// gosp-prior: a no-model GOSP baseline. W_G has gosp's form, "Goal: The
-// target object is a {object}. It is usually in a {room}", with
+// gosp-prior: a no-model GOSP baseline. W_G has gosp's form,
+// mic::Goal{object, room, {}, "gosp-prior"} (rendered "Goal: The target
+// object is a {object}. It is usually in a {room}"), with
 //   object = the target the instruction names, read with the object
 //            codebook C_obj (mic/ROASP/reverie_label_name_clean.json) by
 //            mic_support::ObjectLexicon::target_in_instruction: the head of
@@ -39,7 +40,6 @@
 #include "mic_support/codebook.hpp"
 #include "mic_support/files.hpp"
 #include "mic_support/navigation_goal.hpp"
-#include "mic_support/prompting.hpp"
 #include "mic_support/text.hpp"
 
 namespace {
@@ -160,7 +160,7 @@ std::shared_ptr<const RoomPrior> load_prior(mic::PluginContext& ctx, const mic_s
                     rooms = ctx.data_path(mic_support::kRoomLabelsFile);
   const json inputs =
       json::array({file_stamp(episodes), file_stamp(boxes), file_stamp(rooms), file_stamp(codebook_file)});
-  const std::string key = mic_support::hex64(mic_support::fnv1a(std::to_string(kPriorFormat) + inputs.dump()));
+  const std::string key = mic_support::hex64(mic::fnv1a(std::to_string(kPriorFormat) + inputs.dump()));
   const std::string cache_file = (fs::path(ctx.cache_dir()) / "gosp-prior" / ("room_prior-" + key + ".json")).string();
 
   static std::mutex mutex;
@@ -236,7 +236,7 @@ class GoalPriorPlanner : public mic::Planner {
                              describe(prior_->overall) + ")",
                          room, false});
     }
-    w.goal = mic_support::goal_sentence(object, room);
+    w.goal = mic::Goal{object, room, {}, "gosp-prior"};
   }
 
  private:

@@ -5,14 +5,15 @@
 //      "Example: Question: Where does a microwave can usually appear in a
 //       house? Answer: kitchen. Question: Where does a {object} can usually
 //       appear in a house? Answer:"
-// and W_G = "Goal: The target object is a {object}. It is usually in a {room}".
-// The wording (also "Where does a ... can") and the article "a" before every
-// object and room are the paper's, kept as written even where English wants
-// "an". Each answer is cut before its first newline or period, trimmed, and
-// a leading article is dropped. An empty object answer leaves W_G empty (and
-// asks no second question); an empty room answer leaves out the second
-// sentence. Both prompts and completions are recorded ("gosp/object",
-// "gosp/room").
+// and W_G = mic::Goal{object, room, {}, "gosp"}, which mic::render_goal
+// writes as the paper does: "Goal: The target object is a {object}. It is
+// usually in a {room}". The wording (also "Where does a ... can") and the
+// article "a" before every object and room are the paper's, kept as written
+// even where English wants "an". Each answer is cut before its first newline
+// or period, trimmed, and a leading article is dropped. An empty object
+// answer leaves W_G empty (and asks no second question); an empty room
+// answer leaves the goal's room empty. Both prompts and completions are
+// recorded ("gosp/object", "gosp/room").
 //
 // The language model is taken from the context at construction, so that a
 // cell without one fails before any episode runs (the runner makes one
@@ -44,7 +45,7 @@ class GoalOrientedStaticPlanner : public mic::Planner {
     if (object.empty()) return;
     const std::string room = mic_support::strip_article(
         mic_support::cut_answer(mic_support::ask(*lm_, "gosp/room", room_prompt(object), decoding, prompts)));
-    w.goal = mic_support::goal_sentence(object, room);
+    w.goal = mic::Goal{object, room, {}, "gosp"};
   }
 
  private:
@@ -57,6 +58,7 @@ class GoalOrientedStaticPlanner : public mic::Planner {
 
 MIC_PLUGIN(GoalOrientedStaticPlanner, "gosp", "1.0.0",
            "MiC goal-oriented static planning: asks the LM for the target object and its usual room (W_G)",
+           mic::capability(mic::kNeedsLanguageModel),
            mic::param("max_new_tokens", 16, "tokens per answer"),
            mic::param("temperature", 0.0, "sampling temperature; 0 = greedy (deterministic)"),
            mic::param("top_k", 0, "top-k filter when sampling; 0 = none"),

@@ -1,10 +1,15 @@
 // sodp-retrieval: a no-model baseline for SODP. W_S is the demonstration the
-// cell's selector picks for the instruction, its steps copied verbatim (they
-// read "Step 1: ...", as the pool writes them), added when the episode begins
-// so the policy sees them from its first step. The pick is recorded as
-// "sodp-retrieval/demonstration". Steps are appended after any that an
-// earlier planner of the chain added, keeping the pool's own numbering.
+// cell's selector picks for the instruction, added when the episode begins
+// so the policy sees them from its first step. Each of its lines becomes a
+// mic::Step whose text is the line without its "Step k:" label
+// (mic_support::step_text) and whose origin names the pick,
+// "sodp-retrieval/<pool origin> #<pool index>". mic::render_step numbers
+// them by their place in W_S, so they render as the pool writes them
+// ("Step 1: ...") when no earlier planner of the chain added steps, and
+// numbering runs on after those an earlier planner added. The pick is
+// recorded as "sodp-retrieval/demonstration".
 #include "mic/mic.hpp"
+#include "mic_support/demo_pool.hpp"
 #include "mic_support/prompting.hpp"
 
 namespace {
@@ -17,7 +22,8 @@ class RetrievedDemonstrationPlanner : public mic::Planner {
                      std::vector<mic::PromptRecord>& prompts) override {
     const mic::DemoMatch best = mic_support::select_demonstration(*selector_, episode, "sodp-retrieval");
     prompts.push_back(mic_support::demonstration_record("sodp-retrieval/demonstration", episode.instruction, best));
-    w.steps.insert(w.steps.end(), best.demo.steps.begin(), best.demo.steps.end());
+    const std::string origin = "sodp-retrieval/" + best.demo.origin + " #" + std::to_string(best.demo.index);
+    for (const auto& line : best.demo.steps) w.steps.push_back(mic::Step{mic_support::step_text(line), origin});
   }
 
  private:
@@ -27,4 +33,5 @@ class RetrievedDemonstrationPlanner : public mic::Planner {
 }  // namespace
 
 MIC_PLUGIN(RetrievedDemonstrationPlanner, "sodp-retrieval", "1.0.0",
-           "no-model SODP baseline: W_S = the selected demonstration's steps, verbatim");
+           "no-model SODP baseline: W_S = the selected demonstration's steps, verbatim",
+           mic::capability(mic::kNeedsDemoSelector));

@@ -3,9 +3,9 @@
 // instruction; recorded as "sodp/demonstration"). Each prompt is these lines
 // joined by '\n':
 //   At this step, I am in {room}, I can see {o1}, {o2}, {o3}   (dynamic only)
-//   Step 1: ... (the demonstration's steps, one per line)
+//   Step 1: ... (the demonstration's steps, one per line, as the pool has them)
 //   Task: {I}.
-//   Step 1: ...  (the steps of W_S so far, one per line)
+//   Step 1: ...  (the steps of W_S so far, mic::rendered_steps)
 //   Step {k}:
 // The scene line uses the perceived room and the first `num_objects`
 // perceived objects; without a room it reads "At this step, I can see ...",
@@ -16,15 +16,16 @@
 // in the episode: an empty room (perceiver `none`) never re-plans, A, "", A
 // does not either, and "", A does (the room became known). The answer is
 // cut before its first newline or period, trimmed, and appended to W_S as
-// "Step {k}: {answer}"; an empty answer adds nothing. k counts the steps of
-// W_S, so numbering runs on across re-plans (and after steps an earlier
-// planner of the chain added).
+// mic::Step{answer, "sodp/lm"} (rendered "Step {k}: {answer}"); an empty
+// answer adds nothing. k counts the steps of W_S, so numbering runs on
+// across re-plans (and after steps an earlier planner of the chain added).
 //
 // mode "static" (the paper's "Static" row): one fixed prompt at the first
 // step, with no scene line, decoded with `static_max_new_tokens` and
 // `static_stop`; the completion is the whole plan: its first line is Step k,
-// each following line "Step n: ..." is one more step (renumbered), and the
-// plan ends at the first other line.
+// each following line "Step n: ..." is one more step (its text without the
+// label; mic::render_step renumbers), and the plan ends at the first other
+// line. Static steps have the origin "sodp/lm-static".
 //
 // Both modes add at most `max_steps` steps per episode, which also bounds the
 // prompts (one per step in dynamic mode). The sodp prompt does not include
@@ -83,7 +84,7 @@ class SceneOrientedDynamicPlanner : public mic::Planner {
       const mic::Decoding decoding = mic_support::decoding_from_params(params_, seed);
       const std::string answer =
           mic_support::cut_answer(mic_support::ask(*lm_, "sodp/step", prompt(&perception, w), decoding, prompts));
-      if (!answer.empty()) add_step(answer, w);
+      if (!answer.empty()) add_step(answer, "sodp/lm", w);
     }
   }
 
@@ -100,8 +101,8 @@ class SceneOrientedDynamicPlanner : public mic::Planner {
     }
     for (const auto& s : demo_.demo.steps) line(s);
     line(mic_support::task_sentence(episode_.instruction));
-    for (const auto& s : w.steps) line(s);
-    line("Step " + std::to_string(w.steps.size() + 1) + ":");
+    for (const auto& s : mic::rendered_steps(w)) line(s);
+    line("Step " + std::to_string(w.steps.size() + 1) + ":");  // render_step's label, for the LM to continue
     return out;
   }
 
@@ -120,8 +121,8 @@ class SceneOrientedDynamicPlanner : public mic::Planner {
   }
 
  private:
-  void add_step(const std::string& text, mic::Instruction& w) {
-    w.steps.push_back("Step " + std::to_string(w.steps.size() + 1) + ": " + text);
+  void add_step(const std::string& text, const char* origin, mic::Instruction& w) {
+    w.steps.push_back(mic::Step{text, origin});
     ++added_;
   }
 
@@ -145,7 +146,7 @@ class SceneOrientedDynamicPlanner : public mic::Planner {
       }
       text = mic_support::cut_answer(text);
       if (text.empty()) break;
-      add_step(text, w);
+      add_step(text, "sodp/lm-static", w);
     }
   }
 
@@ -167,6 +168,7 @@ class SceneOrientedDynamicPlanner : public mic::Planner {
 
 MIC_PLUGIN(SceneOrientedDynamicPlanner, "sodp", "1.0.0",
            "MiC scene-oriented dynamic planning: asks the LM for the next step (W_S), re-planning when the room changes",
+           mic::capability(mic::kNeedsLanguageModel | mic::kNeedsDemoSelector),
            mic::param("mode", "dynamic", "\"dynamic\" (re-plan on room change) or \"static\" (one fixed prompt)"),
            mic::param("max_steps", 8, "most steps added per episode (bounds the prompts)"),
            mic::param("num_objects", 3, "perceived objects named in the scene description"),

@@ -2,19 +2,21 @@
 // W and on what the perceiver reports, nothing else (no ground truth).
 //
 // What it reads from W (mic_support/navigation_goal.hpp):
-//   target object  W_G's "The target object is a X" when a planner gave one,
+//   target object  W_G's object (mic::Goal::object) when a planner gave one,
 //                  else the head of the first noun phrase after the action
 //                  verb of W_I, matched against the object codebook C_obj.
 //   target room    the first room phrase of W_I ("Go to the bathroom ..."),
-//                  and W_G's "It is usually in a Y" (synonyms onto the MiC
+//                  and W_G's room (mic::Goal::room; synonyms onto the MiC
 //                  room classes). Both guide exploration; only the room the
 //                  instruction names counts toward stopping (W_G's room when
 //                  W_I names none): W_G's is where such objects usually are,
 //                  a prior, and gosp-prior's is often CLIP's most frequent
 //                  class (entry-way), which would stop the agent anywhere.
 //   context        the other codebook names of W_I ("the bathroom WITH THE
-//                  SHOWER CURTAIN"): what should be seen near the target.
-//   current step   the newest step of W_S; when a planner adds several steps
+//                  SHOWER CURTAIN") and W_G's landmarks: what should be seen
+//                  near the target.
+//   current step   the text of the newest step of W_S (mic::Step::text);
+//                  when a planner adds several steps
 //                  at once, the explorer moves to the next one each time the
 //                  perceived room changes. Cues: up/down the stairs (prefer
 //                  candidates of positive/negative elevation), exit/leave X
@@ -63,20 +65,28 @@
 // The defaults were tuned on val_seen and a 1,500-instruction slice of train
 // (configs/explorer_tuning.yaml).
 //
-// Budget: the environment ends an episode at max_actions moves with no object
-// predicted, so with two actions left the explorer goes back to the visited
+// Budget: the environment ends an episode at PluginContext::max_actions()
+// moves with no object predicted, so with two actions left the explorer goes back to the visited
 // viewpoint with the best stop(c), preferring those min_stop_distance out
 // (if not there already; any evidence counts: the target's name, the target
 // room, context objects) and stops
 // there on its last action.
 //
-// Grounding (STOP): among the annotated objects visible here
-// (Observation::objects, the boxes REVERIE gives the agent, as in DUET) the
-// one whose name best matches the target, ties to the larger total box area;
-// when no name shares a word with the target, the largest object. The STOP
-// decision itself reads only the Perception, so with roasp-clip-labels it
-// comes from CLIP's labels, and only the `annotations` perceiver (an upper
-// bound) lets the annotated names decide where to stop.
+// Grounding (STOP), among the objects visible here (Observation::objects,
+// the boxes REVERIE gives the agent, as in DUET), by `object_names`:
+//   "none" (default)  no names are read: the object with the largest total
+//                     box area summed over the views it is seen in (the most
+//                     prominent proposal; ties keep the first listed). The
+//                     same rule as "annotations" uses when no name shares a
+//                     word with the target.
+//   "annotations"     the object whose annotated name (PluginContext::
+//                     annotations(), capability kReadsAnnotations, so its
+//                     rows are marked "(annotations)") best matches the
+//                     target, ties to the larger total box area; when no
+//                     name shares a word with the target, the largest object.
+// The STOP decision itself reads only the Perception, so with
+// roasp-clip-labels it comes from CLIP's labels, and only the `annotations`
+// perceiver (an upper bound) lets the annotated names decide where to stop.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -84,6 +94,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <stdexcept>
 #include <unordered_map>
 
 #include <Eigen/Core>
@@ -92,6 +103,7 @@
 #include "mic_support/codebook.hpp"
 #include "mic_support/graph_memory.hpp"
 #include "mic_support/navigation_goal.hpp"
+#include "mic_support/object_names.hpp"
 #include "mic_support/word_vectors.hpp"
 
 namespace {
@@ -116,7 +128,8 @@ class ExplorerPolicy : public mic::Policy {
  public:
   ExplorerPolicy(const mic::Params& p, mic::PluginContext& ctx)
       : lexicon_(mic_support::ObjectCodebook::load(ctx.data_path(p.get_string("codebook"))).class_names()),
-        max_actions_(static_cast<int>(p.get_int("max_actions"))),
+        max_actions_(ctx.max_actions()),
+        annotations_(mic_support::object_names_source(p, ctx, "policy/explorer")),
         stop_match_(p.get_double("stop_match")),
         stop_score_(p.get_double("stop_score")),
         toward_weight_(p.get_double("toward_weight")),
@@ -131,7 +144,9 @@ class ExplorerPolicy : public mic::Policy {
     if (semantic_weight_ != 0.0)
       vectors_ = mic_support::WordVectors::load(ctx.data_path(p.get_string("glove_npy")),
                                                 ctx.data_path(p.get_string("glove_vocab")));
-    if (max_actions_ < 1) throw std::runtime_error("explorer: max_actions must be at least 1");
+    if (max_actions_ < 1)
+      throw std::runtime_error("policy explorer: the context's max_actions() is " + std::to_string(max_actions_) +
+                               "; expected at least 1");
   }
 
   void begin_episode(const mic::EpisodeView&, const mic::Instruction& w) override {
@@ -183,8 +198,9 @@ class ExplorerPolicy : public mic::Policy {
     std::vector<Sighting> sightings;
   };
 
+
   void read_goal(const mic::Instruction& w) {
-    const auto goal = mic_support::parse_goal_sentence(w.goal);
+    const mic::Goal& goal = w.goal;
     target_ = !goal.object.empty() ? goal.object : lexicon_.target_in_instruction(w.high_level);
     named_rooms_ = mic_support::first_room_in_text(w.high_level);
     likely_rooms_.clear();
@@ -198,7 +214,9 @@ class ExplorerPolicy : public mic::Policy {
         if (!text.empty() && embed(text).norm() > 0.0) queries_.push_back(embed(text));
     }
     context_.clear();
-    for (const auto& name : lexicon_.names_in_text(w.high_level)) {
+    std::vector<std::string> context_names = lexicon_.names_in_text(w.high_level);
+    context_names.insert(context_names.end(), goal.landmarks.begin(), goal.landmarks.end());
+    for (const auto& name : context_names) {
       if (name_match(target_, name) < 1.0 && mic_support::first_room_in_text(name).empty() &&
           std::find(context_.begin(), context_.end(), name) == context_.end())
         context_.push_back(name);
@@ -262,10 +280,10 @@ class ExplorerPolicy : public mic::Policy {
     if (w.steps.size() > seen_steps_) {
       step_cursor_ = seen_steps_;
       seen_steps_ = w.steps.size();
-      cue_ = mic_support::parse_step(w.steps[step_cursor_]);
+      cue_ = mic_support::parse_step(w.steps[step_cursor_].text);
     } else if (!last_room_.empty() && room != last_room_ && step_cursor_ + 1 < w.steps.size()) {
       ++step_cursor_;
-      cue_ = mic_support::parse_step(w.steps[step_cursor_]);
+      cue_ = mic_support::parse_step(w.steps[step_cursor_].text);
     } else if (w.steps.empty()) {
       cue_ = {};
     }
@@ -330,7 +348,10 @@ class ExplorerPolicy : public mic::Policy {
     int best = -1;
     double best_match_score = -1.0, best_area = -1.0;
     for (const auto& o : obs.objects) {
-      const double m = target_.empty() ? 0.0 : name_match(target_, o.name);
+      // Without names every object matches 0: the largest one wins.
+      const double m = target_.empty() || !annotations_
+                           ? 0.0
+                           : name_match(target_, annotations_->object_name(obs.scan, obs.viewpoint, o.obj_id));
       double area = 0.0;
       for (const auto& b : o.boxes) area += static_cast<double>(b.w) * b.h;
       if (m > best_match_score || (m == best_match_score && area > best_area)) {
@@ -344,6 +365,7 @@ class ExplorerPolicy : public mic::Policy {
 
   mic_support::ObjectLexicon lexicon_;
   int max_actions_;
+  const mic::Annotations* annotations_;  // object_names: annotations; else nullptr
   double stop_match_, stop_score_, toward_weight_, near_weight_, room_weight_, context_weight_, step_weight_,
       depth_weight_, distance_weight_, min_stop_distance_, semantic_weight_;
   std::optional<mic_support::WordVectors> vectors_;
@@ -365,7 +387,10 @@ class ExplorerPolicy : public mic::Policy {
 MIC_PLUGIN(ExplorerPolicy, "explorer", "1.0.0",
            "training-free frontier explorer over a graph memory, scored by W's target, room and steps",
            mic::param("codebook", mic_support::kObjectCodebookFile, "object codebook C_obj (label -> clean name)"),
-           mic::param("max_actions", 15, "the environment's action limit (commit to the best place before it)"),
+           mic::param("object_names", "none",
+                      "grounding: \"none\" (the largest object) or \"annotations\" (the best name match; "
+                      "reads annotated names)"),
+           mic::capability_when(mic::kReadsAnnotations, "object_names", "annotations"),
            mic::param("stop_match", 0.0, "stop only where the target's name matches a perceived object this well"),
            mic::param("stop_score", 1.0, "and where the stop score (match + room + context) reaches this"),
            mic::param("toward_weight", 1.0, "frontier: target perceived in the view toward it"),

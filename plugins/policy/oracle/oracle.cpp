@@ -1,5 +1,5 @@
 // oracle: the upper bound. The only policy that reads ground truth, through
-// mic::Oracle (descriptor flag kUsesOracle, so every table marks it). It
+// mic::Oracle (it declares kReadsOracle, so every table marks it). It
 // walks the shortest path from where it stands to the goal viewpoint one hop
 // per action (the next hop is always a navigable neighbour, so every move is
 // to an observed viewpoint) and STOPs there grounding the true object. When
@@ -14,7 +14,7 @@ class OraclePolicy : public mic::Policy {
   OraclePolicy(const mic::Params&, mic::PluginContext& ctx) : oracle_(ctx.oracle()) {
     if (!oracle_)
       throw std::runtime_error("oracle policy: the context offers no mic::Oracle (the descriptor asks for one "
-                               "with kUsesOracle; is the core granting it?)");
+                               "with kReadsOracle; is the core granting it?)");
   }
 
   void begin_episode(const mic::EpisodeView& episode, const mic::Instruction&) override {
@@ -39,5 +39,6 @@ class OraclePolicy : public mic::Policy {
 
 }  // namespace
 
-MIC_PLUGIN_WITH_FLAGS(OraclePolicy, mic::kUsesOracle, "oracle", "1.0.0",
-                      "upper bound: the shortest path to the goal and the true object (reads ground truth)");
+MIC_PLUGIN(OraclePolicy, "oracle", "1.0.0",
+           "upper bound: the shortest path to the goal and the true object (reads ground truth)",
+           mic::capability(mic::kReadsOracle));

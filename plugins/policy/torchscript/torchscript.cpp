@@ -23,7 +23,11 @@
 //   [6 .. 6+hash_dim) hashed bag of words: FNV-1a of each lower-cased,
 //       singular word mod hash_dim, counts weighted by label score. Words of:
 //       candidate: objects perceived toward it (Perception::toward_candidates);
-//       history: the room and objects perceived there; object: its name.
+//       history: the room and objects perceived there; object: its annotated
+//       name with `object_names: annotations` (PluginContext::annotations(),
+//       capability kReadsAnnotations: rows marked "(annotations)"), all zero
+//       with `object_names: none` (the default: an object row is then its
+//       geometry and box area only, as the names are not observed).
 // Tokenizers (`tokenizer`, with `vocab`): "gpt2" (vocab = folder holding
 // encoder.json and vocab.bpe), "wordpiece" (a BERT vocab.txt, [CLS] .. [SEP],
 // as DUET's bert-base-uncased), "words" (one word a line, its line number is
@@ -31,8 +35,8 @@
 // e.g. REVERIE's glove/train_vocab.txt). L is capped at max_tokens.
 // The action space is local (the navigable neighbours), as the contract's
 // per-candidate geometry is relative to where the agent stands. With one
-// action left before max_actions, the plugin STOPs (so an object is still
-// grounded). Scores that are NaN, or outputs of the wrong shape, are errors
+// action left before PluginContext::max_actions(), the plugin STOPs (so an
+// object is still grounded). Scores that are NaN, or outputs of the wrong shape, are errors
 // naming what was expected: the runner reports the episode as failed.
 #include <torch/cuda.h>
 #include <torch/script.h>
@@ -44,6 +48,7 @@
 #include "mic_support/bpe.hpp"
 #include "mic_support/files.hpp"
 #include "mic_support/graph_memory.hpp"
+#include "mic_support/object_names.hpp"
 #include "mic_support/text.hpp"
 #include "mic_support/wordpiece.hpp"
 
@@ -111,9 +116,13 @@ class TorchScriptPolicy : public mic::Policy {
       : tokenizer_(p.get_string("tokenizer"), ctx.data_path(p.get_string("vocab")),
                    static_cast<std::size_t>(std::max<std::int64_t>(1, p.get_int("max_tokens")))),
         hash_dim_(static_cast<int>(p.get_int("hash_dim"))),
-        max_actions_(static_cast<int>(p.get_int("max_actions"))),
+        max_actions_(ctx.max_actions()),
+        annotations_(mic_support::object_names_source(p, ctx, "policy/torchscript")),
         device_(p.get_string("device")) {
     if (hash_dim_ < 1) throw std::runtime_error("torchscript: hash_dim must be at least 1");
+    if (max_actions_ < 1)
+      throw std::runtime_error("torchscript: the context's max_actions() is " + std::to_string(max_actions_) +
+                               "; expected at least 1");
     if (device_.is_cuda() && !torch::cuda::is_available())
       throw std::runtime_error("torchscript: device '" + p.get_string("device") + "' asked for, but CUDA is not available");
     const std::string file = ctx.data_path(p.get_string("model"));
@@ -169,7 +178,7 @@ class TorchScriptPolicy : public mic::Policy {
       double area = 0;
       for (const auto& b : o.boxes) area += static_cast<double>(b.w) * b.h;
       row[5] = static_cast<float>(area / kImageArea);
-      add_words(row, o.name, 1.0);
+      if (annotations_) add_words(row, annotations_->object_name(obs.scan, obs.viewpoint, o.obj_id), 1.0);
       obj_rows.push_back(std::move(row));
     }
     const bool no_objects = obj_rows.empty();
@@ -210,6 +219,7 @@ class TorchScriptPolicy : public mic::Policy {
  private:
   int width() const { return kGeometry + hash_dim_; }
 
+
   static void geometry(std::vector<float>& row, double heading, double elevation, double distance) {
     row[0] = static_cast<float>(std::sin(heading));
     row[1] = static_cast<float>(std::cos(heading));
@@ -220,7 +230,7 @@ class TorchScriptPolicy : public mic::Policy {
 
   void add_words(std::vector<float>& row, const std::string& text, double weight) const {
     for (const auto& w : mic_support::words(text)) {
-      const auto h = mic_support::fnv1a(mic_support::singular(w)) % static_cast<std::uint64_t>(hash_dim_);
+      const auto h = mic::fnv1a(mic_support::singular(w)) % static_cast<std::uint64_t>(hash_dim_);
       row[kGeometry + h] += static_cast<float>(weight);
     }
   }
@@ -247,6 +257,7 @@ class TorchScriptPolicy : public mic::Policy {
 
   Tokenizer tokenizer_;
   int hash_dim_, max_actions_;
+  const mic::Annotations* annotations_;  // object_names: annotations; else nullptr
   torch::Device device_;
   torch::jit::Module module_;
   // Per episode.
@@ -265,5 +276,7 @@ MIC_PLUGIN(TorchScriptPolicy, "torchscript", "1.0.0",
                                                   "words: one word a line"),
            mic::param("max_tokens", 128, "instruction tokens kept (L)"),
            mic::param("hash_dim", 64, "size of the hashed bag of words in each feature row"),
-           mic::param("max_actions", 15, "the environment's action limit (STOP on the last action)"),
+           mic::param("object_names", "none",
+                      "object rows: \"none\" (no name words) or \"annotations\" (the annotated name's words)"),
+           mic::capability_when(mic::kReadsAnnotations, "object_names", "annotations"),
            mic::param("device", "cpu", "torch device, e.g. cpu or cuda:0"));

@@ -39,6 +39,11 @@ struct DemoPool {
 DemoPool load_mic_pool(const std::string& path, const std::string& shown_file);
 DemoPool load_fgr2r_pool(const std::string& path, const std::string& shown_file);
 
+// The text of one demonstration step without its label ("Step 3: turn left"
+// -> "turn left", as mic::Step::text holds it); a line without the label is
+// kept whole.
+std::string step_text(const std::string& step);
+
 // The pool parameters every selector declares ...
 mic::ParamSpec pool_param();       // pool: "mic" | "fgr2r"
 mic::ParamSpec pool_file_param();  // pool_file: "" = the default file of that pool

@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mic/types.hpp"
+
 namespace mic_support {
 
 // An error in an input file. what() reads "FILE: FIELD: MESSAGE" (no FIELD
@@ -28,8 +30,9 @@ nlohmann::json read_json_file(const std::string& path);
 // so that readers never see a half-written file. Creates parent folders.
 void write_file_atomic(const std::string& path, const std::string& content);
 
-// 64-bit FNV-1a of `bytes`, continuing from `h` (for cache keys, not security).
-std::uint64_t fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ull);
+// FNV-1a is mic::fnv1a (mic/types.hpp); the name stays reachable here for
+// code that still spells it mic_support::fnv1a (plugins/policy/learned).
+using mic::fnv1a;
 
 // 16 lower-case hex digits.
 std::string hex64(std::uint64_t v);

@@ -1,6 +1,7 @@
-// What a training-free policy reads from W = [W_I, W_G, W_S]: the target
-// object and the room it is likely in, the cue of a step-by-step instruction,
-// and how well a perceived or annotated object name matches the target.
+// What a training-free policy reads from the text of W: the target object an
+// instruction W_I names, the rooms a phrase names, the cue of one step of W_S,
+// and how well a perceived or annotated object name matches the target. W_G
+// needs none of this: mic::Goal holds its object and room as fields.
 //
 // Names are compared as words: lower case, '#' and '_' as spaces, each word
 // singular ("Pictures" ~ "picture", "kitchen#cabinet" ~ "kitchen cabinets").
@@ -24,14 +25,6 @@ std::string room_key(const std::string& label);
 // bathroom, toilet), or empty when it names none. Keys are those of the
 // MiC room classes (mic_support::room_classes).
 std::vector<std::string> first_room_in_text(const std::string& text);
-
-// The parts of W_G as gosp writes it: "Goal: The target object is a X. It is
-// usually in a Y" (either sentence may be missing; articles are dropped).
-struct GoalSentence {
-  std::string object;
-  std::string room;  // as written, e.g. "laundry room"
-};
-GoalSentence parse_goal_sentence(const std::string& goal);
 
 // Object names that can be found as phrases in an instruction.
 class ObjectLexicon {
@@ -64,7 +57,8 @@ class ObjectLexicon {
 // shared word.
 double name_match(const std::string& target, const std::string& label);
 
-// The navigational cue of one step of W_S ("Step 2: Walk up the stairs").
+// The navigational cue of one step of W_S, from its text (mic::Step::text,
+// e.g. "Walk up the stairs"; no "Step k:" label).
 struct StepCue {
   int vertical = 0;                     // +1 up the stairs, -1 down, 0 neither
   std::vector<std::string> exit_rooms;  // "exit/leave the bedroom": room keys to leave

@@ -26,11 +26,6 @@ std::string strip_article(const std::string& phrase);
 // removed first, so that "Go to the bathroom." does not end in "..".
 std::string task_sentence(const std::string& instruction);
 
-// W_G as the paper writes it: "Goal: The target object is a {object}. It is
-// usually in a {room}" ("a" even before a vowel, as in the paper); without a
-// room only the first sentence; without an object "".
-std::string goal_sentence(const std::string& object, const std::string& room);
-
 // Decoding from the parameters `<prefix>max_new_tokens` (int),
 // `<prefix>temperature` (double, 0 = greedy), `top_k` (int) and
 // `<prefix>stop` (string list); `seed` is used when sampling (pass
