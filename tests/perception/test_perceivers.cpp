@@ -45,7 +45,7 @@ TEST(NonePerceiver, PerceivesNothing) {
   auto p = load_plugin<mic::Perceiver>("none", "", ctx);
   auto obs = at(kScan, kViewpoint);
   obs.candidates.push_back({"x", 0, 0, 1, 12});
-  obs.objects.push_back({1, "bed", {12}, {{0, 0, 10, 10}}});
+  obs.objects.push_back({1, {12}, {{0, 0, 10, 10}}});
   const auto out = p->perceive(obs);
   EXPECT_TRUE(out.room.empty());
   EXPECT_TRUE(out.objects.empty());
@@ -88,14 +88,22 @@ TEST(ClipLabelsPerceiver, TopKAndUnknownViewpoint) {
 }
 
 TEST(AnnotationsPerceiver, RanksByBoxAreaHereAndTowardCandidates) {
+  mic::testing::MapAnnotations names;
+  names.set("s", "v", 1, "kitchen cabinet");
+  names.set("s", "v", 2, "bed");
+  names.set("s", "v", 3, "window#frame");
+  names.set("s", "v", 4, "bed");
   TestContext ctx;
+  ctx.annotations_ = &names;
+  const auto& info = mic::testing::find_plugin(mic::PluginKind::Perceiver, "annotations");
+  ctx.grant_declared(info.descriptor, mic::testing::plugin_params(info, ""));
+  EXPECT_EQ(info.descriptor.possible_capabilities(), unsigned{mic::kReadsAnnotations});
   auto p = load_plugin<mic::Perceiver>("annotations", "", ctx);
-  EXPECT_TRUE(mic::testing::find_plugin(mic::PluginKind::Perceiver, "annotations").descriptor.uses_annotations());
   auto obs = at("s", "v");
-  obs.objects.push_back({1, "kitchen cabinet", {3, 4}, {{0, 0, 10, 10}, {0, 0, 10, 20}}});  // 300
-  obs.objects.push_back({2, "bed", {12}, {{0, 0, 20, 20}}});                                // 400
-  obs.objects.push_back({3, "window#frame", {4}, {{0, 0, 5, 10}}});                         // 50
-  obs.objects.push_back({4, "bed", {13}, {{0, 0, 5, 10}}});                                 // +50 (same name)
+  obs.objects.push_back({1, {3, 4}, {{0, 0, 10, 10}, {0, 0, 10, 20}}});  // 300
+  obs.objects.push_back({2, {12}, {{0, 0, 20, 20}}});                    // 400
+  obs.objects.push_back({3, {4}, {{0, 0, 5, 10}}});                      // 50
+  obs.objects.push_back({4, {13}, {{0, 0, 5, 10}}});                     // +50 (same name)
   obs.candidates.push_back({"a", 0, 0, 1, 4});
   obs.candidates.push_back({"b", 0, 0, 1, 30});
   const auto out = p->perceive(obs);
@@ -110,6 +118,35 @@ TEST(AnnotationsPerceiver, RanksByBoxAreaHereAndTowardCandidates) {
   EXPECT_NEAR(out.toward_candidates[0][0].score, 0.8, 1e-12);
   EXPECT_TRUE(out.toward_candidates[1].empty());
   EXPECT_TRUE(out.room.empty());  // no room table named
+  // An object the annotations do not name is an error, not an empty label.
+  obs.objects.push_back({5, {4}, {{0, 0, 1, 1}}});
+  EXPECT_THROW(p->perceive(obs), std::runtime_error);
+}
+
+TEST(AnnotationsPerceiver, WithoutTheNamesGrantedItRefusesToStart) {
+  mic::testing::MapAnnotations names;
+  TestContext ctx;
+  ctx.annotations_ = &names;
+  ctx.granted_ = mic::testing::kAllCapabilities & ~unsigned{mic::kReadsAnnotations};
+  try {
+    load_plugin<mic::Perceiver>("annotations", "", ctx);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("kReadsAnnotations"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Perceivers, OnlyTheAnnotationsPerceiverIsGrantedNames) {
+  // Through the loader as the core grants: what the descriptor declares for the parameters.
+  mic::testing::MapAnnotations names;
+  for (const char* name : {"none", "roasp-clip-labels", "annotations"}) {
+    TestContext ctx;
+    ctx.annotations_ = &names;
+    const auto& info = mic::testing::find_plugin(mic::PluginKind::Perceiver, name);
+    ctx.grant_declared(info.descriptor, mic::testing::plugin_params(info, ""));
+    load_plugin<mic::Perceiver>(name, "", ctx);
+    EXPECT_EQ(ctx.annotations() != nullptr, std::string(name) == "annotations") << name;
+  }
 }
 
 TEST(AnnotationsPerceiver, RealViewpointMatchesTheBBoxFile) {
@@ -118,23 +155,26 @@ TEST(AnnotationsPerceiver, RealViewpointMatchesTheBBoxFile) {
   const std::string file = std::string(MIC_TEST_DATA) + "/reverie/BBox/" + kScan + "_" + vp + ".json";
   const auto j = nlohmann::json::parse(std::ifstream(file));
   auto obs = at(kScan, vp);
+  mic::testing::MapAnnotations names;
   std::map<std::string, double> area;
   for (const auto& [id, o] : j.at(vp).items()) {
     mic::VisibleObject v;
     v.obj_id = std::stoi(id);
-    v.name = o.at("name").get<std::string>();
-    std::replace(v.name.begin(), v.name.end(), '#', ' ');
+    std::string name = o.at("name").get<std::string>();
+    std::replace(name.begin(), name.end(), '#', ' ');
+    names.set(kScan, vp, v.obj_id, name);
     for (std::size_t k = 0; k < o.at("visible_pos").size(); ++k) {
       const auto& b = o.at("bbox2d")[k];
       v.view_indices.push_back(o.at("visible_pos")[k].get<int>());
       v.boxes.push_back({b[0].get<int>(), b[1].get<int>(), b[2].get<int>(), b[3].get<int>()});
-      area[v.name] += b[2].get<double>() * b[3].get<double>();
+      area[name] += b[2].get<double>() * b[3].get<double>();
     }
     if (!v.view_indices.empty()) obs.objects.push_back(v);
   }
   ASSERT_FALSE(obs.objects.empty());
   const auto largest = std::max_element(area.begin(), area.end(), [](auto& a, auto& b) { return a.second < b.second; });
   TestContext ctx;
+  ctx.annotations_ = &names;
   auto p = load_plugin<mic::Perceiver>("annotations", "{clean_names: false, top_k: 5, room_file: "
                                                       "mic/ROASP/room-VitB32.json}",
                                        ctx);

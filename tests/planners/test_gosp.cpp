@@ -35,7 +35,9 @@ TEST_F(GospTest, AsksThePapersTwoPromptsAndBuildsTheGoal) {
   lm->answers[kRoomPrompt] = " laundry room";
   std::vector<mic::PromptRecord> prompts;
   const mic::Instruction w = run(kInstruction, prompts);
-  EXPECT_EQ(w.goal, "Goal: The target object is a washing machine. It is usually in a laundry room");
+  EXPECT_EQ(w.goal, (mic::Goal{"washing machine", "laundry room", {}, "gosp"}));
+  // Rendered as v1 wrote W_G (the policies' text and tables read this).
+  EXPECT_EQ(mic::render_goal(w.goal), "Goal: The target object is a washing machine. It is usually in a laundry room");
   EXPECT_EQ(w.high_level, kInstruction);
   EXPECT_TRUE(w.steps.empty());
   ASSERT_EQ(lm->prompts(), (std::vector<std::string>{kObjectPrompt, kRoomPrompt}));
@@ -52,7 +54,7 @@ TEST_F(GospTest, AnswersAreCutAtTheFirstNewlineOrPeriodAndTrimmed) {
   lm->answers[kObjectPrompt] = "  washing machine. It is white\nTask: something else";
   lm->answers[kRoomPrompt] = " laundry room \nQuestion: Where does a sofa";
   std::vector<mic::PromptRecord> prompts;
-  EXPECT_EQ(run(kInstruction, prompts).goal,
+  EXPECT_EQ(mic::render_goal(run(kInstruction, prompts).goal),
             "Goal: The target object is a washing machine. It is usually in a laundry room");
   // The raw completions are kept as the model gave them.
   EXPECT_EQ(prompts[0].completion, "  washing machine. It is white\nTask: something else");
@@ -67,14 +69,15 @@ TEST_F(GospTest, ALeadingArticleIsDroppedAndThePapersArticleKept) {
   lm->answers[object_prompt] = " an oven.";
   lm->answers[room_prompt] = " the kitchen.";
   std::vector<mic::PromptRecord> prompts;
-  EXPECT_EQ(run(instruction, prompts).goal, "Goal: The target object is a oven. It is usually in a kitchen");
+  EXPECT_EQ(mic::render_goal(run(instruction, prompts).goal),
+            "Goal: The target object is a oven. It is usually in a kitchen");
   EXPECT_EQ(lm->prompts(), (std::vector<std::string>{object_prompt, room_prompt}));
 }
 
 TEST_F(GospTest, AnEmptyObjectAnswerLeavesNoGoalAndAsksNoSecondQuestion) {
   lm->answers[kObjectPrompt] = "\nTask: Go";
   std::vector<mic::PromptRecord> prompts;
-  EXPECT_EQ(run(kInstruction, prompts).goal, "");
+  EXPECT_TRUE(run(kInstruction, prompts).goal.empty());
   EXPECT_EQ(lm->requests.size(), 1u);
   EXPECT_EQ(prompts.size(), 1u);
 }
@@ -83,7 +86,9 @@ TEST_F(GospTest, AnEmptyRoomAnswerKeepsTheObjectSentence) {
   lm->answers[kObjectPrompt] = " washing machine";
   lm->answers[kRoomPrompt] = ".";
   std::vector<mic::PromptRecord> prompts;
-  EXPECT_EQ(run(kInstruction, prompts).goal, "Goal: The target object is a washing machine.");
+  const mic::Goal goal = run(kInstruction, prompts).goal;
+  EXPECT_EQ(goal, (mic::Goal{"washing machine", "", {}, "gosp"}));
+  EXPECT_EQ(mic::render_goal(goal), "Goal: The target object is a washing machine.");
 }
 
 TEST_F(GospTest, DecodingComesFromTheParameters) {

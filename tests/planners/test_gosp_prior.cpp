@@ -102,7 +102,8 @@ TEST_F(GospPriorTest, RealInstructionsGiveTheTargetTheyNameAndItsTrainRoom) {
     prompts.clear();
     const mic::Instruction w = plan(instruction);
     const auto& counts = train_goals().rooms_by_target.at(object);
-    EXPECT_EQ(w.goal, "Goal: The target object is a " + object + ". It is usually in a " + argmax(counts))
+    EXPECT_EQ(w.goal, (mic::Goal{object, argmax(counts), {}, "gosp-prior"})) << instruction;
+    EXPECT_EQ(mic::render_goal(w.goal), "Goal: The target object is a " + object + ". It is usually in a " + argmax(counts))
         << instruction;
     ASSERT_EQ(prompts.size(), 2u);
     EXPECT_EQ(prompts[0].source, "gosp-prior/object");
@@ -118,15 +119,14 @@ TEST_F(GospPriorTest, AnUnseenTargetNameFallsBackToTheMostCommonGoalRoomAndSaysS
   const std::string object = "moose head sculpture hunting trophy";  // in the codebook, never a train target
   ASSERT_EQ(train_goals().rooms_by_target.count(object), 0u);
   const mic::Instruction w = plan("Find the moose head sculpture hunting trophy");
-  EXPECT_EQ(w.goal, "Goal: The target object is a " + object + ". It is usually in a " +
-                        argmax(train_goals().overall));
+  EXPECT_EQ(w.goal, (mic::Goal{object, argmax(train_goals().overall), {}, "gosp-prior"}));
   ASSERT_EQ(prompts.size(), 2u);
   EXPECT_EQ(prompts[1].source, "gosp-prior/room-fallback");
   EXPECT_NE(prompts[1].prompt.find("fallback"), std::string::npos);
 }
 
 TEST_F(GospPriorTest, AnInstructionWithoutACodebookNameGetsNoGoal) {
-  EXPECT_EQ(plan("Go there now").goal, "");
+  EXPECT_TRUE(plan("Go there now").goal.empty());
   ASSERT_EQ(prompts.size(), 1u);
   EXPECT_EQ(prompts[0].completion, "");
 }
@@ -183,7 +183,7 @@ struct GospPriorFixtureTest : ::testing::Test {
     auto planner = load_plugin<mic::Planner>("gosp-prior", "", ctx);
     mic::Instruction w;
     planner->begin_episode(episode(instruction), w, prompts);
-    return w.goal;
+    return mic::render_goal(w.goal);
   }
   fs::path cache_file() const {
     for (const auto& f : fs::directory_iterator(root / "cache" / "gosp-prior")) return f.path();

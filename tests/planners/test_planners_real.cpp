@@ -53,10 +53,12 @@ TEST_F(RealSelectorTest, RetrievalCopiesTheSelectorsPickVerbatim) {
   auto planner = load_plugin<mic::Planner>("sodp-retrieval", "", ctx);
   for (const auto& ep : val_seen_episodes(4)) {
     auto [pick, w, prompts] = begin(*planner, ep);
-    EXPECT_EQ(w.steps, pick.demo.steps) << ep.instruction;
+    EXPECT_EQ(mic::rendered_steps(w), pick.demo.steps) << ep.instruction;  // as v1 copied them
     ASSERT_FALSE(w.steps.empty());
-    for (std::size_t k = 0; k < w.steps.size(); ++k)
-      EXPECT_EQ(w.steps[k].rfind("Step " + std::to_string(k + 1) + ": ", 0), 0u) << w.steps[k];
+    for (const auto& step : w.steps) {
+      EXPECT_EQ(step.text.rfind("Step ", 0), std::string::npos) << step.text;
+      EXPECT_EQ(step.origin, "sodp-retrieval/" + pick.demo.origin + " #" + std::to_string(pick.demo.index));
+    }
     ASSERT_EQ(prompts.size(), 1u);
     EXPECT_NE(prompts[0].completion.find(pick.demo.origin), std::string::npos);
   }
@@ -74,7 +76,7 @@ TEST_F(RealSelectorTest, TheSodpPromptCarriesTheSelectorsPick) {
     EXPECT_EQ(lm->requests.back().prompt, "At this step, I am in kitchen, I can see sink, oven, chair\n" +
                                               mic::demonstration_text(pick.demo) + "\nTask: " + task +
                                               ".\nStep 1:");
-    EXPECT_EQ(w.steps, std::vector<std::string>{"Step 1: walk to the kitchen"});
+    EXPECT_EQ(w.steps, (std::vector<mic::Step>{{"walk to the kitchen", "sodp/lm"}}));
   }
 }
 

@@ -43,7 +43,8 @@ TEST_F(SodpTest, DynamicPromptIsSceneDemonstrationTaskStepsAndNextStep) {
   auto sodp = start();
   sodp->update(at_step(0), perceived("bedroom", {"bed", "lamp", "pillow", "window"}), w, prompts);
   ASSERT_EQ(lm->prompts(), std::vector<std::string>{prompt});
-  EXPECT_EQ(w.steps, std::vector<std::string>{"Step 1: walk out of the bedroom"});
+  EXPECT_EQ(w.steps, (std::vector<mic::Step>{{"walk out of the bedroom", "sodp/lm"}}));
+  EXPECT_EQ(mic::rendered_steps(w), std::vector<std::string>{"Step 1: walk out of the bedroom"});
   ASSERT_EQ(sources(), (std::vector<std::string>{"sodp/demonstration", "sodp/step"}));
   EXPECT_EQ(prompts[1].prompt, prompt);
   EXPECT_EQ(prompts[1].completion, " walk out of the bedroom. Then turn left\nStep 2: go down");
@@ -75,7 +76,8 @@ TEST_F(SodpTest, ReplansOnlyWhenThePerceivedRoomChangesAndNumbersStepsOnward) {
     if (lm->requests.size() > before) planned_at.push_back(t);
   }
   EXPECT_EQ(planned_at, (std::vector<int>{0, 4, 7}));
-  EXPECT_EQ(w.steps, (std::vector<std::string>{"Step 1: keep going", "Step 2: keep going", "Step 3: keep going"}));
+  EXPECT_EQ(mic::rendered_steps(w),
+            (std::vector<std::string>{"Step 1: keep going", "Step 2: keep going", "Step 3: keep going"}));
   // The third prompt carries the steps so far and asks for step 3.
   EXPECT_EQ(lm->requests[2].prompt, "At this step, I am in kitchen, I can see door\n" + kDemo + "\n" + kTask +
                                         "\nStep 1: keep going\nStep 2: keep going\nStep 3:");
@@ -129,7 +131,7 @@ TEST_F(SodpTest, StateIsResetBetweenEpisodes) {
   sodp->begin_episode(episode(kInstruction, "other_1_0"), w2, prompts);
   sodp->update(at_step(0), perceived("kitchen"), w2, prompts);  // first step again: plans although same room
   EXPECT_EQ(lm->requests.size(), 2u);
-  EXPECT_EQ(w2.steps, std::vector<std::string>{"Step 1: go"});
+  EXPECT_EQ(mic::rendered_steps(w2), std::vector<std::string>{"Step 1: go"});
   EXPECT_EQ(selector->queries.size(), 2u);
 }
 
@@ -139,8 +141,9 @@ TEST_F(SodpTest, StaticModeIssuesOneFixedPromptWithoutSceneAndReadsThePlan) {
   auto sodp = start("{mode: static}");
   for (int t = 0; t < 4; ++t) sodp->update(at_step(t), perceived(t < 2 ? "bedroom" : "hallway", {"bed"}), w, prompts);
   ASSERT_EQ(lm->prompts(), std::vector<std::string>{prompt});
-  EXPECT_EQ(w.steps, (std::vector<std::string>{"Step 1: walk out of the bedroom", "Step 2: turn left",
-                                               "Step 3: enter the laundry room"}));
+  EXPECT_EQ(mic::rendered_steps(w), (std::vector<std::string>{"Step 1: walk out of the bedroom", "Step 2: turn left",
+                                                             "Step 3: enter the laundry room"}));
+  for (const auto& step : w.steps) EXPECT_EQ(step.origin, "sodp/lm-static");
   EXPECT_EQ(lm->requests[0].decoding.stop, std::vector<std::string>{"\n\n"});
   EXPECT_EQ(lm->requests[0].decoding.max_new_tokens, 128);
   EXPECT_EQ(sources(), (std::vector<std::string>{"sodp/demonstration", "sodp/step"}));
@@ -151,7 +154,7 @@ TEST_F(SodpTest, StaticModeKeepsAtMostMaxSteps) {
   lm->fallback_answer = &answer;
   auto sodp = start("{mode: static, max_steps: 2}");
   sodp->update(at_step(0), perceived("bedroom"), w, prompts);
-  EXPECT_EQ(w.steps, (std::vector<std::string>{"Step 1: a", "Step 2: b"}));
+  EXPECT_EQ(mic::rendered_steps(w), (std::vector<std::string>{"Step 1: a", "Step 2: b"}));
 }
 
 TEST_F(SodpTest, AnUnknownModeIsRefusedWithItsName) {
@@ -200,13 +203,43 @@ TEST_F(SodpTest, RetrievalCopiesTheSelectedDemonstrationWithoutAModel) {
   planner->begin_episode(episode(kInstruction), w, prompts);
   planner->update(at_step(0), perceived("bedroom"), w, prompts);
   planner->update(at_step(1), perceived("hallway"), w, prompts);
-  EXPECT_EQ(w.steps, laundry_demo().steps);
+  // The steps' text without the pool's label, with the pick as origin; rendered as the pool wrote them.
+  const std::string origin = "sodp-retrieval/test pool #7";
+  EXPECT_EQ(w.steps, (std::vector<mic::Step>{{"exit the bedroom", origin},
+                                             {"and go up the small set of step towards the kitchen", origin}}));
+  EXPECT_EQ(mic::rendered_steps(w), laundry_demo().steps);
   ASSERT_EQ(selector->queries.size(), 1u);
   EXPECT_EQ(selector->queries[0].second, 1u);
   ASSERT_EQ(prompts.size(), 1u);
   EXPECT_EQ(prompts[0].source, "sodp-retrieval/demonstration");
   EXPECT_EQ(prompts[0].completion, "[test pool #7, score 0.7500]\n" + kDemo);
   EXPECT_TRUE(lm->requests.empty());
+}
+
+TEST_F(SodpTest, RetrievalAfterAnEarlierPlannersStepsNumbersOnward) {
+  w.steps = {{"leave the garage", "earlier"}};
+  auto planner = load_plugin<mic::Planner>("sodp-retrieval", "", ctx);
+  planner->begin_episode(episode(kInstruction), w, prompts);
+  ASSERT_EQ(w.steps.size(), 3u);
+  EXPECT_EQ(w.steps[0].origin, "earlier");
+  EXPECT_EQ(mic::rendered_steps(w), (std::vector<std::string>{"Step 1: leave the garage", "Step 2: exit the bedroom",
+                                                              "Step 3: and go up the small set of step towards the kitchen"}));
+}
+
+TEST_F(SodpTest, RetrievalAndSodpDeclareWhatTheyAskTheContextFor) {
+  // The capabilities are descriptor data: a context that withholds them refuses the accessor.
+  const auto& retrieval = find_plugin(mic::PluginKind::Planner, "sodp-retrieval");
+  EXPECT_EQ(retrieval.descriptor.capabilities_for(plugin_params(retrieval, "")), unsigned{mic::kNeedsDemoSelector});
+  const auto& sodp = find_plugin(mic::PluginKind::Planner, "sodp");
+  EXPECT_EQ(sodp.descriptor.capabilities_for(plugin_params(sodp, "")),
+            unsigned{mic::kNeedsLanguageModel | mic::kNeedsDemoSelector});
+  const auto& gosp = find_plugin(mic::PluginKind::Planner, "gosp");
+  EXPECT_EQ(gosp.descriptor.capabilities_for(plugin_params(gosp, "")), unsigned{mic::kNeedsLanguageModel});
+  const auto& prior = find_plugin(mic::PluginKind::Planner, "gosp-prior");
+  EXPECT_EQ(prior.descriptor.possible_capabilities(), unsigned{mic::kNoCapabilities});
+  ctx.grant_declared(retrieval.descriptor, plugin_params(retrieval, ""));
+  EXPECT_THROW(load_plugin<mic::Planner>("sodp", "", ctx), std::runtime_error);  // no LM granted
+  EXPECT_NO_THROW(load_plugin<mic::Planner>("sodp-retrieval", "", ctx));
 }
 
 TEST_F(SodpTest, ChainingGospThenSodpGivesGoalAndSteps) {

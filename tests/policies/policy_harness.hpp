@@ -16,24 +16,29 @@ namespace mic::testing {
 
 using PerceiveFn = std::function<mic::Perception(const mic::Observation&)>;
 
-// What an annotation-based perceiver would report: the names of the objects
-// visible here, and per candidate those visible in the view facing it.
-inline mic::Perception annotated_perception(const mic::Observation& obs) {
-  mic::Perception p;
-  for (const auto& o : obs.objects) p.objects.push_back({o.name, 1.0});
-  for (const auto& c : obs.candidates) {
-    std::vector<mic::ScoredLabel> toward;
-    for (const auto& o : obs.objects) {
-      for (int v : o.view_indices) {
-        if (v == c.view_index) {
-          toward.push_back({o.name, 1.0});
-          break;
+// What an annotation-based perceiver would report: the annotated names
+// (from `names`, e.g. the core's IndexAnnotations) of the objects visible
+// here, and per candidate those visible in the view facing it. `names` must
+// outlive the returned function.
+inline PerceiveFn annotated_perception(const mic::Annotations& names) {
+  return [&names](const mic::Observation& obs) {
+    mic::Perception p;
+    auto name_of = [&](const mic::VisibleObject& o) { return names.object_name(obs.scan, obs.viewpoint, o.obj_id); };
+    for (const auto& o : obs.objects) p.objects.push_back({name_of(o), 1.0});
+    for (const auto& c : obs.candidates) {
+      std::vector<mic::ScoredLabel> toward;
+      for (const auto& o : obs.objects) {
+        for (int v : o.view_indices) {
+          if (v == c.view_index) {
+            toward.push_back({name_of(o), 1.0});
+            break;
+          }
         }
       }
+      p.toward_candidates.push_back(std::move(toward));
     }
-    p.toward_candidates.push_back(std::move(toward));
-  }
-  return p;
+    return p;
+  };
 }
 
 struct EpisodeRun {
@@ -45,7 +50,7 @@ struct EpisodeRun {
 // Resets `env` to `episode`, then lets `policy` act until the episode ends.
 // Every action must be valid (the test fails otherwise).
 inline EpisodeRun run_episode(mic::core::Environment& env, const mic::core::Episode& episode, mic::Policy& policy,
-                              const mic::Instruction& w, const PerceiveFn& perceive = annotated_perception) {
+                              const mic::Instruction& w, const PerceiveFn& perceive) {
   EpisodeRun run;
   env.reset(episode);
   policy.begin_episode(episode.view(), w);

@@ -1,13 +1,16 @@
 // random, oracle and explorer policies, loaded as users run them (registry,
-// parameter validation) and driven through the real Environment.
+// parameter validation, the capabilities their descriptors declare) and
+// driven through the real Environment.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <map>
 
 #include "plugin_loader.hpp"
 #include "policy_harness.hpp"
 #include "runner/cell_context.hpp"
 #include "test_context.hpp"
+#include "world/objects.hpp"
 #include "world/world.hpp"
 
 namespace {
@@ -29,7 +32,19 @@ std::vector<const Episode*> sample_episodes(std::size_t n) {
   return out;
 }
 
-mic::Instruction instruction_of(const Episode& e) { return {e.instruction, "", {}}; }
+// The val_seen names, as the core hands them to plugins that declare kReadsAnnotations.
+const mic::Annotations& val_seen_names() {
+  static const mic::core::IndexAnnotations names(val_seen().objects());
+  return names;
+}
+
+mic::Instruction instruction_of(const Episode& e) { return {e.instruction, {}, {}}; }
+
+mic::testing::EpisodeRun run_annotated(Environment& env, const Episode& e, mic::Policy& policy) {
+  return run_episode(env, e, policy, instruction_of(e), mic::testing::annotated_perception(val_seen_names()));
+}
+
+mic::Goal goal(const std::string& object, const std::string& room = "") { return {object, room, {}, "test"}; }
 
 // ---- random -----------------------------------------------------------
 
@@ -39,7 +54,7 @@ std::vector<mic::testing::EpisodeRun> random_runs(std::uint64_t seed) {
   auto policy = mic::testing::load_plugin<mic::Policy>("random", "", ctx);
   Environment env(val_seen());
   std::vector<mic::testing::EpisodeRun> runs;
-  for (const Episode* e : sample_episodes(30)) runs.push_back(run_episode(env, *e, *policy, instruction_of(*e)));
+  for (const Episode* e : sample_episodes(30)) runs.push_back(run_annotated(env, *e, *policy));
   return runs;
 }
 
@@ -67,9 +82,12 @@ TEST(RandomPolicy, RejectsNegativeLength) {
 // ---- oracle -----------------------------------------------------------
 
 TEST(OraclePolicy, DescriptorSaysOracle) {
-  EXPECT_TRUE(mic::testing::find_plugin(mic::PluginKind::Policy, "oracle").descriptor.uses_oracle());
-  EXPECT_FALSE(mic::testing::find_plugin(mic::PluginKind::Policy, "explorer").descriptor.uses_oracle());
-  EXPECT_FALSE(mic::testing::find_plugin(mic::PluginKind::Policy, "random").descriptor.uses_oracle());
+  auto possible = [](const char* name) {
+    return mic::testing::find_plugin(mic::PluginKind::Policy, name).descriptor.possible_capabilities();
+  };
+  EXPECT_EQ(possible("oracle"), unsigned{mic::kReadsOracle});
+  EXPECT_EQ(possible("explorer"), unsigned{mic::kReadsAnnotations});  // only with object_names: annotations
+  EXPECT_EQ(possible("random"), unsigned{mic::kNoCapabilities});
 }
 
 TEST(OraclePolicy, RefusesWithoutOracle) {
@@ -79,6 +97,7 @@ TEST(OraclePolicy, RefusesWithoutOracle) {
     FAIL() << "expected an error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("Oracle"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("kReadsOracle"), std::string::npos) << e.what();
   }
 }
 
@@ -89,7 +108,7 @@ TEST(OraclePolicy, ReachesTheGoalOnValSeen) {
   auto policy = mic::testing::load_plugin<mic::Policy>("oracle", "", ctx);
   Environment env(val_seen());
   for (const Episode* e : sample_episodes(60)) {
-    const auto run = run_episode(env, *e, *policy, instruction_of(*e));
+    const auto run = run_annotated(env, *e, *policy);
     ASSERT_EQ(run.end_reason, "stop") << e->instr_id;
     EXPECT_EQ(run.viewpoints.back(), e->path.back()) << e->instr_id;
     // One hop per action along a shortest path: as many moves as the shortest path has hops.
@@ -107,11 +126,15 @@ TEST(OraclePolicy, ReachesTheGoalOnValSeen) {
 //        C2 --- C ---- S ---- B            S: start, sees a sink toward B and
 //                      |                   a bed toward C; U is up a stair
 //                      U (z = +1.5)
+//
+// At B the mirror's box is larger than the sink's: grounding on names finds
+// the sink, grounding without names the mirror.
 
 struct TinyHouse {
   std::shared_ptr<mic::core::World> world;
   Episode episode;
   std::map<std::string, mic::Perception> perception;  // by viewpoint, toward by candidate order
+  std::unique_ptr<mic::core::IndexAnnotations> names;  // the world's, as the core hands them out
 
   TinyHouse() {
     using mic::core::Position;
@@ -121,15 +144,15 @@ struct TinyHouse {
     std::map<std::string, std::shared_ptr<const mic::core::Scan>> scans;
     scans["tiny"] = std::make_shared<const mic::core::Scan>(std::move(graph));
     mic::core::ObjectIndex objects;
-    auto obj = [](int id, const char* name) {
-      mic::VisibleObject o;
-      o.obj_id = id;
+    auto obj = [](int id, const char* name, int side = 10) {
+      mic::core::AnnotatedObject o;
+      o.object.obj_id = id;
       o.name = name;
-      o.view_indices = {13};
-      o.boxes = {{0, 0, 10, 10}};
+      o.object.view_indices = {13};
+      o.object.boxes = {{0, 0, side, side}};
       return o;
     };
-    objects.add("tiny", "B", {obj(12, "mirror"), obj(10, "kitchen#sink")});
+    objects.add("tiny", "B", {obj(12, "mirror", 20), obj(10, "kitchen#sink")});
     objects.add("tiny", "C", {obj(13, "lamp"), obj(11, "bed")});
     episode.instr_id = "1_10_0";
     episode.id = "1_10";
@@ -140,6 +163,7 @@ struct TinyHouse {
     episode.instruction = "Go to the room and clean it";
     world = std::make_shared<mic::core::World>(scans, std::map<std::string, std::vector<Episode>>{{"t", {episode}}},
                                                std::move(objects));
+    names = std::make_unique<mic::core::IndexAnnotations>(world->objects());
   }
 
   // S sees the sink toward B and the bed toward C; B perceives "sinks",
@@ -167,28 +191,39 @@ struct TinyHouse {
   }
 };
 
-std::shared_ptr<mic::Policy> explorer(mic::testing::TestContext& ctx, const std::string& params = "") {
+// The explorer as the core would make it: granted exactly what its
+// descriptor declares for `params` (the names of `names` only with
+// object_names: annotations).
+std::shared_ptr<mic::Policy> explorer(mic::testing::TestContext& ctx, const std::string& params = "",
+                                      const mic::Annotations* names = &val_seen_names()) {
+  const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "explorer");
+  ctx.annotations_ = names;
+  ctx.grant_declared(info.descriptor, mic::testing::plugin_params(info, params));
   return mic::testing::load_plugin<mic::Policy>("explorer", params, ctx);
 }
 // The tiny house is 2 m across: its goals lie nearer than REVERIE's, and
-// only the test that says so weighs meaning.
-std::shared_ptr<mic::Policy> tiny_explorer(mic::testing::TestContext& ctx, double min_stop_distance = 0,
-                                           double semantic_weight = 0) {
-  return explorer(ctx, "{min_stop_distance: " + std::to_string(min_stop_distance) +
-                           ", semantic_weight: " + std::to_string(semantic_weight) + "}");
+// only the test that says so weighs meaning. Grounding reads the names, as
+// the tests of where it stops check which object it grounds.
+std::shared_ptr<mic::Policy> tiny_explorer(mic::testing::TestContext& ctx, const TinyHouse& house,
+                                           double min_stop_distance = 0, double semantic_weight = 0,
+                                           const std::string& object_names = "annotations") {
+  return explorer(ctx,
+                  "{min_stop_distance: " + std::to_string(min_stop_distance) + ", semantic_weight: " +
+                      std::to_string(semantic_weight) + ", object_names: " + object_names + "}",
+                  house.names.get());
 }
 
 TEST(ExplorerPolicy, GoalChangesTheTrajectoryAndGroundsTheMatchingName) {
   TinyHouse house;
   mic::testing::TestContext ctx;
-  auto policy = tiny_explorer(ctx);
-  mic::Instruction w{house.episode.instruction, "Goal: The target object is a sink. It is usually in a kitchen", {}};
+  auto policy = tiny_explorer(ctx, house);
+  mic::Instruction w{house.episode.instruction, goal("sink", "kitchen"), {}};
   const auto to_sink = house.run(*policy, w);
   EXPECT_EQ(to_sink.viewpoints, (std::vector<std::string>{"S", "B"}));
   EXPECT_EQ(to_sink.end_reason, "stop");
   EXPECT_EQ(to_sink.predicted_obj_id, 10);  // "kitchen sink" over "mirror"
 
-  w.goal = "Goal: The target object is a bed. It is usually in a bedroom";
+  w.goal = goal("bed", "bedroom");
   const auto to_bed = house.run(*policy, w);
   EXPECT_EQ(to_bed.viewpoints, (std::vector<std::string>{"S", "C"}));
   EXPECT_EQ(to_bed.predicted_obj_id, 11);  // perceived "beds" matched the target "bed"
@@ -197,8 +232,8 @@ TEST(ExplorerPolicy, GoalChangesTheTrajectoryAndGroundsTheMatchingName) {
 TEST(ExplorerPolicy, FallsBackToTheInstructionWithoutGoal) {
   TinyHouse house;
   mic::testing::TestContext ctx;
-  auto policy = tiny_explorer(ctx);
-  const auto run = house.run(*policy, {"Go to the bedroom and make the bed", "", {}});
+  auto policy = tiny_explorer(ctx, house);
+  const auto run = house.run(*policy, {"Go to the bedroom and make the bed", {}, {}});
   EXPECT_EQ(run.viewpoints, (std::vector<std::string>{"S", "C"}));
   EXPECT_EQ(run.predicted_obj_id, 11);
 }
@@ -206,13 +241,13 @@ TEST(ExplorerPolicy, FallsBackToTheInstructionWithoutGoal) {
 TEST(ExplorerPolicy, StepCueChoosesTheStairs) {
   TinyHouse house;
   mic::testing::TestContext ctx;
-  auto policy = tiny_explorer(ctx);
+  auto policy = tiny_explorer(ctx, house);
   // A target perceived nowhere: only the step (and distance) decide.
-  mic::Instruction w{house.episode.instruction, "Goal: The target object is a piano.", {"Step 1: Walk up the stairs"}};
+  mic::Instruction w{house.episode.instruction, goal("piano"), {{"Walk up the stairs", "test"}}};
   const auto up = house.run(*policy, w);
   ASSERT_GE(up.viewpoints.size(), 2u);
   EXPECT_EQ(up.viewpoints[1], "U");
-  w.steps = {"Step 1: Walk straight ahead"};
+  w.steps = {{"Walk straight ahead", "test"}};
   const auto flat = house.run(*policy, w);
   ASSERT_GE(flat.viewpoints.size(), 2u);
   EXPECT_NE(flat.viewpoints[1], "U");  // the nearest frontier (B or C, both 2 m) instead of U (2.5 m)
@@ -222,25 +257,25 @@ TEST(ExplorerPolicy, StepCueChoosesTheStairs) {
 TEST(ExplorerPolicy, StopsInTheRoomTheInstructionNamesNotTheLikelyOne) {
   TinyHouse house;
   mic::testing::TestContext ctx;
-  auto policy = tiny_explorer(ctx);
+  auto policy = tiny_explorer(ctx, house);
   // The piano is perceived nowhere; W_G's likely room (entry-way, C) guides
   // the search but the agent stops only in the room W_I names (bedroom, C2).
-  const std::string goal = "Goal: The target object is a piano. It is usually in a entry-way";
-  const auto named = house.run(*policy, {"Go to the bedroom and play the piano", goal, {}});
+  const mic::Goal piano = goal("piano", "entry-way");
+  const auto named = house.run(*policy, {"Go to the bedroom and play the piano", piano, {}});
   EXPECT_EQ(named.viewpoints.back(), "C2");
   EXPECT_EQ(named.end_reason, "stop");
   // Without a room in W_I, W_G's room decides: it stops on reaching C.
-  const auto likely = house.run(*policy, {"Play the piano", goal, {}});
+  const auto likely = house.run(*policy, {"Play the piano", piano, {}});
   EXPECT_EQ(likely.viewpoints.back(), "C");
 }
 
 TEST(ExplorerPolicy, NoStopNearTheStartUnlessNothingBetterIsFound) {
   TinyHouse house;
   mic::testing::TestContext ctx;
-  auto policy = tiny_explorer(ctx, 3);
+  auto policy = tiny_explorer(ctx, house, 3);
   // The sink at B is 2 m out: seen, not stopped at; the rest of the house is
   // searched, and B is where it stops once nothing farther shows evidence.
-  const auto run = house.run(*policy, {house.episode.instruction, "Goal: The target object is a sink.", {}});
+  const auto run = house.run(*policy, {house.episode.instruction, goal("sink"), {}});
   EXPECT_GT(run.viewpoints.size(), 3u);
   EXPECT_EQ(run.viewpoints[1], "B");
   EXPECT_EQ(run.viewpoints.back(), "B");
@@ -251,15 +286,122 @@ TEST(ExplorerPolicy, NoStopNearTheStartUnlessNothingBetterIsFound) {
 TEST(ExplorerPolicy, MeaningOfTheObjectsTowardAFrontierGuidesTheSearch) {
   TinyHouse house;
   mic::testing::TestContext ctx;  // GloVe from the data root
-  auto policy = tiny_explorer(ctx, 0, 2);
+  auto policy = tiny_explorer(ctx, house, 0, 2);
   // Neither target is perceived anywhere: only GloVe says a pillow goes with
   // the bed seen toward C, and a faucet with the sink seen toward B.
-  const auto pillow = house.run(*policy, {house.episode.instruction, "Goal: The target object is a pillow.", {}});
+  const auto pillow = house.run(*policy, {house.episode.instruction, goal("pillow"), {}});
   ASSERT_GE(pillow.viewpoints.size(), 2u);
   EXPECT_EQ(pillow.viewpoints[1], "C");
-  const auto faucet = house.run(*policy, {house.episode.instruction, "Goal: The target object is a faucet.", {}});
+  const auto faucet = house.run(*policy, {house.episode.instruction, goal("faucet"), {}});
   ASSERT_GE(faucet.viewpoints.size(), 2u);
   EXPECT_EQ(faucet.viewpoints[1], "B");
+}
+
+// ---- what a plugin is granted -----------------------------------------
+
+// The probe policy STOPs on 1 when it was granted names, on 0 otherwise.
+int probe_grant(mic::PluginContext& ctx, const std::string& params) {
+  auto probe = mic::testing::load_plugin<mic::Policy>("fixture_names_probe", params, ctx, MIC_POLICY_FIXTURE_DIR);
+  return probe->act({}, {}, {}).obj_id;
+}
+
+TEST(Capabilities, APluginThatDoesNotDeclareNamesGetsNoneThroughTheLoader) {
+  const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "fixture_names_probe", MIC_POLICY_FIXTURE_DIR);
+  mic::testing::MapAnnotations names;
+  for (const std::string params : {"{object_names: none}", "{object_names: annotations}"}) {
+    mic::testing::TestContext ctx;
+    ctx.annotations_ = &names;
+    ctx.grant_declared(info.descriptor, mic::testing::plugin_params(info, params));
+    EXPECT_EQ(probe_grant(ctx, params), params == "{object_names: annotations}" ? 1 : 0) << params;
+  }
+}
+
+TEST(Capabilities, TheCoreContextGrantsNamesOnlyToConfigurationsThatDeclareThem) {
+  // The core's own context (CellContext), as `mic run` makes plugins.
+  TinyHouse house;
+  auto& registry = mic::testing::test_registry();
+  const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "fixture_names_probe", MIC_POLICY_FIXTURE_DIR);
+  const auto data = mic::core::DataPaths::under(MIC_TEST_DATA);
+  const auto cache = std::filesystem::temp_directory_path() / "mic_test_cache";
+  mic::core::LanguageModelPool lms(registry, data, cache, cache / "unused-lm-cache.sqlite");
+  mic::core::CellConfig cell;
+  cell.split = "t";
+  mic::core::CellContext cell_ctx(cell, *house.world, data, cache, lms, registry);
+  auto grant = [&](const std::string& params) {
+    const mic::core::PluginChoice choice{&info, info.descriptor.name, mic::testing::plugin_params(info, params)};
+    return cell_ctx.create<mic::Policy>(choice)->act({}, {}, {}).obj_id;
+  };
+  EXPECT_EQ(grant(""), 0);
+  EXPECT_EQ(grant("{object_names: none}"), 0);
+  EXPECT_EQ(grant("{object_names: annotations}"), 1);
+}
+
+// ---- explorer: object_names -------------------------------------------
+
+TEST(ExplorerPolicy, ObjectNamesDecideTheCapabilityAndTheGrounding) {
+  const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "explorer");
+  auto caps = [&](const std::string& params) {
+    return info.descriptor.capabilities_for(mic::testing::plugin_params(info, params));
+  };
+  EXPECT_EQ(caps(""), unsigned{mic::kNoCapabilities});  // default: none
+  EXPECT_EQ(caps("{object_names: none}"), unsigned{mic::kNoCapabilities});
+  EXPECT_EQ(caps("{object_names: annotations}"), unsigned{mic::kReadsAnnotations});
+
+  TinyHouse house;
+  const mic::Instruction w{house.episode.instruction, goal("sink", "kitchen"), {}};
+  mic::testing::TestContext ctx;
+  auto named = tiny_explorer(ctx, house, 0, 0, "annotations");
+  const auto with_names = house.run(*named, w);
+  auto unnamed = tiny_explorer(ctx, house, 0, 0, "none");
+  EXPECT_EQ(ctx.annotations(), nullptr) << "granted only what object_names: none declares";
+  const auto without_names = house.run(*unnamed, w);
+  // The same walk (the stop reads the Perception only), another object.
+  EXPECT_EQ(with_names.viewpoints, (std::vector<std::string>{"S", "B"}));
+  EXPECT_EQ(without_names.viewpoints, with_names.viewpoints);
+  EXPECT_EQ(with_names.predicted_obj_id, 10);     // the sink: its name matches
+  EXPECT_EQ(without_names.predicted_obj_id, 12);  // the mirror: the largest box
+}
+
+TEST(ExplorerPolicy, RefusesNamesTheContextWithholdsAndUnknownObjectNames) {
+  TinyHouse house;
+  mic::testing::TestContext ctx;
+  ctx.annotations_ = house.names.get();
+  ctx.granted_ = mic::testing::kAllCapabilities & ~unsigned{mic::kReadsAnnotations};
+  auto error_of = [&](const std::string& params) -> std::string {
+    try {
+      mic::testing::load_plugin<mic::Policy>("explorer", params, ctx);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error_of("{object_names: annotations}").find("kReadsAnnotations"), std::string::npos);
+  EXPECT_EQ(error_of("{object_names: none}"), "");
+  const std::string unknown = error_of("{object_names: labels}");
+  EXPECT_NE(unknown.find("object_names"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("\"labels\""), std::string::npos) << unknown;
+}
+
+TEST(ExplorerPolicy, TheCoreGrantsNamesOnlyToTheConfigurationThatDeclaresThem) {
+  // The core's own context (CellContext), as `mic run` makes plugins.
+  TinyHouse house;
+  auto& registry = mic::testing::test_registry();
+  const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "explorer");
+  const auto data = mic::core::DataPaths::under(MIC_TEST_DATA);
+  const auto cache = std::filesystem::temp_directory_path() / "mic_test_cache";
+  mic::core::LanguageModelPool lms(registry, data, cache, cache / "unused-lm-cache.sqlite");
+  mic::core::CellConfig cell;
+  cell.split = "t";
+  mic::core::CellContext cell_ctx(cell, *house.world, data, cache, lms, registry);
+  auto make = [&](const std::string& object_names) {
+    const mic::core::PluginChoice choice{
+        &info, "explorer", mic::testing::plugin_params(info, "{min_stop_distance: 0, semantic_weight: 0, object_names: " +
+                                                                 object_names + "}")};
+    return cell_ctx.create<mic::Policy>(choice);
+  };
+  const mic::Instruction w{house.episode.instruction, goal("sink", "kitchen"), {}};
+  EXPECT_EQ(house.run(*make("annotations"), w).predicted_obj_id, 10);
+  EXPECT_EQ(house.run(*make("none"), w).predicted_obj_id, 12);
 }
 
 // ---- explorer on val_seen, with annotation perception ----------------
@@ -270,7 +412,7 @@ TEST(ExplorerPolicy, ValidActionsOnValSeenAndSometimesRight) {
   Environment env(val_seen());
   int success = 0, stops = 0, n = 0;
   for (const Episode* e : sample_episodes(40)) {
-    const auto run = run_episode(env, *e, *policy, instruction_of(*e));
+    const auto run = run_annotated(env, *e, *policy);
     ++n;
     stops += run.end_reason == "stop";
     success += val_seen().objects().is_visible(e->scan, run.viewpoints.back(), e->obj_id);

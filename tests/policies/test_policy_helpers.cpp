@@ -41,16 +41,6 @@ TEST(GraphMemory, FrontierAndDijkstraOverObservedEdges) {
   EXPECT_EQ(m.size(), 0);
 }
 
-TEST(NavigationGoal, ParsesGospGoalSentence) {
-  auto g = parse_goal_sentence("Goal: The target object is a washing machine. It is usually in a laundry room");
-  EXPECT_EQ(g.object, "washing machine");
-  EXPECT_EQ(g.room, "laundry room");
-  g = parse_goal_sentence("Goal: The target object is a towel.");
-  EXPECT_EQ(g.object, "towel");
-  EXPECT_EQ(g.room, "");
-  EXPECT_EQ(parse_goal_sentence("").object, "");
-}
-
 TEST(NavigationGoal, RoomsFromTextWithSynonyms) {
   EXPECT_EQ(room_key("entry-way"), "entryway");
   EXPECT_EQ(room_key("dining room"), "diningroom");
@@ -88,13 +78,15 @@ TEST(NavigationGoal, NameMatchIgnoresPluralHashAndCase) {
 }
 
 TEST(NavigationGoal, StepCues) {
-  EXPECT_EQ(parse_step("Step 2: Walk up the stairs").vertical, 1);
-  EXPECT_EQ(parse_step("Step 1: Go downstairs").vertical, -1);
-  EXPECT_EQ(parse_step("Step 1: Walk up to the table").vertical, 0);
-  const auto exit = parse_step("Step 1: Exit the bedroom and turn left");
+  // The text of a step (mic::Step::text): no "Step k:" label to skip.
+  EXPECT_EQ(parse_step("Walk up the stairs").vertical, 1);
+  EXPECT_EQ(parse_step("Go downstairs").vertical, -1);
+  EXPECT_EQ(parse_step("Walk up to the table").vertical, 0);
+  EXPECT_EQ(parse_step("Walk up the steps").vertical, 1);  // "step" in the text is a stairs word
+  const auto exit = parse_step("Exit the bedroom and turn left");
   EXPECT_EQ(exit.exit_rooms, (std::vector<std::string>{"bedroom"}));
   EXPECT_TRUE(exit.enter_rooms.empty());
-  EXPECT_EQ(parse_step("Step 3: Go into the kitchen").enter_rooms, (std::vector<std::string>{"kitchen"}));
+  EXPECT_EQ(parse_step("Go into the kitchen").enter_rooms, (std::vector<std::string>{"kitchen"}));
 }
 
 }  // namespace

@@ -45,19 +45,18 @@ mic::Observation observation(int step = 0) {
     c.view_index = 12 + i;
     obs.candidates.push_back(c);
   }
-  auto object = [](int id, const char* name, int w, int h) {
+  auto object = [](int id, int w, int h) {
     mic::VisibleObject o;
     o.obj_id = id;
-    o.name = name;
     o.view_indices = {13};
     o.boxes = {{0, 0, w, h}};
     return o;
   };
-  obs.objects = {object(40, "lamp", 10, 10), object(41, "sofa", 200, 100), object(42, "cup", 5, 5)};
+  obs.objects = {object(40, 10, 10), object(41, 200, 100), object(42, 5, 5)};
   return obs;
 }
 
-const mic::Instruction kW{"Go to the lounge and bring me the cup", "Goal: The target object is a cup.", {}};
+const mic::Instruction kW{"Go to the lounge and bring me the cup", {"cup", "", {}, "test"}, {}};
 
 TEST(TorchScriptPolicy, MovesToTheArgmaxCandidate) {
   // Score = distance: the farthest candidate (c1, 3 m) beats STOP (0).
@@ -117,9 +116,52 @@ TEST(TorchScriptPolicy, StopsOnTheLastAllowedAction) {
   weight[4] = 1.0;
   const auto model = save_module("farthest2", "    return ((cand_feats * self.weight).sum(-1), obj_feats[:, :, 5])\n", weight);
   mic::testing::TestContext ctx;
-  auto policy = load(ctx, model, ", max_actions: 15");
+  ctx.max_actions_ = 15;
+  auto policy = load(ctx, model);
   policy->begin_episode({"1_1_0", "s", "here", 0.0, kW.high_level}, kW);
+  EXPECT_EQ(policy->act(observation(13), {}, kW).kind, mic::Action::Kind::Move);
   EXPECT_EQ(policy->act(observation(14), {}, kW).kind, mic::Action::Kind::Stop);
+  // The limit is the context's (the experiment's max_actions), not a parameter.
+  ctx.max_actions_ = 5;
+  auto shorter = load(ctx, model);
+  shorter->begin_episode({"1_1_0", "s", "here", 0.0, kW.high_level}, kW);
+  EXPECT_EQ(shorter->act(observation(4), {}, kW).kind, mic::Action::Kind::Stop);
+}
+
+TEST(TorchScriptPolicy, ObjectNameWordsOnlyWithObjectNamesAnnotations) {
+  // STOP wins; each object scores the sum of its name's hashed words.
+  auto weight = torch::zeros({kWidth});
+  weight[4] = -1.0;
+  const auto model =
+      save_module("names", "    return ((cand_feats * self.weight).sum(-1), obj_feats[:, :, 6:].sum(-1))\n", weight);
+  const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "torchscript");
+  auto caps = [&](const std::string& names) {
+    return info.descriptor.capabilities_for(mic::testing::plugin_params(info, "{model: x" + names + "}"));
+  };
+  EXPECT_EQ(caps(""), unsigned{mic::kNoCapabilities});
+  EXPECT_EQ(caps(", object_names: annotations"), unsigned{mic::kReadsAnnotations});
+
+  mic::testing::MapAnnotations names;
+  names.set("s", "here", 40, "lamp");
+  names.set("s", "here", 41, "big sofa bed");
+  names.set("s", "here", 42, "cup");
+  mic::testing::TestContext ctx;
+  ctx.annotations_ = &names;
+  auto named = load(ctx, model, ", object_names: annotations");
+  named->begin_episode({"1_1_0", "s", "here", 0.0, kW.high_level}, kW);
+  EXPECT_EQ(named->act(observation(), {}, kW).obj_id, 41);  // three words
+  auto unnamed = load(ctx, model);  // object_names: none: the name features are all zero
+  unnamed->begin_episode({"1_1_0", "s", "here", 0.0, kW.high_level}, kW);
+  EXPECT_EQ(unnamed->act(observation(), {}, kW).obj_id, 40);  // all tie at 0: the first row
+
+  ctx.granted_ = mic::testing::kAllCapabilities & ~unsigned{mic::kReadsAnnotations};
+  try {
+    load(ctx, model, ", object_names: annotations");
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("kReadsAnnotations"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(load(ctx, model, ", object_names: maybe"), std::invalid_argument);
 }
 
 TEST(TorchScriptPolicy, WrongOutputsAreClearErrors) {

@@ -16,7 +16,9 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <tuple>
 #include <stdexcept>
 #include <string>
 
@@ -26,6 +28,21 @@ namespace mic::testing {
 
 inline constexpr unsigned kAllCapabilities = mic::kReadsOracle | mic::kReadsAnnotations | mic::kTrainable |
                                              mic::kNeedsLanguageModel | mic::kNeedsDemoSelector;
+
+// Annotated names a test sets: object_name() answers "" for any other object.
+class MapAnnotations : public mic::Annotations {
+ public:
+  void set(const std::string& scan, const std::string& viewpoint, int obj_id, std::string name) {
+    names_[{scan, viewpoint, obj_id}] = std::move(name);
+  }
+  std::string object_name(const std::string& scan, const std::string& viewpoint, int obj_id) const override {
+    auto it = names_.find({scan, viewpoint, obj_id});
+    return it == names_.end() ? "" : it->second;
+  }
+
+ private:
+  std::map<std::tuple<std::string, std::string, int>, std::string> names_;
+};
 
 class TestContext : public mic::PluginContext {
  public:
