@@ -299,6 +299,30 @@ TEST(ExplorerPolicy, MeaningOfTheObjectsTowardAFrontierGuidesTheSearch) {
 
 // ---- what a plugin is granted -----------------------------------------
 
+// The core's own per-cell context (CellContext) over the tiny house, which
+// makes plugins as `mic run` does: each gets what its resolved capabilities
+// declare.
+struct CoreContext {
+  TinyHouse house;
+  mic::core::DataPaths data = mic::core::DataPaths::under(MIC_TEST_DATA);
+  std::filesystem::path cache = std::filesystem::temp_directory_path() / "mic_test_cache";
+  mic::core::LanguageModelPool lms{mic::testing::test_registry(), data, cache, cache / "unused-lm-cache.sqlite"};
+  mic::core::CellConfig cell = [] {
+    mic::core::CellConfig c;
+    c.split = "t";
+    return c;
+  }();
+  mic::core::CellContext context{cell, *house.world, data, cache, lms, mic::testing::test_registry()};
+
+  std::shared_ptr<mic::Policy> policy(const mic::core::PluginInfo& info, const std::string& params) {
+    mic::core::PluginChoice choice;
+    choice.info = &info;
+    choice.name = info.descriptor.name;
+    choice.params = mic::testing::plugin_params(info, params);
+    return context.create<mic::Policy>(choice);
+  }
+};
+
 // The probe policy STOPs on 1 when it was granted names, on 0 otherwise.
 int probe_grant(mic::PluginContext& ctx, const std::string& params) {
   auto probe = mic::testing::load_plugin<mic::Policy>("fixture_names_probe", params, ctx, MIC_POLICY_FIXTURE_DIR);
@@ -317,20 +341,9 @@ TEST(Capabilities, APluginThatDoesNotDeclareNamesGetsNoneThroughTheLoader) {
 }
 
 TEST(Capabilities, TheCoreContextGrantsNamesOnlyToConfigurationsThatDeclareThem) {
-  // The core's own context (CellContext), as `mic run` makes plugins.
-  TinyHouse house;
-  auto& registry = mic::testing::test_registry();
+  CoreContext core;
   const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "fixture_names_probe", MIC_POLICY_FIXTURE_DIR);
-  const auto data = mic::core::DataPaths::under(MIC_TEST_DATA);
-  const auto cache = std::filesystem::temp_directory_path() / "mic_test_cache";
-  mic::core::LanguageModelPool lms(registry, data, cache, cache / "unused-lm-cache.sqlite");
-  mic::core::CellConfig cell;
-  cell.split = "t";
-  mic::core::CellContext cell_ctx(cell, *house.world, data, cache, lms, registry);
-  auto grant = [&](const std::string& params) {
-    const mic::core::PluginChoice choice{&info, info.descriptor.name, mic::testing::plugin_params(info, params)};
-    return cell_ctx.create<mic::Policy>(choice)->act({}, {}, {}).obj_id;
-  };
+  auto grant = [&](const std::string& params) { return core.policy(info, params)->act({}, {}, {}).obj_id; };
   EXPECT_EQ(grant(""), 0);
   EXPECT_EQ(grant("{object_names: none}"), 0);
   EXPECT_EQ(grant("{object_names: annotations}"), 1);
@@ -382,26 +395,15 @@ TEST(ExplorerPolicy, RefusesNamesTheContextWithholdsAndUnknownObjectNames) {
   EXPECT_NE(unknown.find("\"labels\""), std::string::npos) << unknown;
 }
 
-TEST(ExplorerPolicy, TheCoreGrantsNamesOnlyToTheConfigurationThatDeclaresThem) {
-  // The core's own context (CellContext), as `mic run` makes plugins.
-  TinyHouse house;
-  auto& registry = mic::testing::test_registry();
+TEST(ExplorerPolicy, GroundsAsConfiguredWhenTheCoreMakesIt) {
+  CoreContext core;
   const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "explorer");
-  const auto data = mic::core::DataPaths::under(MIC_TEST_DATA);
-  const auto cache = std::filesystem::temp_directory_path() / "mic_test_cache";
-  mic::core::LanguageModelPool lms(registry, data, cache, cache / "unused-lm-cache.sqlite");
-  mic::core::CellConfig cell;
-  cell.split = "t";
-  mic::core::CellContext cell_ctx(cell, *house.world, data, cache, lms, registry);
   auto make = [&](const std::string& object_names) {
-    const mic::core::PluginChoice choice{
-        &info, "explorer", mic::testing::plugin_params(info, "{min_stop_distance: 0, semantic_weight: 0, object_names: " +
-                                                                 object_names + "}")};
-    return cell_ctx.create<mic::Policy>(choice);
+    return core.policy(info, "{min_stop_distance: 0, semantic_weight: 0, object_names: " + object_names + "}");
   };
-  const mic::Instruction w{house.episode.instruction, goal("sink", "kitchen"), {}};
-  EXPECT_EQ(house.run(*make("annotations"), w).predicted_obj_id, 10);
-  EXPECT_EQ(house.run(*make("none"), w).predicted_obj_id, 12);
+  const mic::Instruction w{core.house.episode.instruction, goal("sink", "kitchen"), {}};
+  EXPECT_EQ(core.house.run(*make("annotations"), w).predicted_obj_id, 10);
+  EXPECT_EQ(core.house.run(*make("none"), w).predicted_obj_id, 12);
 }
 
 // ---- explorer on val_seen, with annotation perception ----------------
