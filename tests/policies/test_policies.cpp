@@ -1,6 +1,6 @@
 // random, oracle and explorer policies, loaded as users run them (registry,
 // parameter validation, the capabilities their descriptors declare) and
-// driven through the real Environment.
+// driven through the core's EpisodeStepper (policy_harness.hpp).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -15,7 +15,6 @@
 
 namespace {
 
-using mic::core::Environment;
 using mic::core::Episode;
 using mic::testing::run_episode;
 
@@ -40,8 +39,21 @@ const mic::Annotations& val_seen_names() {
 
 mic::Instruction instruction_of(const Episode& e) { return {e.instruction, {}, {}}; }
 
-mic::testing::EpisodeRun run_annotated(Environment& env, const Episode& e, mic::Policy& policy) {
-  return run_episode(env, e, policy, instruction_of(e), mic::testing::annotated_perception(val_seen_names()));
+// The `annotations` perceiver over val_seen, granted the names as the core grants them.
+const mic::Perceiver& annotations_perceiver() {
+  static const std::shared_ptr<mic::Perceiver> perceiver = [] {
+    static mic::testing::TestContext ctx;
+    ctx.annotations_ = &val_seen_names();
+    const std::string params = "{top_k: 50}";  // every annotated object here, as an upper bound
+    const auto& info = mic::testing::find_plugin(mic::PluginKind::Perceiver, "annotations");
+    ctx.grant_declared(info.descriptor, mic::testing::plugin_params(info, params));
+    return mic::testing::load_plugin<mic::Perceiver>("annotations", params, ctx);
+  }();
+  return *perceiver;
+}
+
+mic::testing::EpisodeRun run_annotated(const Episode& e, mic::Policy& policy) {
+  return run_episode(val_seen(), e, policy, instruction_of(e), annotations_perceiver());
 }
 
 mic::Goal goal(const std::string& object, const std::string& room = "") { return {object, room, {}, "test"}; }
@@ -52,9 +64,8 @@ std::vector<mic::testing::EpisodeRun> random_runs(std::uint64_t seed) {
   mic::testing::TestContext ctx;
   ctx.seed_ = seed;
   auto policy = mic::testing::load_plugin<mic::Policy>("random", "", ctx);
-  Environment env(val_seen());
   std::vector<mic::testing::EpisodeRun> runs;
-  for (const Episode* e : sample_episodes(30)) runs.push_back(run_annotated(env, *e, *policy));
+  for (const Episode* e : sample_episodes(30)) runs.push_back(run_annotated(*e, *policy));
   return runs;
 }
 
@@ -106,9 +117,8 @@ TEST(OraclePolicy, ReachesTheGoalOnValSeen) {
   mic::testing::TestContext ctx;
   ctx.oracle_ = &oracle;
   auto policy = mic::testing::load_plugin<mic::Policy>("oracle", "", ctx);
-  Environment env(val_seen());
   for (const Episode* e : sample_episodes(60)) {
-    const auto run = run_annotated(env, *e, *policy);
+    const auto run = run_annotated(*e, *policy);
     ASSERT_EQ(run.end_reason, "stop") << e->instr_id;
     EXPECT_EQ(run.viewpoints.back(), e->path.back()) << e->instr_id;
     // One hop per action along a shortest path: as many moves as the shortest path has hops.
@@ -186,8 +196,7 @@ struct TinyHouse {
   }
 
   mic::testing::EpisodeRun run(mic::Policy& policy, const mic::Instruction& w) const {
-    Environment env(*world);
-    return run_episode(env, episode, policy, w, [this](const mic::Observation& o) { return perceive(o); });
+    return run_episode(*world, episode, policy, w, [this](const mic::Observation& o) { return perceive(o); });
   }
 };
 
@@ -411,10 +420,9 @@ TEST(ExplorerPolicy, GroundsAsConfiguredWhenTheCoreMakesIt) {
 TEST(ExplorerPolicy, ValidActionsOnValSeenAndSometimesRight) {
   mic::testing::TestContext ctx;
   auto policy = explorer(ctx);
-  Environment env(val_seen());
   int success = 0, stops = 0, n = 0;
   for (const Episode* e : sample_episodes(40)) {
-    const auto run = run_annotated(env, *e, *policy);
+    const auto run = run_annotated(*e, *policy);
     ++n;
     stops += run.end_reason == "stop";
     success += val_seen().objects().is_visible(e->scan, run.viewpoints.back(), e->obj_id);
