@@ -16,9 +16,9 @@
 //                  SHOWER CURTAIN") and W_G's landmarks: what should be seen
 //                  near the target.
 //   current step   the text of the newest step of W_S (mic::Step::text);
-//                  when a planner adds several steps
-//                  at once, the explorer moves to the next one each time the
-//                  perceived room changes. Cues: up/down the stairs (prefer
+//                  when a planner adds several steps at once, the explorer
+//                  moves to the next one each time the perceived room
+//                  changes. Cues: up/down the stairs (prefer
 //                  candidates of positive/negative elevation), exit/leave X
 //                  (prefer frontiers seen from outside X), enter/into X
 //                  (prefer frontiers seen from inside X).
@@ -66,11 +66,11 @@
 // (configs/explorer_tuning.yaml).
 //
 // Budget: the environment ends an episode at PluginContext::max_actions()
-// moves with no object predicted, so with two actions left the explorer goes back to the visited
-// viewpoint with the best stop(c), preferring those min_stop_distance out
-// (if not there already; any evidence counts: the target's name, the target
-// room, context objects) and stops
-// there on its last action.
+// moves with no object predicted, so with two actions left the explorer goes
+// back to the visited viewpoint with the best stop(c), preferring those
+// min_stop_distance out (if not there already; any evidence counts: the
+// target's name, the target room, context objects) and stops there on its
+// last action.
 //
 // Grounding (STOP), among the objects visible here (Observation::objects,
 // the boxes REVERIE gives the agent, as in DUET), by `object_names`:
@@ -197,7 +197,6 @@ class ExplorerPolicy : public mic::Policy {
     bool room_match = false;
     std::vector<Sighting> sightings;
   };
-
 
   void read_goal(const mic::Instruction& w) {
     const mic::Goal& goal = w.goal;

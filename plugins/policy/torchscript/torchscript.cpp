@@ -36,8 +36,9 @@
 // The action space is local (the navigable neighbours), as the contract's
 // per-candidate geometry is relative to where the agent stands. With one
 // action left before PluginContext::max_actions(), the plugin STOPs (so an
-// object is still grounded). Scores that are NaN, or outputs of the wrong shape, are errors
-// naming what was expected: the runner reports the episode as failed.
+// object is still grounded). Scores that are NaN, or outputs of the wrong
+// shape, are errors naming what was expected: the runner reports the episode
+// as failed.
 #include <torch/cuda.h>
 #include <torch/script.h>
 
@@ -218,7 +219,6 @@ class TorchScriptPolicy : public mic::Policy {
 
  private:
   int width() const { return kGeometry + hash_dim_; }
-
 
   static void geometry(std::vector<float>& row, double heading, double elevation, double distance) {
     row[0] = static_cast<float>(std::sin(heading));
