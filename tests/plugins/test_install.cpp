@@ -96,10 +96,10 @@ TEST_F(InstallTest, ExamplePlannerBuildsAgainstTheInstalledMicAndIsListed) {
   auto planner = registry.create<mic::Planner>(
       "keyword", mic::core::validate_params(info.descriptor, YAML::Node(), "test"), ctx);
   auto goal_for = [&](const std::string& instruction) {
-    mic::Instruction w{instruction, "", {}};
+    mic::Instruction w{instruction, {}, {}};
     std::vector<mic::PromptRecord> prompts;
     planner->begin_episode({"1_2_0", "scan", "vp", 0.0, instruction}, w, prompts);
-    return w.goal;
+    return mic::render_goal(w.goal);
   };
   EXPECT_EQ(goal_for("Empty the washing machine on level one"),
             "Goal: The target object is a washing machine. It is usually in a laundry room");
@@ -110,10 +110,11 @@ TEST_F(InstallTest, ExamplePlannerBuildsAgainstTheInstalledMicAndIsListed) {
       "keyword", mic::core::validate_params(info.descriptor, YAML::Load("{objects: [desk=office], mention_room: false}"),
                                             "test"),
       ctx);
-  mic::Instruction w{"Dust the desk", "", {}};
+  mic::Instruction w{"Dust the desk", {}, {}};
   std::vector<mic::PromptRecord> prompts;
   no_room->begin_episode({"1_2_0", "scan", "vp", 0.0, "Dust the desk"}, w, prompts);
-  EXPECT_EQ(w.goal, "Goal: The target object is a desk.");
+  EXPECT_EQ(w.goal, (mic::Goal{"desk", "", {}, "keyword"}));
+  EXPECT_EQ(mic::render_goal(w.goal), "Goal: The target object is a desk.");
   EXPECT_THROW(registry.create<mic::Planner>(
                    "keyword", mic::core::validate_params(info.descriptor, YAML::Load("{objects: [desk]}"), "test"), ctx),
                std::invalid_argument);

@@ -57,7 +57,8 @@ TEST(PluginRegistry, LoadsTheGoodFixtureWithItsDescriptor) {
   ASSERT_EQ(info.descriptor.params.size(), 5u);
   EXPECT_EQ(info.descriptor.params[0].name, "target");
   EXPECT_FALSE(info.descriptor.params[0].fallback.has_value());
-  EXPECT_TRUE(registry.find(mic::PluginKind::Policy, "fixture_policy").descriptor.uses_oracle());
+  EXPECT_EQ(registry.find(mic::PluginKind::Policy, "fixture_policy").descriptor.possible_capabilities(),
+            unsigned{mic::kReadsOracle});
 }
 
 TEST(PluginRegistry, CreatesWithValidatedAndDefaultedParameters) {
@@ -70,7 +71,9 @@ TEST(PluginRegistry, CreatesWithValidatedAndDefaultedParameters) {
   mic::Instruction w;
   std::vector<mic::PromptRecord> prompts;
   planner->begin_episode({}, w, prompts);
-  EXPECT_EQ(w.goal, "Goal: sofa x2 weight 2 quiet rooms kitchen hallway");
+  EXPECT_EQ(w.goal.object, "sofa");
+  ASSERT_EQ(prompts.size(), 1u);
+  EXPECT_EQ(prompts[0].completion, "sofa x2 weight 2 quiet rooms kitchen hallway");
 }
 
 TEST(PluginRegistry, ObjectsKeepTheirLibraryLoaded) {
@@ -86,7 +89,7 @@ TEST(PluginRegistry, ObjectsKeepTheirLibraryLoaded) {
   mic::Instruction w;
   std::vector<mic::PromptRecord> prompts;
   planner->begin_episode({}, w, prompts);
-  EXPECT_EQ(w.goal.rfind("Goal: lamp", 0), 0u);
+  EXPECT_EQ(w.goal.object, "lamp");
 }
 
 TEST(PluginRegistry, RefusesAWrongAbiVersion) {
@@ -206,10 +209,10 @@ TEST(PluginRegistry, SearchPathIsTheBuildFolderThenMicPluginPath) {
 TEST(PluginLoader, LoadsABuiltPluginByKindAndName) {
   mic::testing::TestContext ctx;
   auto hli = mic::testing::load_plugin<mic::Planner>("hli", "", ctx);
-  mic::Instruction w{"Empty the washing machine", "", {}};
+  mic::Instruction w{"Empty the washing machine", {}, {}};
   std::vector<mic::PromptRecord> prompts;
   hli->begin_episode({}, w, prompts);
-  EXPECT_EQ(w.goal, "");
+  EXPECT_TRUE(w.goal.empty());
   EXPECT_TRUE(prompts.empty());
 }
 
@@ -220,7 +223,8 @@ TEST(PluginLoader, ValidatesParametersAndExplainsWhatIsMissing) {
   mic::Instruction w;
   std::vector<mic::PromptRecord> prompts;
   planner->begin_episode({}, w, prompts);
-  EXPECT_EQ(w.goal, "Goal: bed x2 weight 0.5 loud rooms kitchen hallway");
+  ASSERT_EQ(prompts.size(), 1u);
+  EXPECT_EQ(prompts[0].completion, "bed x2 weight 0.5 loud rooms kitchen hallway");
   EXPECT_THAT(error_of([&] { mic::testing::load_plugin<mic::Planner>("fixture_good", "{}", ctx, dir); }),
               HasSubstr("parameter 'target': required"));
   EXPECT_THAT(error_of([&] { mic::testing::load_plugin<mic::Planner>("nope", "", ctx, dir); }),
