@@ -12,7 +12,7 @@ foreach(f ${fixtures})
   add_dependencies(test_runner mic_test_fixture_${f})
 endforeach()
 target_compile_definitions(test_runner PRIVATE MIC_RUNNER_FIXTURE_PLUGINS="${MIC_PLUGIN_OUTPUT_DIR}")
-add_dependencies(test_runner mic mic_planner_hli mic_policy_oracle)
+add_dependencies(test_runner mic mic_planner_hli mic_policy_oracle mic_perceiver_annotations mic_perceiver_none)
 
 # Every ready experiment in configs/ must expand and validate against the
 # real plugins.

@@ -51,7 +51,7 @@ TEST(Experiment, MatrixExpandsWithExcludeIncludeAndReadableNames) {
   EXPECT_EQ(cells[4].name, "hli+test-lm-planner_seed0_steps=2");
   EXPECT_EQ(cells[0].group, "hli_steps=2");
   EXPECT_EQ(cells.back().name, "oracle");
-  EXPECT_TRUE(cells.back().uses_oracle());
+  EXPECT_TRUE(cells.back().reads_oracle());
   EXPECT_EQ(cells.back().marks(), "(oracle)");
   EXPECT_EQ(cells[0].marks(), "");
   EXPECT_EQ(cells[1].policy.params.get_int("steps"), 4);
@@ -90,9 +90,9 @@ TEST(Experiment, ACellsMarksFollowWhatItsPluginsReadAsConfigured) {
                  "include:\n"
                  "  - {name: plain}\n"
                  "  - {name: names, policy: {name: test-walker, params: {read_names: true}}}\n"
-                 "  - {name: rooms, perceiver: test-rooms}\n"
+                 "  - {name: annotated, perceiver: annotations}\n"
                  "  - {name: oracle, policy: oracle}\n"
-                 "  - {name: both, perceiver: test-rooms, policy: oracle}\n");
+                 "  - {name: both, perceiver: annotations, policy: oracle}\n");
   const auto& cells = p->ex.cells;
   ASSERT_EQ(cells.size(), 5u);
   EXPECT_EQ(cells[0].marks(), "");
