@@ -1,1 +1,1 @@
-mic_plugin(learned.cpp TORCH SOURCES features.cpp model.cpp agent.cpp LIBS mic_plugin_support)
+mic_plugin(learned.cpp TORCH SOURCES features.cpp batch.cpp model.cpp dataset.cpp agent.cpp trainer.cpp LIBS mic_plugin_support)

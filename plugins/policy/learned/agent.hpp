@@ -3,8 +3,10 @@
 //
 // A checkpoint folder holds config.json (the training config and its hash,
 // the model config, the training parameters), vocab.txt, best.pt (the
-// selected model), last.pt (model + optimizer + epoch, for resuming) and
-// history.json (per-epoch losses and validation metrics).
+// selected model), last.pt (model + optimizer + round, for resuming),
+// traces.json (the actions of the DAgger rollouts, so that a resumed run
+// rebuilds the same training set without the models that chose them) and
+// history.json (per-round losses, speeds and validation metrics).
 #pragma once
 
 #include <string>
@@ -36,17 +38,23 @@ mic::Action decide(const StepInput& input, const Scores& scores, int64_t row);
 int best_object(const StepInput& input, const Scores& scores, int64_t row);
 
 struct TrainingParams {
-  int epochs = 12;
-  int teacher_epochs = 3;      // teacher forcing first, then DAgger-style mixed rollouts
-  double sample_prob = 0.5;    // afterwards: per step, follow a sampled action with this probability
-  int batch_size = 32;
-  double lr = 3e-4;
+  int rounds = 4;                // round 0: teacher forcing; each later round first adds DAgger rollouts
+  int updates = 2500;            // optimiser steps per round
+  int batch_size = 64;           // decisions per step
+  double lr = 5e-4;              // AdamW peak, after `warmup` steps; cosine decay to lr/10 over all rounds
+  int warmup = 400;
+  double weight_decay = 0.01;
   double grounding_weight = 1.0;
+  double progress_weight = 0.5;
   double grad_clip = 5.0;
-  int train_episodes = 0;      // 0: all of the training split
-  int val_episodes = 0;        // per validation split, evenly spaced; 0: all
-  std::string select_on = "train_heldout";  // the split whose SPL picks best.pt
+  double sample_prob = 1.0;      // DAgger: per step, follow a sample of the policy (else the teacher)
+  int dagger_episodes = 3000;    // training episodes rolled out per DAgger round (a fresh spread each round)
+  int patience = 0;              // stop after this many rounds without a better `select_on` SPL (0: never)
+  int train_episodes = 0;        // 0: all of the training split
+  int val_episodes = 0;          // per validation split, evenly spaced; 0: all
+  std::string select_on = "val_seen";  // the split whose SPL picks best.pt
   int min_count = 2;
+  int max_actions = 15;          // the cell's action limit (PluginContext::max_actions())
   std::string glove_npy, glove_vocab;  // resolved paths; empty: no GloVe initialisation
 
   static TrainingParams from(const mic::Params& p);
@@ -54,7 +62,9 @@ struct TrainingParams {
 };
 
 // Trains (resuming from world.checkpoint_dir() when it holds a run of the
-// same config hash) and returns the selected model.
-Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const TrainingParams& params);
+// same config hash) and returns the selected model. `names` is the
+// annotations accessor in the `object_names: annotations` setting, else null.
+Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const TrainingParams& params,
+                  const mic::Annotations* names);
 
 }  // namespace mic_learned

@@ -1,18 +1,25 @@
 // What the learned policy's model reads at one decision, built the same way
-// in training and at evaluation: the tokens of W, one token per node of the
-// episode's graph memory (DUET's global action space; token 0 is STOP) and
+// in training and at evaluation: the tokens of W (with a segment per part),
+// one token per node of the episode's graph memory (DUET's global action
+// space; token 0 is STOP) carrying the labels seen there or toward it, and
 // one token per object visible where the agent stands.
+//
+// Labels are words of what was perceived: the perceiver's labels (room,
+// objects, objects toward a candidate) always, and with `object_names:
+// annotations` the annotated names of the objects in view (read through
+// mic::Annotations, so that the row is marked). Without annotations the
+// objects here carry ids, views and boxes only.
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
-#include <torch/torch.h>
-
+#include "mic/plugin.hpp"
 #include "mic/types.hpp"
 #include "mic_support/graph_memory.hpp"
 
@@ -44,62 +51,84 @@ class Vocabulary {
   int oov_buckets_ = 1;
 };
 
-// Counts the words a policy can be shown (W, perceived labels, object names).
-void count_words(const mic::Instruction& w, const mic::Observation& obs, const mic::Perception& perception,
-                 std::map<std::string, int>& counts);
-
-inline constexpr int kNodeGeometry = 8;
-inline constexpr int kObjectGeometry = 6;
+inline constexpr int kLabelWords = 4;     // words kept per label ("kitchen cabinet door")
+inline constexpr int kNodeLabels = 12;    // labels kept per node (largest boxes first)
+inline constexpr int kNodeGeometry = 11;
+inline constexpr int kObjectGeometry = 8;
 enum NodeType : int { kStopNode = 0, kVisitedNode = 1, kCurrentNode = 2, kFrontierNode = 3, kNodeTypes = 4 };
+enum LabelSource : int { kPerceived = 0, kAnnotated = 1 };
+
+// One label: its first words (0-padded; all 0 = no label), a score (CLIP
+// rank score; 1 for annotated names) and where it came from.
+struct Label {
+  std::array<std::int16_t, kLabelWords> words{};
+  float score = 0;
+  std::int8_t source = kPerceived;
+  bool empty() const { return words[0] == 0; }
+};
+Label make_label(const std::string& text, const Vocabulary& vocab, double score, LabelSource source);
+
+// W as word ids with segments: [CLS] W_I [SEP] W_G [SEP] W_S, segments 0, 1, 2.
+struct Text {
+  std::vector<int> ids, segment;
+};
+// The newest steps of W_S are kept when W is longer than `max_tokens`.
+Text encode_instruction(const mic::Instruction& w, const Vocabulary& vocab, int max_tokens);
 
 // The model input of one decision.
 struct StepInput {
-  std::vector<int> text, segment;  // [CLS] W_I [SEP] W_G [SEP] W_S; segment 0, 1, 2
+  std::shared_ptr<const Text> text;  // shared by the decisions of an episode while W is unchanged
   struct Node {
-    std::string viewpoint;               // "" for STOP
-    std::vector<int> room, objects;      // word ids of what was perceived there / toward it
+    std::string viewpoint;  // "" for STOP
+    Label room;
+    std::vector<Label> labels;  // at most kNodeLabels
     std::array<float, kNodeGeometry> geometry{};
     int type = kStopNode;
-    bool selectable = true;              // STOP and the frontier
+    bool selectable = true;  // STOP and the frontier
   };
-  std::vector<Node> nodes;  // nodes[0] is STOP
+  std::vector<Node> nodes;  // nodes[0] is STOP (a copy of the current node's features)
   struct Object {
     int obj_id = -1;
-    std::vector<int> name;
+    Label name;  // empty without annotations
     std::array<float, kObjectGeometry> geometry{};
   };
   std::vector<Object> objects;  // visible here (Observation::objects)
 };
 
-// W as word ids: the newest steps of W_S are kept when W is longer than `max_tokens`.
-void encode_instruction(const mic::Instruction& w, const Vocabulary& vocab, int max_tokens, StepInput& out);
-
-// One episode's graph memory and what was perceived of each node.
+// One episode's graph memory and what was perceived of each node. `names`
+// is null in the `object_names: none` setting.
 class EpisodeState {
  public:
+  explicit EpisodeState(const mic::Annotations* names = nullptr) : names_(names) {}
   void reset();
   // Records the observation, then builds the input of this decision.
   StepInput observe(const mic::Observation& obs, const mic::Perception& perception, const mic::Instruction& w,
-                    const Vocabulary& vocab, int max_text);
+                    const Vocabulary& vocab, int max_text, int max_actions);
 
  private:
   struct NodeInfo {
     double heading = 0, elevation = 0;  // absolute direction, when last seen as a candidate
-    std::vector<int> room, objects;
+    Label room;
+    std::vector<Label> labels;
     int seen_step = 0;
   };
+  std::vector<Label> labels_here(const mic::Observation& obs, const mic::Perception& perception,
+                                 const Vocabulary& vocab) const;
+  std::vector<Label> labels_toward(const mic::Observation& obs, const mic::Perception& perception, std::size_t cand,
+                                   const Vocabulary& vocab) const;
+  std::vector<StepInput::Object> objects_here(const mic::Observation& obs, const Vocabulary& vocab) const;
+
+  const mic::Annotations* names_;
   mic_support::GraphMemory memory_;
   std::vector<NodeInfo> info_;  // parallel to memory_ nodes
+  std::string start_;
+  std::shared_ptr<const Text> text_;
+  mic::Instruction text_of_;  // the W that text_ encodes
 };
 
-// A batch of decisions as padded tensors.
-struct Batch {
-  torch::Tensor text, segment, text_pad;                                         // [B, L]
-  torch::Tensor room_ids, room_offsets, node_object_ids, node_object_offsets;   // bags over B*N nodes
-  torch::Tensor node_geometry, node_type, node_pad, selectable;                 // [B, N, G], [B, N]
-  torch::Tensor object_name_ids, object_name_offsets;                           // bags over B*M objects
-  torch::Tensor object_geometry, object_pad;                                    // [B, M, G], [B, M]
-};
-Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& device);
+// Counts the words a policy can be shown at one decision (W, perceived
+// labels and, when `names` is given, the annotated names in view).
+void count_words(const mic::Instruction& w, const mic::Observation& obs, const mic::Perception& perception,
+                 const mic::Annotations* names, std::map<std::string, int>& counts);
 
 }  // namespace mic_learned

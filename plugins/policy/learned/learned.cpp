@@ -1,23 +1,41 @@
-// learned: a small cross-modal transformer policy (DUET-style global action
-// space over the episode's graph memory) trained by imitation inside mic
-// (`mic train`, see mic/training.hpp). At evaluation it is an ordinary
-// policy: it reads W, the observation and the perception, never ground truth.
-// features.*: model inputs; model.*: the network; agent.*: checkpoints,
-// decisions and the training loop.
+// learned: a DUET-style graph policy without images (a global action space
+// over the episode's graph memory, cross-modal attention to W, label-to-W
+// matching, an object grounding head) trained by imitation and DAgger inside
+// mic (`mic train`, see mic/training.hpp). At evaluation it is an ordinary
+// policy: it reads W, the observation and the perception, never ground truth;
+// with `object_names: annotations` it also reads the annotated object names
+// (the row is marked "(annotations)").
+// features.*: model inputs; batch.*: tensors; model.*: the network;
+// dataset.*: labelled rollouts; trainer.cpp: training; agent.*: checkpoints.
 #include <filesystem>
 #include <memory>
 
 #include <torch/torch.h>
 
 #include "agent.hpp"
+#include "batch.hpp"
 #include "mic/mic.hpp"
 #include "mic/training.hpp"
 
 namespace {
 
+const mic::Annotations* object_names(const mic::Params& p, mic::PluginContext& ctx) {
+  const std::string& setting = p.get_string("object_names");
+  if (setting == "none") return nullptr;
+  if (setting != "annotations")
+    throw std::invalid_argument("learned: parameter 'object_names': expected none or annotations, got '" + setting + "'");
+  const mic::Annotations* names = ctx.annotations();
+  if (!names) throw std::runtime_error("learned: object_names: annotations, but the core grants no annotations accessor");
+  return names;
+}
+
 class LearnedPolicy : public mic::Policy, public mic::Trainable {
  public:
-  LearnedPolicy(const mic::Params& p, mic::PluginContext& ctx) : training_(mic_learned::TrainingParams::from(p)) {
+  LearnedPolicy(const mic::Params& p, mic::PluginContext& ctx)
+      : training_(mic_learned::TrainingParams::from(p)),
+        names_(object_names(p, ctx)),
+        model_dir_(ctx.model_dir()),
+        state_(names_) {
     model_.word_dim = 300;
     model_.d_model = static_cast<int>(p.get_int("d_model"));
     model_.heads = static_cast<int>(p.get_int("heads"));
@@ -26,6 +44,7 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
     model_.dropout = p.get_double("dropout");
     model_.max_text = static_cast<int>(p.get_int("max_text"));
     model_.oov_buckets = static_cast<int>(p.get_int("oov_buckets"));
+    training_.max_actions = ctx.max_actions();
     if (model_.d_model % model_.heads != 0)
       throw std::invalid_argument("learned: d_model (" + std::to_string(model_.d_model) +
                                   ") must be a multiple of heads (" + std::to_string(model_.heads) + ")");
@@ -33,18 +52,22 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
       training_.glove_npy = ctx.data_path(p.get_string("glove_npy"));
       training_.glove_vocab = ctx.data_path(p.get_string("glove_vocab"));
     }
-    const std::string& checkpoint = p.get_string("checkpoint");
-    if (!checkpoint.empty()) agent_ = std::make_unique<mic_learned::Agent>(mic_learned::load_agent(checkpoint, torch::kCPU));
   }
 
-  void begin_episode(const mic::EpisodeView&, const mic::Instruction&) override { state_.reset(); }
+  void begin_episode(const mic::EpisodeView&, const mic::Instruction&) override {
+    if (!agent_) {
+      if (model_dir_.empty()) throw std::runtime_error("learned policy: the core gave no model folder (model_dir())");
+      // `mic run` trains a missing model before its episodes start, so the folder holds one here.
+      agent_ = std::make_unique<mic_learned::Agent>(mic_learned::load_agent(model_dir_, torch::kCPU));
+    }
+    state_.reset();
+  }
 
   mic::Action act(const mic::Observation& obs, const mic::Perception& perception, const mic::Instruction& w) override {
-    if (!agent_)
-      throw std::runtime_error(
-          "learned policy: no model; set its `checkpoint` parameter to a folder written by `mic train`");
+    if (!agent_) throw std::logic_error("learned policy: act() before begin_episode()");
     torch::NoGradGuard no_grad;
-    const mic_learned::StepInput input = state_.observe(obs, perception, w, agent_->vocab, agent_->config.max_text);
+    const mic_learned::StepInput input =
+        state_.observe(obs, perception, w, agent_->vocab, agent_->config.max_text, training_.max_actions);
     const mic_learned::Scores scores = agent_->net->forward(mic_learned::collate({&input}, agent_->device));
     return mic_learned::decide(input, scores, 0);
   }
@@ -52,25 +75,30 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
   mic::Trainable* as_trainable() override { return this; }
 
   void train(mic::TrainingWorld& world) override {
-    agent_ = std::make_unique<mic_learned::Agent>(mic_learned::train_agent(world, model_, training_));
+    agent_ = std::make_unique<mic_learned::Agent>(mic_learned::train_agent(world, model_, training_, names_));
   }
 
  private:
   mic_learned::ModelConfig model_;
   mic_learned::TrainingParams training_;
+  const mic::Annotations* names_;
+  std::string model_dir_;
   std::unique_ptr<mic_learned::Agent> agent_;
   mic_learned::EpisodeState state_;
 };
 
 }  // namespace
 
-MIC_PLUGIN(LearnedPolicy, "learned", "1.0.0",
-           "cross-modal transformer over W, the graph memory and the visible objects, trained by `mic train`",
-           mic::param("checkpoint", "", "folder written by `mic train` (best.pt, config.json, vocab.txt); "
-                                        "the architecture comes from it"),
+MIC_PLUGIN(LearnedPolicy, "learned", "2.0.0",
+           "graph transformer over W, the episode's graph memory and the visible objects, trained by `mic train`",
+           mic::capability(mic::kTrainable),
+           mic::capability_when(mic::kReadsAnnotations, "object_names", "annotations"),
+           mic::param("object_names", "none",
+                      "none: the perceiver's labels and object ids/views/boxes only; annotations: also the "
+                      "annotated object names (rows marked)"),
            mic::param("d_model", 128, "transformer width"), mic::param("heads", 4, "attention heads"),
            mic::param("text_layers", 1, "self-attention layers over W"),
-           mic::param("layers", 2, "cross-modal layers (graph nodes attend to W)"),
+           mic::param("layers", 2, "cross-modal layers (graph nodes attend to each other and to W)"),
            mic::param("dropout", 0.1, "dropout in the transformer layers"),
            mic::param("max_text", 96, "tokens of W kept (the newest steps of W_S when longer)"),
            mic::param("min_count", 2, "occurrences a training word needs to enter the vocabulary"),
@@ -78,12 +106,18 @@ MIC_PLUGIN(LearnedPolicy, "learned", "1.0.0",
            mic::param("glove", true, "initialise word vectors with GloVe"),
            mic::param("glove_npy", "glove/train_glove.npy", "GloVe vectors (.npy, one 300-d row per word)"),
            mic::param("glove_vocab", "glove/train_vocab.txt", "the words of glove_npy, one per line"),
-           mic::param("epochs", 12, "training epochs over the training split"),
-           mic::param("teacher_epochs", 3, "first epochs with pure teacher forcing"),
-           mic::param("sample_prob", 0.5, "after them: chance per step to follow a sampled action (DAgger)"),
-           mic::param("batch_size", 32, "episodes rolled out together"), mic::param("lr", 3e-4, "Adam learning rate"),
-           mic::param("grounding_weight", 1.0, "weight of the object grounding loss"),
+           mic::param("rounds", 4, "training rounds: the first on teacher-forced decisions, each later one "
+                                   "adding DAgger rollouts first"),
+           mic::param("updates", 2500, "optimiser steps per round"),
+           mic::param("batch_size", 64, "decisions per optimiser step"),
+           mic::param("lr", 5e-4, "AdamW peak learning rate (warm-up, then cosine decay to a tenth)"),
+           mic::param("warmup", 400, "warm-up steps"), mic::param("weight_decay", 0.01, "AdamW weight decay"),
+           mic::param("grounding_weight", 1.0, "weight of the object grounding loss (every step the target is in view)"),
+           mic::param("progress_weight", 0.5, "weight of the distance-to-goal auxiliary loss"),
            mic::param("grad_clip", 5.0, "gradient norm clip"),
-           mic::param("train_episodes", 0, "training episodes per epoch, evenly spaced (0: all)"),
-           mic::param("val_episodes", 0, "validation episodes per split per epoch, evenly spaced (0: all)"),
+           mic::param("sample_prob", 1.0, "DAgger: chance per step to follow a sample of the policy (else the teacher)"),
+           mic::param("dagger_episodes", 3000, "training episodes rolled out per DAgger round (0: all)"),
+           mic::param("patience", 0, "stop after this many rounds without a better select_on SPL (0: never)"),
+           mic::param("train_episodes", 0, "training episodes, evenly spaced (0: all)"),
+           mic::param("val_episodes", 0, "validation episodes per split per round, evenly spaced (0: all)"),
            mic::param("select_on", "val_seen", "split whose SPL selects best.pt: val_seen (tuning split) or train_heldout"));

@@ -1,5 +1,6 @@
 #include "model.hpp"
 
+#include <cmath>
 #include <limits>
 
 #include "mic_support/files.hpp"
@@ -7,6 +8,7 @@
 namespace mic_learned {
 
 namespace nn = torch::nn;
+namespace F = torch::nn::functional;
 
 nlohmann::json ModelConfig::to_json() const {
   return {{"vocab_size", vocab_size}, {"word_dim", word_dim}, {"d_model", d_model},   {"heads", heads},
@@ -36,16 +38,19 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& f
 }
 
 PolicyNetImpl::PolicyNetImpl(const ModelConfig& c) : config_(c) {
-  const int64_t d = c.d_model;
-  words = register_module("words", nn::Embedding(nn::EmbeddingOptions(c.vocab_size, c.word_dim).padding_idx(0)));
+  const int64_t d = c.d_model, dw = c.word_dim;
+  words = register_module("words", nn::Embedding(nn::EmbeddingOptions(c.vocab_size, dw).padding_idx(0)));
+  word_gate = register_module("word_gate", nn::Embedding(c.vocab_size, 1));
   positions = register_module("positions", nn::Embedding(c.max_text + 1, d));
   segments = register_module("segments", nn::Embedding(3, d));
   node_types = register_module("node_types", nn::Embedding(kNodeTypes, d));
-  word_proj = register_module("word_proj", nn::Linear(c.word_dim, d));
-  room_proj = register_module("room_proj", nn::Linear(c.word_dim, d));
-  node_object_proj = register_module("node_object_proj", nn::Linear(c.word_dim, d));
+  word_proj = register_module("word_proj", nn::Linear(dw, d));
+  label_proj = register_module("label_proj", nn::Linear(dw, d));
+  label_query = register_module("label_query", nn::Linear(dw, d));
+  label_feat_proj = register_module("label_feat_proj", nn::Linear(2 + kMatchFeatures, d));
+  pool_score = register_module("pool_score", nn::Linear(d, 1));
   node_geometry_proj = register_module("node_geometry_proj", nn::Linear(kNodeGeometry, d));
-  object_name_proj = register_module("object_name_proj", nn::Linear(c.word_dim, d));
+  node_match_proj = register_module("node_match_proj", nn::Linear(2 * kMatchFeatures, d));
   object_geometry_proj = register_module("object_geometry_proj", nn::Linear(kObjectGeometry, d));
   text_norm = register_module("text_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
   node_norm = register_module("node_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
@@ -60,36 +65,84 @@ PolicyNetImpl::PolicyNetImpl(const ModelConfig& c) : config_(c) {
   object_attention = register_module(
       "object_attention", nn::MultiheadAttention(nn::MultiheadAttentionOptions(d, c.heads).dropout(c.dropout)));
   action_head = register_module("action_head", nn::Sequential(nn::Linear(d, d), nn::ReLU(), nn::Linear(d, 1)));
-  object_head = register_module("object_head", nn::Sequential(nn::Linear(d, d), nn::ReLU(), nn::Linear(d, 1)));
+  object_head = register_module("object_head", nn::Sequential(nn::Linear(2 * d, d), nn::ReLU(), nn::Linear(d, 1)));
+  progress_head = register_module("progress_head", nn::Sequential(nn::Linear(d, d), nn::ReLU(), nn::Linear(d, 1)));
+  torch::NoGradGuard no_grad;
+  word_gate->weight.fill_(2.0);  // every word counts at first (sigmoid(2) = 0.88); training learns which do not
 }
 
-// Mean word vector of each bag, reshaped to [B, N, word_dim]; empty bags are zeros.
-torch::Tensor PolicyNetImpl::bag(const torch::Tensor& ids, const torch::Tensor& offsets, int64_t B, int64_t N) {
-  namespace F = torch::nn::functional;
-  torch::Tensor out = F::embedding_bag(ids, words->weight, F::EmbeddingBagFuncOptions().offsets(offsets).mode(torch::kMean));
-  return out.view({B, N, -1});
+PolicyNetImpl::TextState PolicyNetImpl::encode_text(const Batch& b) {
+  const int64_t L = b.text.size(1);
+  torch::Tensor raw = words(b.text);  // [B, L, dw]
+  torch::Tensor pos = torch::arange(L, b.text.options()).clamp_max(config_.max_text).unsqueeze(0);
+  torch::Tensor x = text_norm(word_proj(raw) + positions(pos) + segments(b.segment));
+  TextState t;
+  t.hidden = text_encoder->forward(x.transpose(0, 1), torch::Tensor(), b.text_pad).transpose(0, 1);
+  t.unit = F::normalize(raw, F::NormalizeFuncOptions().dim(-1)) * torch::sigmoid(word_gate(b.text));
+  torch::Tensor special = (b.text == Vocabulary::kCls).logical_or(b.text == Vocabulary::kSep).logical_or(b.text_pad);
+  t.segment = b.segment.masked_fill(special, -1);
+  t.pad = b.text_pad;
+  return t;
+}
+
+torch::Tensor PolicyNetImpl::label_vectors(const torch::Tensor& label_words) {
+  torch::Tensor mask = (label_words != 0).unsqueeze(-1).to(torch::kFloat);  // [B, X, K, 1]
+  return (words(label_words) * mask).sum(2) / mask.sum(2).clamp_min(1.0);
+}
+
+std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::labels(const torch::Tensor& label_words,
+                                                              const torch::Tensor& feats, const TextState& text) {
+  torch::Tensor vec = label_vectors(label_words);  // [B, X, dw]
+  torch::Tensor cos = torch::bmm(F::normalize(vec, F::NormalizeFuncOptions().dim(-1)), text.unit.transpose(1, 2));
+  std::vector<torch::Tensor> match;
+  for (int64_t s = 0; s < 3; ++s) {
+    torch::Tensor outside = (text.segment != s).unsqueeze(1);  // [B, 1, L]
+    torch::Tensor best = cos.masked_fill(outside, -2.0).amax(-1);
+    match.push_back(torch::where(best < -1.5, torch::zeros_like(best), best));  // 0 when the segment is empty
+  }
+  torch::Tensor att = torch::bmm(label_query(vec), text.hidden.transpose(1, 2)) / std::sqrt(double(config_.d_model));
+  match.push_back(att.masked_fill(text.pad.unsqueeze(1), -1e4).amax(-1));
+  torch::Tensor m = torch::stack(match, -1);  // [B, X, kMatchFeatures]
+  return {label_proj(vec) + label_feat_proj(torch::cat({feats, m}, -1)), m};
+}
+
+torch::Tensor PolicyNetImpl::node_tokens(const Batch& b, const TextState& text) {
+  const int64_t B = b.node_type.size(0), N = b.node_type.size(1), P = b.label_pad.size(2);
+  auto [tokens, match] = labels(b.label_words.view({B, N * P, kLabelWords}), b.label_feats.view({B, N * P, 2}), text);
+  tokens = tokens.view({B, N, P, -1});
+  match = match.view({B, N, P, kMatchFeatures});
+  torch::Tensor keep = b.label_pad.logical_not();
+  torch::Tensor weight = torch::softmax(pool_score(tokens).squeeze(-1).masked_fill(b.label_pad, -1e9), -1) *
+                         keep.to(torch::kFloat);
+  torch::Tensor pooled = (weight.unsqueeze(-1) * tokens).sum(2);  // [B, N, d]
+  torch::Tensor best = match.masked_fill(b.label_pad.unsqueeze(-1), -1e9).amax(2);
+  best = torch::where(keep.any(2).unsqueeze(-1), best, torch::zeros_like(best));
+  auto [room, room_match] = labels(b.room_words, b.room_feats, text);
+  torch::Tensor has_room = b.room_pad.logical_not().unsqueeze(-1).to(torch::kFloat);
+  return node_types(b.node_type) + node_geometry_proj(b.node_geometry) + pooled + room * has_room +
+         node_match_proj(torch::cat({best, room_match * has_room}, -1));
 }
 
 Scores PolicyNetImpl::forward(const Batch& b) {
-  const int64_t B = b.text.size(0), L = b.text.size(1), N = b.node_type.size(1), M = b.object_pad.size(1);
   const float neg_inf = -std::numeric_limits<float>::infinity();
-  // Text: words + position + segment (W_I / W_G / W_S), then self-attention.
-  torch::Tensor pos = torch::arange(L, b.text.options()).clamp_max(config_.max_text).unsqueeze(0);
-  torch::Tensor text = word_proj(words(b.text)) + positions(pos) + segments(b.segment);
-  text = text_encoder->forward(text_norm(text).transpose(0, 1), torch::Tensor(), b.text_pad);  // [L, B, d]
+  const TextState text = encode_text(b);
+  torch::Tensor memory = text.hidden.transpose(0, 1);  // [L, B, d]
+  torch::Tensor nodes = node_norm(node_tokens(b, text)).transpose(0, 1);
+  nodes = cross->forward(nodes, memory, torch::Tensor(), torch::Tensor(), b.node_pad, b.text_pad).transpose(0, 1);
+  Scores out;
+  out.actions = action_head->forward(nodes).squeeze(-1).masked_fill(b.selectable.logical_not(), neg_inf);
+  const int64_t d = nodes.size(2);
+  torch::Tensor current = nodes.gather(1, b.current.view({-1, 1, 1}).expand({-1, 1, d})).squeeze(1);
+  out.progress = progress_head->forward(current).squeeze(-1);
 
-  torch::Tensor nodes = room_proj(bag(b.room_ids, b.room_offsets, B, N)) +
-                        node_object_proj(bag(b.node_object_ids, b.node_object_offsets, B, N)) +
-                        node_geometry_proj(b.node_geometry) + node_types(b.node_type);
-  nodes = cross->forward(node_norm(nodes).transpose(0, 1), text, torch::Tensor(), torch::Tensor(), b.node_pad, b.text_pad);  // [N, B, d]
-  torch::Tensor actions = action_head->forward(nodes).squeeze(-1).transpose(0, 1).masked_fill(b.selectable.logical_not(), neg_inf);
-
-  torch::Tensor objects = object_name_proj(bag(b.object_name_ids, b.object_name_offsets, B, M)) +
-                          object_geometry_proj(b.object_geometry);
-  objects = object_norm(objects).transpose(0, 1);  // [M, B, d]
-  torch::Tensor attended = std::get<0>(object_attention->forward(objects, text, text, b.text_pad, false));
-  torch::Tensor object_scores = object_head->forward(objects + attended).squeeze(-1).transpose(0, 1).masked_fill(b.object_pad, neg_inf);
-  return {actions, object_scores};
+  auto [names, name_match] = labels(b.object_words, b.object_feats, text);
+  torch::Tensor has_name = b.object_name_pad.logical_not().unsqueeze(-1).to(torch::kFloat);
+  torch::Tensor objects = object_norm(object_geometry_proj(b.object_geometry) + names * has_name).transpose(0, 1);
+  torch::Tensor attended = std::get<0>(object_attention->forward(objects, memory, memory, b.text_pad, false));
+  torch::Tensor state = nodes.select(1, 0).unsqueeze(0).expand_as(objects);  // STOP's token: where the agent is
+  torch::Tensor scored = object_head->forward(torch::cat({objects + attended, state}, -1));
+  out.objects = scored.squeeze(-1).transpose(0, 1).masked_fill(b.object_pad, neg_inf);
+  return out;
 }
 
 }  // namespace mic_learned

@@ -1,7 +1,11 @@
-// The cross-modal transformer: W is encoded by a small transformer; node
-// tokens (STOP + the graph memory) attend to themselves and to W (decoder
-// layers) and are scored as actions; object tokens visible here attend to W
-// and are scored for grounding.
+// The cross-modal graph transformer (DUET's global branch, without images):
+// W is encoded by a small transformer; each label (a perceived or annotated
+// object or room name) is matched against W's words (cosine of word vectors
+// per segment W_I / W_G / W_S, and a learned attention score), node tokens
+// (STOP + the graph memory) pool their labels by those matches, attend to
+// each other and to W, and are scored as actions; object tokens visible here
+// are matched the same way and scored for grounding; a progress head
+// regresses the distance to the goal from the current node (an auxiliary).
 #pragma once
 
 #include <string>
@@ -9,7 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <torch/torch.h>
 
-#include "features.hpp"
+#include "batch.hpp"
 
 namespace mic_learned {
 
@@ -29,9 +33,12 @@ struct ModelConfig {
 };
 
 struct Scores {
-  torch::Tensor actions;  // [B, N]: -inf where not selectable; index 0 is STOP
-  torch::Tensor objects;  // [B, M]: -inf on padding
+  torch::Tensor actions;   // [B, N]: -inf where not selectable; index 0 is STOP
+  torch::Tensor objects;   // [B, M]: -inf on padding
+  torch::Tensor progress;  // [B]: predicted distance to the goal / 10 m at the current node
 };
+
+inline constexpr int kMatchFeatures = 4;  // cosine max over W_I, W_G, W_S; learned attention max
 
 class PolicyNetImpl : public torch::nn::Module {
  public:
@@ -41,17 +48,30 @@ class PolicyNetImpl : public torch::nn::Module {
   torch::Tensor word_table() { return words->weight; }
 
  private:
-  torch::Tensor bag(const torch::Tensor& ids, const torch::Tensor& offsets, int64_t B, int64_t N);
+  struct TextState {
+    torch::Tensor hidden;   // [B, L, d]
+    torch::Tensor unit;     // [B, L, word_dim]: unit word vectors, 0 on padding
+    torch::Tensor segment;  // [B, L]: 0/1/2 for words, -1 for [CLS]/[SEP]/padding
+    torch::Tensor pad;      // [B, L]
+  };
+  TextState encode_text(const Batch& b);
+  // Mean word vector of labels [B, X, kLabelWords] -> [B, X, word_dim].
+  torch::Tensor label_vectors(const torch::Tensor& label_words);
+  // Label tokens [B, X, d] and their match features [B, X, kMatchFeatures].
+  std::pair<torch::Tensor, torch::Tensor> labels(const torch::Tensor& words, const torch::Tensor& feats,
+                                                 const TextState& text);
+  torch::Tensor node_tokens(const Batch& b, const TextState& text);
 
   ModelConfig config_;
-  torch::nn::Embedding words{nullptr}, positions{nullptr}, segments{nullptr}, node_types{nullptr};
-  torch::nn::Linear word_proj{nullptr}, room_proj{nullptr}, node_object_proj{nullptr}, node_geometry_proj{nullptr};
-  torch::nn::Linear object_name_proj{nullptr}, object_geometry_proj{nullptr};
+  torch::nn::Embedding words{nullptr}, word_gate{nullptr}, positions{nullptr}, segments{nullptr}, node_types{nullptr};
+  torch::nn::Linear word_proj{nullptr}, label_proj{nullptr}, label_query{nullptr}, label_feat_proj{nullptr};
+  torch::nn::Linear pool_score{nullptr}, node_geometry_proj{nullptr}, node_match_proj{nullptr};
+  torch::nn::Linear object_geometry_proj{nullptr};
   torch::nn::LayerNorm text_norm{nullptr}, node_norm{nullptr}, object_norm{nullptr};
   torch::nn::TransformerEncoder text_encoder{nullptr};
   torch::nn::TransformerDecoder cross{nullptr};
   torch::nn::MultiheadAttention object_attention{nullptr};
-  torch::nn::Sequential action_head{nullptr}, object_head{nullptr};
+  torch::nn::Sequential action_head{nullptr}, object_head{nullptr}, progress_head{nullptr};
 };
 TORCH_MODULE(PolicyNet);
 

@@ -1,0 +1,49 @@
+// The training set of decisions: inputs along rollouts of the training split,
+// each labelled by DUET's teacher (STOP at the goal, else the frontier node
+// nearest the goal), the target object where it is visible, and the distance
+// to the goal. Teacher-forced states are deterministic, so they are built
+// once; DAgger rollouts add the states the policy itself reaches.
+#pragma once
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "agent.hpp"
+
+namespace mic_learned {
+
+struct Decision {
+  StepInput input;
+  int action = 0;       // node index; 0 = STOP
+  int object = -1;      // index into input.objects of the target, -1 when not visible
+  float progress = 0;   // goal distance of the current node / 10 m (capped at 3)
+};
+
+// How rollouts move: along the teacher, by the policy (a sample with
+// probability `sample_prob` per step, else the teacher), or replaying the
+// node indices of an earlier rollout (traces).
+enum class RolloutMode { Teacher, Policy, Replay };
+
+struct RolloutSpec {
+  RolloutMode mode = RolloutMode::Teacher;
+  double sample_prob = 1.0;
+  int max_actions = 15;
+  const mic::Annotations* names = nullptr;
+};
+
+// Rolls out `ids` of the training split in batches of `batch` episodes and
+// appends their labelled decisions to `out`. Policy mode writes the chosen
+// node indices per episode to `traces` (parallel to ids); Replay reads them.
+void collect(mic::TrainingWorld& world, Agent& agent, const std::vector<std::string>& ids, const RolloutSpec& spec,
+             int batch, std::mt19937_64& rng, std::vector<std::vector<int>>& traces, std::vector<Decision>& out);
+
+// Greedy rollouts of `split` (no ground truth read) and their metrics.
+mic::NavMetrics validate(mic::TrainingWorld& world, Agent& agent, const std::string& split,
+                         const std::vector<std::string>& ids, const RolloutSpec& spec, int batch);
+
+// Words of W and of what is perceived along the teacher's moves (for the vocabulary).
+void count_training_words(mic::TrainingWorld& world, const std::vector<std::string>& ids,
+                          const mic::Annotations* names, std::map<std::string, int>& counts);
+
+}  // namespace mic_learned
