@@ -37,6 +37,7 @@ set(MIC_WARNINGS -Wall -Wextra)
 include(cmake/MicPlugin.cmake)
 
 add_subdirectory(interfaces)
+add_subdirectory(libs)
 add_subdirectory(core)
 add_subdirectory(plugins)
 

@@ -1,5 +1,6 @@
 # Installs what an out-of-tree plugin needs: the headers, the interface
-# target, and mic_plugin() (find_package(mic) then mic_plugin(my.cpp)).
+# target, the helper libraries of libs/ (they install themselves, into the
+# same export) and mic_plugin() (find_package(mic) then mic_plugin(my.cpp)).
 # The `mic` executable and the in-tree plugins install themselves
 # (core/cli/, mic_plugin()); `mic` finds <prefix>/${MIC_PLUGIN_INSTALL_DIR}
 # relative to its own location, so the prefix can be moved.

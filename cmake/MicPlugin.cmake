@@ -1,8 +1,10 @@
 # mic_plugin(<source> [TORCH] [LIBS <lib>...])
 #
 # Builds the plugin in the current folder plugins/<kind>/<name>/ as the
-# shared library mic_<kind>_<name>. TORCH links libtorch. Installed with mic,
-# so that out-of-tree plugins use the same function (find_package(mic)).
+# shared library mic_<kind>_<name>. TORCH links libtorch. LIBS names helper
+# libraries as mic::text, mic::tokenizers, ... (the same names in tree and
+# installed). Installed with mic, so that out-of-tree plugins use the same
+# function (find_package(mic)).
 function(mic_plugin source)
   cmake_parse_arguments(P "TORCH" "NAME" "LIBS;SOURCES" ${ARGN})
   get_filename_component(name ${CMAKE_CURRENT_SOURCE_DIR} NAME)

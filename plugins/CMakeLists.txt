@@ -1,11 +1,7 @@
 # Every folder plugins/<kind>/<name>/ with a CMakeLists.txt is a plugin.
-add_subdirectory(support)
 file(GLOB plugin_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*/CMakeLists.txt)
 list(SORT plugin_lists)
 foreach(list_file ${plugin_lists})
   get_filename_component(dir ${list_file} DIRECTORY)
-  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${dir})
-  if(NOT rel MATCHES "^support/")
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()

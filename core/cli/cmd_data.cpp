@@ -11,13 +11,16 @@
 #include <boost/program_options.hpp>
 
 #include "cli/command.hpp"
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "world/parallel.hpp"
 #include "world/world.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
 using namespace mic::core;
+using mic::base::InputError;
+using mic::base::read_json;
+using mic::base::read_text;
 using nlohmann::json;
 
 namespace {

@@ -6,7 +6,7 @@
 #include <boost/program_options.hpp>
 
 #include "cli/command.hpp"
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "world/evaluation.hpp"
 
 namespace po = boost::program_options;
@@ -44,7 +44,7 @@ int run_eval(const std::vector<std::string>& args) {
   const auto world = World::load(paths, {split});
   const EvaluationReport report = evaluate(*world, split, entries);
   for (const auto& w : report.warnings) std::cerr << "mic eval: warning: " << w << "\n";
-  if (!per_episode.empty()) write_atomic(per_episode, per_episode_to_json(report.per_episode).dump(1) + "\n");
+  if (!per_episode.empty()) mic::base::write_atomic(per_episode, per_episode_to_json(report.per_episode).dump(1) + "\n");
 
   const Metrics& m = report.metrics;
   if (vm.count("json")) {

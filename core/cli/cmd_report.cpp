@@ -4,7 +4,7 @@
 #include <boost/program_options.hpp>
 
 #include "cli/command.hpp"
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "runner/report.hpp"
 
 namespace po = boost::program_options;
@@ -31,7 +31,7 @@ int run_report(const std::vector<std::string>& args) {
     return 2;
   }
   const std::filesystem::path file = out.empty() ? std::filesystem::path(dir) / "report.html" : std::filesystem::path(out);
-  mic::core::write_atomic(file, mic::core::render_report(dir, {samples}));
+  mic::base::write_atomic(file, mic::core::render_report(dir, {samples}));
   std::cout << file.string() << "\n";
   return 0;
 }

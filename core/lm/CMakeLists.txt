@@ -1,1 +1,1 @@
-mic_core_area(lm_cache DEPS mic_common SQLite::SQLite3 Threads::Threads)
+mic_core_area(lm_cache DEPS mic_base SQLite::SQLite3 Threads::Threads)

@@ -14,9 +14,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/sha256.hpp"
+#include "mic/base/sha256.hpp"
 
 namespace mic::core {
+
+using base::sha256_hex;
 namespace fs = std::filesystem;
 
 namespace {

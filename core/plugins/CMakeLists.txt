@@ -1,1 +1,1 @@
-mic_core_area(plugin_registry DEPS mic_common yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+mic_core_area(plugin_registry DEPS mic_base yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})

@@ -7,11 +7,14 @@
 #include <set>
 #include <variant>
 
-#include "common/io.hpp"
-#include "common/sha256.hpp"
+#include "mic/base/io.hpp"
+#include "mic/base/sha256.hpp"
 #include "runner/yaml_json.hpp"
 
 namespace mic::core {
+
+using base::read_text;
+using base::sha256_hex;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

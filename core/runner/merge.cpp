@@ -4,11 +4,14 @@
 #include <map>
 #include <set>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
 #include "world/world.hpp"
 
 namespace mic::core {
+
+using base::read_json;
+using base::write_atomic;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

@@ -7,11 +7,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
 #include "runner/table.hpp"
 
 namespace mic::core {
+
+using base::read_json;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

@@ -7,10 +7,15 @@
 #include <cstring>
 #include <set>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "world/evaluation.hpp"
 
 namespace mic::core {
+
+using base::InputError;
+using base::read_json;
+using base::read_text;
+using base::write_atomic;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

@@ -6,7 +6,7 @@
 #include <set>
 #include <thread>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "runner/cell_context.hpp"
 #include "runner/episode_loop.hpp"
 #include "runner/experiment.hpp"
@@ -15,6 +15,9 @@
 #include "runner/table.hpp"
 
 namespace mic::core {
+
+using base::read_json;
+using base::write_atomic;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

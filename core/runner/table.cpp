@@ -5,10 +5,13 @@
 #include <map>
 #include <sstream>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
 
 namespace mic::core {
+
+using base::read_json;
+using base::write_atomic;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

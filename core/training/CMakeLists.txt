@@ -1,1 +1,1 @@
-mic_core_area(training DEPS mic_runner mic_world mic_plugin_registry mic_common yaml-cpp)
+mic_core_area(training DEPS mic_runner mic_world mic_plugin_registry mic_base yaml-cpp)

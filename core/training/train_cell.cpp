@@ -4,11 +4,14 @@
 #include <chrono>
 #include <stdexcept>
 
-#include "common/io.hpp"
-#include "common/sha256.hpp"
+#include "mic/base/io.hpp"
+#include "mic/base/sha256.hpp"
 #include "training/training_world.hpp"
 
 namespace mic::core {
+
+using base::write_atomic;
+using base::sha256_hex;
 
 namespace fs = std::filesystem;
 

@@ -9,12 +9,14 @@
 #include <set>
 #include <stdexcept>
 
-#include "common/sha256.hpp"
+#include "mic/base/sha256.hpp"
 #include "runner/episode_loop.hpp"
 #include "world/environment.hpp"
 #include "world/evaluation.hpp"
 
 namespace mic::core {
+
+using base::sha256_hex;
 
 namespace {
 

@@ -6,9 +6,11 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 
 namespace mic::core {
+
+using base::InputError;
 
 namespace fs = std::filesystem;
 

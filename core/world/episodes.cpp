@@ -1,8 +1,12 @@
 #include "world/episodes.hpp"
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 
 namespace mic::core {
+
+using base::InputError;
+using base::read_json;
+using base::require;
 
 using json = nlohmann::json;
 

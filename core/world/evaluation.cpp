@@ -6,9 +6,13 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 
 namespace mic::core {
+
+using base::InputError;
+using base::read_json;
+using base::require;
 
 using json = nlohmann::json;
 

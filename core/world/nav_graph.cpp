@@ -5,9 +5,13 @@
 #include <limits>
 #include <queue>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 
 namespace mic::core {
+
+using base::InputError;
+using base::read_json;
+using base::require;
 
 using json = nlohmann::json;
 

@@ -2,10 +2,14 @@
 
 #include <algorithm>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "world/parallel.hpp"
 
 namespace mic::core {
+
+using base::InputError;
+using base::read_json;
+using base::require;
 
 using json = nlohmann::json;
 namespace fs = std::filesystem;

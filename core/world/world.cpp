@@ -4,10 +4,13 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "world/parallel.hpp"
 
 namespace mic::core {
+
+using base::InputError;
+using base::read_text;
 
 namespace fs = std::filesystem;
 

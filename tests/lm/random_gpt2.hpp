@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mic_support/safetensors.hpp"
+#include "mic/formats/safetensors.hpp"
 
 namespace mic_test_gpt2 {
 

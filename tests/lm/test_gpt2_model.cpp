@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gpt2_model.hpp"
-#include "mic_support/safetensors.hpp"
+#include "mic/formats/safetensors.hpp"
 #include "random_gpt2.hpp"
 
 namespace fs = std::filesystem;

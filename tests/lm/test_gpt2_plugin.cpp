@@ -3,7 +3,7 @@
 // seeded sampling, and clear errors.
 #include <gtest/gtest.h>
 
-#include "mic_support/bpe.hpp"
+#include "mic/tokenizers/bpe.hpp"
 #include "plugin_loader.hpp"
 #include "random_gpt2.hpp"
 #include "test_context.hpp"

@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mic_support/bpe.hpp"
+#include "mic/tokenizers/bpe.hpp"
 
 namespace {
 

@@ -10,7 +10,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "mic_support/npy.hpp"
+#include "mic/formats/npy.hpp"
 #include "plugin_loader.hpp"
 #include "scratch.hpp"
 #include "test_context.hpp"

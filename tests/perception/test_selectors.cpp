@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "mic_support/npy.hpp"
+#include "mic/formats/npy.hpp"
 #include "plugin_loader.hpp"
 #include "selector_fixtures.hpp"
 #include "test_context.hpp"

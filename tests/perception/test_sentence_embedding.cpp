@@ -10,7 +10,7 @@
 #include <torch/script.h>
 #include <torch/torch.h>
 
-#include "mic_support/npy.hpp"
+#include "mic/formats/npy.hpp"
 #include "plugin_loader.hpp"
 #include "selector_fixtures.hpp"
 #include "test_context.hpp"

@@ -1,4 +1,4 @@
-// plugins/support pieces the perceivers and selectors stand on: the .npy
+// Helper-library pieces (libs/) the perceivers and selectors stand on: the .npy
 // reader (on files this test writes byte by byte), the Python-literal reader,
 // the codebook and room classes, the demonstration pools (on small files and
 // on the real MiC and FGR2R files), the ranking's tie rule and WordPiece.
@@ -8,16 +8,18 @@
 
 #include <gtest/gtest.h>
 
-#include "mic_support/codebook.hpp"
-#include "mic_support/demo_pool.hpp"
-#include "mic_support/files.hpp"
-#include "mic_support/npy.hpp"
-#include "mic_support/pyliteral.hpp"
-#include "mic_support/wordpiece.hpp"
+#include "mic/reverie/codebook.hpp"
+#include "mic/reverie/demo_pool.hpp"
+#include "mic/base/files.hpp"
+#include "mic/formats/npy.hpp"
+#include "mic/formats/pyliteral.hpp"
+#include "mic/tokenizers/wordpiece.hpp"
 #include "scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace mic_support;
+using mic::base::FileError;
+using mic::base::read_file;
 
 namespace {
 

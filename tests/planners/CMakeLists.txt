@@ -1,5 +1,5 @@
 mic_test(test_planners test_gosp.cpp test_sodp.cpp test_gosp_prior.cpp
-         LIBS mic_plugin_registry mic_plugin_support nlohmann_json::nlohmann_json)
+         LIBS mic_plugin_registry mic::text nlohmann_json::nlohmann_json)
 add_dependencies(test_planners mic_planner_gosp mic_planner_sodp mic_planner_gosp_prior mic_planner_sodp_retrieval)
 
 # With a real selector over the real demonstration set (built only where the

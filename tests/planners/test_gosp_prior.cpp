@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mic_support/text.hpp"
+#include "mic/text/text.hpp"
 #include "planner_fakes.hpp"
 
 namespace {

@@ -1,10 +1,10 @@
-// The policy helpers of plugins/support: graph memory, W parsing, name match.
+// The policy helpers of libs/navigation and libs/reverie: graph memory, W parsing, name match.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "mic_support/graph_memory.hpp"
-#include "mic_support/navigation_goal.hpp"
+#include "mic/navigation/graph_memory.hpp"
+#include "mic/reverie/navigation_goal.hpp"
 
 namespace {
 

@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "fixture_world.hpp"
 #include "runner/results_store.hpp"
 
@@ -56,7 +56,7 @@ inline size_t lm_calls(const std::filesystem::path& dir) {
 inline nlohmann::json run_content(const std::filesystem::path& out) {
   using nlohmann::json;
   json content = json::object();
-  const json manifest = mic::core::read_json(out / "experiment.json");
+  const json manifest = mic::base::read_json(out / "experiment.json");
   for (const auto& c : manifest.at("cells")) {
     const std::string folder = c.at("folder").get<std::string>();
     const auto dir = out / folder;
@@ -69,11 +69,11 @@ inline nlohmann::json run_content(const std::filesystem::path& out) {
     // The log is in finishing order; compare in canonical order.
     std::sort(records.begin(), records.end(),
               [](const json& a, const json& b) { return a["instr_id"] < b["instr_id"]; });
-    content[folder] = {{"submission", mic::core::read_json(dir / "submission.json")},
-                       {"metrics", mic::core::read_json(dir / "metrics.json")},
+    content[folder] = {{"submission", mic::base::read_json(dir / "submission.json")},
+                       {"metrics", mic::base::read_json(dir / "metrics.json")},
                        {"records", records}};
   }
-  content["table"] = mic::core::read_text(out / "table.csv");
+  content["table"] = mic::base::read_text(out / "table.csv");
   return content;
 }
 

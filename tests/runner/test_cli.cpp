@@ -45,7 +45,7 @@ int mic(const std::vector<std::string>& args, const fs::path& log) { return wait
 size_t lines_in(const fs::path& file) {
   if (!fs::exists(file)) return 0;
   size_t n = 0;
-  for (char c : mic::core::read_text(file)) n += c == '\n';
+  for (char c : mic::base::read_text(file)) n += c == '\n';
   return n;
 }
 
@@ -59,7 +59,7 @@ fs::path experiment(const fs::path& dir, int sleep_ms) {
   return file;
 }
 
-std::string text(const fs::path& f) { return mic::core::read_text(f); }
+std::string text(const fs::path& f) { return mic::base::read_text(f); }
 
 TEST(Cli, KilledRunResumesToTheSameResults) {
   auto dir = mic::testing::scratch("kill");
@@ -154,7 +154,7 @@ TEST(Cli, ShardsMergedEqualOneRun) {
   EXPECT_EQ(text(dir / "merged" / "table.md"), text(dir / "one" / "table.md"));
 
   // An episode lost from a shard is reported by name.
-  const auto s2 = mic::core::read_json(dir / "s2" / "experiment.json");
+  const auto s2 = mic::base::read_json(dir / "s2" / "experiment.json");
   const fs::path log = dir / "s2" / s2["cells"][1]["folder"].get<std::string>() / "episodes.jsonl";
   std::string lines = text(log);
   mic::testing::write_file(log, lines.substr(lines.find('\n') + 1));

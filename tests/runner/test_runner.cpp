@@ -46,7 +46,7 @@ TEST(Runner, JobsDoNotChangeResults) {
   ASSERT_EQ(one.cells.size(), 4u);
   EXPECT_EQ(mic::testing::run_content(dir / "jobs1"), mic::testing::run_content(dir / "jobs2"));
   // The submission is in the split's order whatever order episodes finished in.
-  const json sub = mic::core::read_json(one.cells[2].dir / "submission.json");
+  const json sub = mic::base::read_json(one.cells[2].dir / "submission.json");
   ASSERT_EQ(sub.size(), 12u);
   EXPECT_EQ(sub[0]["instr_id"], "100_13_0");
   EXPECT_EQ(sub[11]["instr_id"], "105_16_1");
@@ -74,10 +74,10 @@ TEST(Runner, FailingPolicyIsReportedPerEpisodeAndCounted) {
   ASSERT_EQ(r.cells.size(), 1u);
   EXPECT_EQ(r.cells[0].failed, 3u);  // 100_13_0, 102_12_0, 102_12_1
   EXPECT_TRUE(r.cells[0].finished);
-  const json summary = mic::core::read_json(r.cells[0].dir / "summary.json");
+  const json summary = mic::base::read_json(r.cells[0].dir / "summary.json");
   EXPECT_EQ(summary["episodes"], 12);
   EXPECT_EQ(summary["failed_episodes"], 3);
-  const json sub = mic::core::read_json(r.cells[0].dir / "submission.json");
+  const json sub = mic::base::read_json(r.cells[0].dir / "submission.json");
   EXPECT_EQ(sub.size(), 12u) << "failed episodes are submitted, never dropped";
   for (const auto& rec : mic::core::read_episode_log(r.cells[0].dir / "episodes.jsonl")) {
     const std::string id = rec["instr_id"];
@@ -102,7 +102,7 @@ TEST(Runner, OracleCellIsWiredAndMarked) {
                "include: [{name: walker}, {name: oracle, policy: oracle}]\n",
                "out", 2);
   ASSERT_EQ(r.exit_code(), 0);
-  const json m = mic::core::read_json(r.cells[1].dir / "metrics.json");
+  const json m = mic::base::read_json(r.cells[1].dir / "metrics.json");
   EXPECT_DOUBLE_EQ(m["SR"].get<double>(), 100.0);
   EXPECT_DOUBLE_EQ(m["RGS"].get<double>(), 100.0);
   EXPECT_DOUBLE_EQ(m["SPL"].get<double>(), 100.0);
@@ -150,10 +150,10 @@ TEST(Runner, EpisodeSubsetIsScoredOnItself) {
   auto dir = mic::testing::scratch("subset");
   auto r = run(dir, "episodes: 5\ndefaults: {perceiver: test-rooms, policy: oracle}\n", "out", 1);
   ASSERT_EQ(r.exit_code(), 0);
-  const json summary = mic::core::read_json(r.cells[0].dir / "summary.json");
+  const json summary = mic::base::read_json(r.cells[0].dir / "summary.json");
   EXPECT_EQ(summary["episodes"], 5);
   EXPECT_DOUBLE_EQ(summary["metrics"]["SR"].get<double>(), 100.0);
-  const json sub = mic::core::read_json(r.cells[0].dir / "submission.json");
+  const json sub = mic::base::read_json(r.cells[0].dir / "submission.json");
   EXPECT_EQ(sub[1]["instr_id"], "101_17_0");  // 12 episodes, 5 evenly spaced: 0, 2, 4, 7, 9
 }
 
@@ -163,7 +163,7 @@ TEST(Runner, TornLastLineIsDroppedOnResume) {
   auto first = run(dir, body, "out", 1);
   ASSERT_EQ(first.exit_code(), 0);
   const fs::path log = first.cells[0].dir / "episodes.jsonl";
-  const std::string text = mic::core::read_text(log);
+  const std::string text = mic::base::read_text(log);
   // Keep 4 lines and half of the 5th, as a kill mid-write would; drop the results.
   size_t cut = 0;
   for (int i = 0; i < 4; ++i) cut = text.find('\n', cut) + 1;

@@ -2,28 +2,28 @@
 
 #include <filesystem>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 
 namespace fs = std::filesystem;
 
 TEST(CommonIo, MissingFileNamesIt) {
   try {
-    mic::core::read_json("/nonexistent/x.json");
+    mic::base::read_json("/nonexistent/x.json");
     FAIL();
-  } catch (const mic::core::InputError& e) {
+  } catch (const mic::base::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/x.json"), std::string::npos);
   }
 }
 
 TEST(CommonIo, AtomicWriteThenRead) {
   fs::path p = fs::temp_directory_path() / "mic_io_test" / "a.json";
-  mic::core::write_atomic(p, "{\"a\": [1, 2]}");
-  auto j = mic::core::read_json(p);
+  mic::base::write_atomic(p, "{\"a\": [1, 2]}");
+  auto j = mic::base::read_json(p);
   EXPECT_EQ(j["a"][1], 2);
-  EXPECT_THROW(mic::core::require(j, "b", nlohmann::json::value_t::array, p, "$"), mic::core::InputError);
+  EXPECT_THROW(mic::base::require(j, "b", nlohmann::json::value_t::array, p, "$"), mic::base::InputError);
   try {
-    mic::core::require(j, "a", nlohmann::json::value_t::string, p, "$");
-  } catch (const mic::core::InputError& e) {
+    mic::base::require(j, "a", nlohmann::json::value_t::string, p, "$");
+  } catch (const mic::base::InputError& e) {
     EXPECT_EQ(e.field(), "$.a");
     EXPECT_NE(std::string(e.what()).find("expected a string, found an array"), std::string::npos);
   }

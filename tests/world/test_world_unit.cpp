@@ -8,7 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "world/evaluation.hpp"
 #include "world_fixtures.hpp"
 

@@ -1,1 +1,1 @@
-mic_plugin(fixed.cpp LIBS mic_plugin_support)
+mic_plugin(fixed.cpp LIBS mic::reverie)

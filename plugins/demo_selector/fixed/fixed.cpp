@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "mic/mic.hpp"
-#include "mic_support/demo_pool.hpp"
+#include "mic/reverie/demo_pool.hpp"
 
 namespace {
 

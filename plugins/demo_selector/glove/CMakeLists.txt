@@ -1,1 +1,1 @@
-mic_plugin(glove.cpp LIBS mic_plugin_support)
+mic_plugin(glove.cpp LIBS mic::reverie)

@@ -7,8 +7,8 @@
 #include <Eigen/Dense>
 
 #include "mic/mic.hpp"
-#include "mic_support/demo_pool.hpp"
-#include "mic_support/word_vectors.hpp"
+#include "mic/reverie/demo_pool.hpp"
+#include "mic/reverie/word_vectors.hpp"
 
 namespace {
 

@@ -1,1 +1,1 @@
-mic_plugin(random.cpp LIBS mic_plugin_support)
+mic_plugin(random.cpp LIBS mic::reverie)

@@ -7,7 +7,7 @@
 #include <random>
 
 #include "mic/mic.hpp"
-#include "mic_support/demo_pool.hpp"
+#include "mic/reverie/demo_pool.hpp"
 
 namespace {
 

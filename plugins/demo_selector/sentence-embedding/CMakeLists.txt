@@ -1,1 +1,1 @@
-mic_plugin(sentence_embedding.cpp TORCH LIBS mic_plugin_support)
+mic_plugin(sentence_embedding.cpp TORCH LIBS mic::base mic::formats mic::reverie mic::tokenizers)

@@ -1,1 +1,1 @@
-mic_plugin(tfidf.cpp LIBS mic_plugin_support)
+mic_plugin(tfidf.cpp LIBS mic::reverie mic::text)

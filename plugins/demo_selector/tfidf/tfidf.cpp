@@ -11,8 +11,8 @@
 #include <Eigen/SparseCore>
 
 #include "mic/mic.hpp"
-#include "mic_support/demo_pool.hpp"
-#include "mic_support/text.hpp"
+#include "mic/reverie/demo_pool.hpp"
+#include "mic/text/text.hpp"
 
 namespace {
 

@@ -15,8 +15,8 @@
 
 #include "gpt2_model.hpp"
 #include "mic/mic.hpp"
-#include "mic_support/bpe.hpp"
-#include "mic_support/hash.hpp"
+#include "mic/tokenizers/bpe.hpp"
+#include "mic/base/hash.hpp"
 
 namespace fs = std::filesystem;
 
@@ -26,8 +26,8 @@ namespace {
 // MiB, 4 KiB every 16 MiB): cheap on a 6 GB file, and different weights of
 // the same shape get different ids (the response cache keys on it).
 std::string fingerprint(const fs::path& folder) {
-  using mic_support::fnv1a;
-  std::uint64_t h = mic_support::kFnv1aSeed;
+  using mic::base::fnv1a;
+  std::uint64_t h = mic::base::kFnv1aSeed;
   auto mix_file = [&h](const fs::path& p, bool sample) {
     std::ifstream f(p, std::ios::binary);
     if (!f) throw std::runtime_error(p.string() + ": cannot open");
@@ -50,7 +50,7 @@ std::string fingerprint(const fs::path& folder) {
   };
   mix_file(folder / "config.json", false);
   mix_file(folder / "model.safetensors", true);
-  return mic_support::hex16(h);
+  return mic::base::hex16(h);
 }
 
 // The tokenizer files: an explicit folder, else the checkpoint folder when it

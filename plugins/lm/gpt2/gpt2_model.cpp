@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mic_support/safetensors.hpp"
+#include "mic/formats/safetensors.hpp"
 
 namespace mic_gpt2 {
 

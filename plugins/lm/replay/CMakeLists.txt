@@ -1,1 +1,1 @@
-mic_plugin(replay.cpp LIBS mic_plugin_support nlohmann_json::nlohmann_json)
+mic_plugin(replay.cpp LIBS mic::base nlohmann_json::nlohmann_json)

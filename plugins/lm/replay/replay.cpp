@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mic/mic.hpp"
-#include "mic_support/hash.hpp"
+#include "mic/base/hash.hpp"
 
 namespace {
 
@@ -20,11 +20,11 @@ class ReplayLanguageModel : public mic::LanguageModel {
     if (!in) throw std::runtime_error("replay: " + file_ + ": cannot open the recorded prompts (file)");
     std::string line;
     int line_no = 0;
-    std::uint64_t h = mic_support::kFnv1aSeed;  // of the whole file, for model_id()
+    std::uint64_t h = mic::base::kFnv1aSeed;  // of the whole file, for model_id()
     while (std::getline(in, line)) {
       ++line_no;
       line += '\n';
-      h = mic_support::fnv1a(line.data(), line.size(), h);
+      h = mic::base::fnv1a(line.data(), line.size(), h);
       line.pop_back();
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
       const std::string where = file_ + ":" + std::to_string(line_no) + ": ";
@@ -47,7 +47,7 @@ class ReplayLanguageModel : public mic::LanguageModel {
                                  std::to_string(it->second.second) + " with another completion");
       }
     }
-    model_id_ = "replay@" + mic_support::hex16(h);
+    model_id_ = "replay@" + mic::base::hex16(h);
   }
 
   std::string model_id() const override { return model_id_; }

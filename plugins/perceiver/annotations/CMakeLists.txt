@@ -1,1 +1,1 @@
-mic_plugin(annotations.cpp LIBS mic_plugin_support)
+mic_plugin(annotations.cpp LIBS mic::reverie mic::text)

@@ -14,8 +14,8 @@
 #include <stdexcept>
 
 #include "mic/mic.hpp"
-#include "mic_support/codebook.hpp"
-#include "mic_support/text.hpp"
+#include "mic/reverie/codebook.hpp"
+#include "mic/text/text.hpp"
 
 namespace {
 

@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "mic/mic.hpp"
-#include "mic_support/codebook.hpp"
+#include "mic/reverie/codebook.hpp"
 
 namespace {
 

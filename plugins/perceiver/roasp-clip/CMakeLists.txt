@@ -1,1 +1,1 @@
-mic_plugin(roasp_clip.cpp LIBS mic_plugin_support)
+mic_plugin(roasp_clip.cpp LIBS mic::base mic::reverie)

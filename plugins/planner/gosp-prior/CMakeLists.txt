@@ -1,1 +1,1 @@
-mic_plugin(gosp_prior.cpp LIBS mic_plugin_support)
+mic_plugin(gosp_prior.cpp LIBS mic::base mic::reverie mic::text)

@@ -36,11 +36,11 @@
 #include <mutex>
 
 #include "mic/mic.hpp"
-#include "mic_support/codebook.hpp"
-#include "mic_support/files.hpp"
-#include "mic_support/navigation_goal.hpp"
-#include "mic_support/prompting.hpp"
-#include "mic_support/text.hpp"
+#include "mic/reverie/codebook.hpp"
+#include "mic/base/files.hpp"
+#include "mic/reverie/navigation_goal.hpp"
+#include "mic/text/prompting.hpp"
+#include "mic/text/text.hpp"
 
 namespace {
 
@@ -93,8 +93,8 @@ std::string object_key(const std::string& name) {
 
 RoomPrior compute_prior(const std::string& episodes_file, const std::string& box_folder,
                         const std::string& rooms_file, const mic_support::ObjectCodebook& codebook) {
-  using mic_support::FileError;
-  const json episodes = mic_support::read_json_file(episodes_file);
+  using mic::base::FileError;
+  const json episodes = mic::base::read_json_file(episodes_file);
   if (!episodes.is_array()) throw FileError(episodes_file, "", "expected a list of episodes");
   const mic_support::ViewpointLabels rooms = mic_support::read_viewpoint_labels(rooms_file);
   RoomPrior prior;
@@ -108,7 +108,7 @@ RoomPrior compute_prior(const std::string& episodes_file, const std::string& box
     }
     const std::string scan = e["scan"], goal = e["path"].back();
     const std::string box_file = (fs::path(box_folder) / (scan + "_" + goal + ".json")).string();
-    const json boxes = mic_support::read_json_file(box_file);
+    const json boxes = mic::base::read_json_file(box_file);
     if (!boxes.is_object() || !boxes.contains(goal) || !boxes[goal].is_object())
       throw FileError(box_file, goal, "expected the objects visible from viewpoint " + goal);
     const std::string obj = std::to_string(e["objId"].get<long long>());
@@ -145,7 +145,7 @@ RoomPrior from_json(const json& j) {
 json file_stamp(const std::string& path) {
   std::error_code ec;
   const auto mtime = fs::last_write_time(path, ec);
-  if (ec) throw mic_support::FileError(path, "", "missing (" + ec.message() + ")");
+  if (ec) throw mic::base::FileError(path, "", "missing (" + ec.message() + ")");
   const auto size = fs::is_regular_file(path) ? fs::file_size(path) : 0;
   return {{"file", path}, {"size", size}, {"mtime", static_cast<long long>(mtime.time_since_epoch().count())}};
 }
@@ -160,14 +160,14 @@ std::shared_ptr<const RoomPrior> load_prior(mic::PluginContext& ctx, const mic_s
                     rooms = ctx.data_path(mic_support::kRoomLabelsFile);
   const json inputs =
       json::array({file_stamp(episodes), file_stamp(boxes), file_stamp(rooms), file_stamp(codebook_file)});
-  const std::string key = mic_support::hex64(mic_support::fnv1a(std::to_string(kPriorFormat) + inputs.dump()));
+  const std::string key = mic::base::hex64(mic::base::fnv1a(std::to_string(kPriorFormat) + inputs.dump()));
   const std::string cache_file = (fs::path(ctx.cache_dir()) / "gosp-prior" / ("room_prior-" + key + ".json")).string();
 
   static std::mutex mutex;
   std::lock_guard<std::mutex> lock(mutex);
   if (fs::exists(cache_file)) {
     try {
-      const json cached = mic_support::read_json_file(cache_file);
+      const json cached = mic::base::read_json_file(cache_file);
       if (cached.value("format", 0) == kPriorFormat && cached.value("inputs", json()) == inputs)
         return std::make_shared<RoomPrior>(from_json(cached));
     } catch (const std::exception&) {
@@ -175,7 +175,7 @@ std::shared_ptr<const RoomPrior> load_prior(mic::PluginContext& ctx, const mic_s
     }
   }
   auto fresh = std::make_shared<RoomPrior>(compute_prior(episodes, boxes, rooms, codebook));
-  mic_support::write_file_atomic(cache_file, to_json(*fresh, inputs).dump(1));
+  mic::base::write_file_atomic(cache_file, to_json(*fresh, inputs).dump(1));
   return fresh;
 }
 

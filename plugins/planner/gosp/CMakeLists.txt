@@ -1,1 +1,1 @@
-mic_plugin(gosp.cpp LIBS mic_plugin_support)
+mic_plugin(gosp.cpp LIBS mic::text)

@@ -18,7 +18,7 @@
 // cell without one fails before any episode runs (the runner makes one
 // planner per worker; the model itself is shared and thread-safe).
 #include "mic/mic.hpp"
-#include "mic_support/prompting.hpp"
+#include "mic/text/prompting.hpp"
 
 namespace {
 

@@ -1,1 +1,1 @@
-mic_plugin(sodp_retrieval.cpp LIBS mic_plugin_support)
+mic_plugin(sodp_retrieval.cpp LIBS mic::text)

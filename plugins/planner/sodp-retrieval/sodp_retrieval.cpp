@@ -5,7 +5,7 @@
 // "sodp-retrieval/demonstration". Steps are appended after any that an
 // earlier planner of the chain added, keeping the pool's own numbering.
 #include "mic/mic.hpp"
-#include "mic_support/prompting.hpp"
+#include "mic/text/prompting.hpp"
 
 namespace {
 

@@ -36,7 +36,7 @@
 #include <regex>
 
 #include "mic/mic.hpp"
-#include "mic_support/prompting.hpp"
+#include "mic/text/prompting.hpp"
 
 namespace {
 

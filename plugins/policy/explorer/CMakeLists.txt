@@ -1,1 +1,1 @@
-mic_plugin(explorer.cpp LIBS mic_plugin_support)
+mic_plugin(explorer.cpp LIBS mic::navigation mic::reverie)

@@ -89,10 +89,10 @@
 #include <Eigen/Core>
 
 #include "mic/mic.hpp"
-#include "mic_support/codebook.hpp"
-#include "mic_support/graph_memory.hpp"
-#include "mic_support/navigation_goal.hpp"
-#include "mic_support/word_vectors.hpp"
+#include "mic/reverie/codebook.hpp"
+#include "mic/navigation/graph_memory.hpp"
+#include "mic/reverie/navigation_goal.hpp"
+#include "mic/reverie/word_vectors.hpp"
 
 namespace {
 

@@ -1,1 +1,1 @@
-mic_plugin(learned.cpp TORCH SOURCES features.cpp model.cpp agent.cpp LIBS mic_plugin_support)
+mic_plugin(learned.cpp TORCH SOURCES features.cpp model.cpp agent.cpp LIBS mic::base mic::formats mic::navigation mic::text)

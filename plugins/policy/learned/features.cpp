@@ -5,8 +5,8 @@
 #include <limits>
 #include <sstream>
 
-#include "mic_support/files.hpp"
-#include "mic_support/text.hpp"
+#include "mic/base/files.hpp"
+#include "mic/text/text.hpp"
 
 namespace mic_learned {
 
@@ -64,7 +64,7 @@ std::string Vocabulary::to_text() const {
 int Vocabulary::id(const std::string& word) const {
   auto it = index_.find(word);
   if (it != index_.end()) return it->second;
-  return kFirstWord + static_cast<int>(words_.size()) + static_cast<int>(mic_support::fnv1a(word) % oov_buckets_);
+  return kFirstWord + static_cast<int>(words_.size()) + static_cast<int>(mic::base::fnv1a(word) % oov_buckets_);
 }
 
 std::vector<int> Vocabulary::ids(const std::string& text) const {

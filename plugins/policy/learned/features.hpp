@@ -14,7 +14,7 @@
 #include <torch/torch.h>
 
 #include "mic/types.hpp"
-#include "mic_support/graph_memory.hpp"
+#include "mic/navigation/graph_memory.hpp"
 
 namespace mic_learned {
 

@@ -1,1 +1,1 @@
-mic_plugin(torchscript.cpp TORCH LIBS mic_plugin_support)
+mic_plugin(torchscript.cpp TORCH LIBS mic::base mic::navigation mic::text mic::tokenizers)

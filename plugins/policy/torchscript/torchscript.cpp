@@ -41,11 +41,11 @@
 #include <memory>
 
 #include "mic/mic.hpp"
-#include "mic_support/bpe.hpp"
-#include "mic_support/files.hpp"
-#include "mic_support/graph_memory.hpp"
-#include "mic_support/text.hpp"
-#include "mic_support/wordpiece.hpp"
+#include "mic/tokenizers/bpe.hpp"
+#include "mic/base/files.hpp"
+#include "mic/navigation/graph_memory.hpp"
+#include "mic/text/text.hpp"
+#include "mic/tokenizers/wordpiece.hpp"
 
 namespace {
 
@@ -62,7 +62,7 @@ class Tokenizer {
     } else if (kind == "wordpiece") {
       wordpiece_ = std::make_unique<mic_support::WordPieceTokenizer>(mic_support::WordPieceTokenizer::load(vocab));
     } else if (kind == "words") {
-      const std::string text = mic_support::read_file(vocab);
+      const std::string text = mic::base::read_file(vocab);
       std::size_t line = 0, begin = 0;
       while (begin < text.size()) {
         std::size_t end = text.find('\n', begin);
@@ -73,7 +73,7 @@ class Tokenizer {
         begin = end + 1;
       }
       auto unk = words_.find("<UNK>");
-      if (unk == words_.end()) throw mic_support::FileError(vocab, "", "a word vocabulary must hold <UNK>");
+      if (unk == words_.end()) throw mic::base::FileError(vocab, "", "a word vocabulary must hold <UNK>");
       unk_ = unk->second;
     } else {
       throw std::runtime_error("torchscript: tokenizer must be gpt2, wordpiece or words, got '" + kind + "'");
@@ -120,7 +120,7 @@ class TorchScriptPolicy : public mic::Policy {
     try {
       module_ = torch::jit::load(file, device_);
     } catch (const c10::Error& e) {
-      throw mic_support::FileError(file, "", std::string("not a loadable TorchScript module: ") + e.what_without_backtrace());
+      throw mic::base::FileError(file, "", std::string("not a loadable TorchScript module: ") + e.what_without_backtrace());
     }
     module_.eval();
   }
@@ -220,7 +220,7 @@ class TorchScriptPolicy : public mic::Policy {
 
   void add_words(std::vector<float>& row, const std::string& text, double weight) const {
     for (const auto& w : mic_support::words(text)) {
-      const auto h = mic_support::fnv1a(mic_support::singular(w)) % static_cast<std::uint64_t>(hash_dim_);
+      const auto h = mic::base::fnv1a(mic_support::singular(w)) % static_cast<std::uint64_t>(hash_dim_);
       row[kGeometry + h] += static_cast<float>(weight);
     }
   }

@@ -1,1 +1,0 @@
-mic_core_area(common DEPS nlohmann_json::nlohmann_json)
