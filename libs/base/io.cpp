@@ -6,7 +6,9 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <sstream>
+#include <thread>
 
 namespace mic::base {
 
@@ -75,7 +77,8 @@ const nlohmann::json& require(const nlohmann::json& obj, const std::string& key,
 void write_atomic(const std::filesystem::path& file, const std::string& content) {
   if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
   std::filesystem::path tmp = file;
-  tmp += ".tmp." + std::to_string(::getpid());
+  tmp += ".tmp." + std::to_string(::getpid()) + "." +
+         std::to_string(std::hash<std::thread::id>{}(std::this_thread::get_id()));
   int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw std::runtime_error(tmp.string() + ": cannot write (" + std::strerror(errno) + ")");
   const char* p = content.data();
@@ -84,15 +87,22 @@ void write_atomic(const std::filesystem::path& file, const std::string& content)
     ssize_t n = ::write(fd, p, left);
     if (n < 0) {
       if (errno == EINTR) continue;
+      const std::string reason = std::strerror(errno);
       ::close(fd);
-      throw std::runtime_error(tmp.string() + ": write failed (" + std::strerror(errno) + ")");
+      std::filesystem::remove(tmp);
+      throw std::runtime_error(tmp.string() + ": write failed (" + reason + ")");
     }
     p += n;
     left -= static_cast<size_t>(n);
   }
   ::fsync(fd);
   ::close(fd);
-  std::filesystem::rename(tmp, file);
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw std::runtime_error(file.string() + ": cannot replace file (" + ec.message() + ")");
+  }
 }
 
 }  // namespace mic::base

@@ -4,14 +4,14 @@
 #include <cstdint>
 #include <cstring>
 
-#include "mic/base/files.hpp"
+#include "mic/base/io.hpp"
 #include "mic/formats/pyliteral.hpp"
 
 namespace mic_support {
 
-using mic::base::FileError;
-using mic::base::read_file;
-using mic::base::write_file_atomic;
+using mic::base::InputError;
+using mic::base::read_text;
+using mic::base::write_atomic;
 
 namespace {
 
@@ -54,17 +54,17 @@ Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> convert(c
 
 template <class Scalar>
 Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> read_matrix(const std::string& file) {
-  const std::string bytes = read_file(file);
+  const std::string bytes = read_text(file);
   const NpyHeader h = parse_npy_header(bytes, file);
   if (h.kind != 'f' || (h.item_size != 4 && h.item_size != 8))
-    throw FileError(file, "descr", "dtype '" + h.descr + "': expected float32 or float64 ('<f4', '<f8')");
+    throw InputError(file, "descr", "dtype '" + h.descr + "': expected float32 or float64 ('<f4', '<f8')");
   if (h.shape.empty() || h.shape.size() > 2)
-    throw FileError(file, "shape", "a " + std::to_string(h.shape.size()) + "-d array: expected a 1-d or 2-d array");
+    throw InputError(file, "shape", "a " + std::to_string(h.shape.size()) + "-d array: expected a 1-d or 2-d array");
   const auto rows = static_cast<Eigen::Index>(h.shape.size() == 2 ? h.shape[0] : 1);
   const auto cols = static_cast<Eigen::Index>(h.shape.back());
   const std::size_t need = h.data_offset + h.count() * static_cast<std::size_t>(h.item_size);
   if (bytes.size() < need)
-    throw FileError(file, "data", "truncated: " + std::to_string(bytes.size()) + " bytes, the header's shape needs " +
+    throw InputError(file, "data", "truncated: " + std::to_string(bytes.size()) + " bytes, the header's shape needs " +
                                       std::to_string(need));
   if (h.item_size == 4) return convert<Scalar, float>(bytes, h, rows, cols);
   return convert<Scalar, double>(bytes, h, rows, cols);
@@ -80,7 +80,7 @@ std::size_t NpyHeader::count() const {
 
 NpyHeader parse_npy_header(const std::string& bytes, const std::string& file) {
   if (bytes.size() < 10 || bytes.compare(0, 6, kMagic, 6) != 0)
-    throw FileError(file, "magic", "not a .npy file (expected the \\x93NUMPY magic string)");
+    throw InputError(file, "magic", "not a .npy file (expected the \\x93NUMPY magic string)");
   const int major = static_cast<unsigned char>(bytes[6]);
   std::size_t len_bytes = 0;
   if (major == 1) {
@@ -88,42 +88,42 @@ NpyHeader parse_npy_header(const std::string& bytes, const std::string& file) {
   } else if (major == 2 || major == 3) {
     len_bytes = 4;
   } else {
-    throw FileError(file, "version", "format version " + std::to_string(major) + ".x: expected 1.0, 2.0 or 3.0");
+    throw InputError(file, "version", "format version " + std::to_string(major) + ".x: expected 1.0, 2.0 or 3.0");
   }
-  if (bytes.size() < 8 + len_bytes) throw FileError(file, "header", "truncated header");
+  if (bytes.size() < 8 + len_bytes) throw InputError(file, "header", "truncated header");
   std::size_t header_len = 0;
   for (std::size_t k = 0; k < len_bytes; ++k)
     header_len |= static_cast<std::size_t>(static_cast<unsigned char>(bytes[8 + k])) << (8 * k);
   NpyHeader h;
   h.data_offset = 8 + len_bytes + header_len;
-  if (bytes.size() < h.data_offset) throw FileError(file, "header", "truncated header");
+  if (bytes.size() < h.data_offset) throw InputError(file, "header", "truncated header");
   const nlohmann::json dict = parse_python_literal(bytes.substr(8 + len_bytes, header_len), file + ": header");
-  if (!dict.is_object()) throw FileError(file, "header", "expected a dict");
+  if (!dict.is_object()) throw InputError(file, "header", "expected a dict");
   const auto descr = dict.find("descr");
   if (descr == dict.end() || !descr->is_string())
-    throw FileError(file, "header.descr", "missing; expected a dtype string such as '<f4'");
+    throw InputError(file, "header.descr", "missing; expected a dtype string such as '<f4'");
   h.descr = descr->get<std::string>();
-  if (h.descr.size() < 3) throw FileError(file, "header.descr", "'" + h.descr + "': expected e.g. '<f4'");
+  if (h.descr.size() < 3) throw InputError(file, "header.descr", "'" + h.descr + "': expected e.g. '<f4'");
   const char order = h.descr[0];
   if (order != '<' && order != '>' && order != '|' && order != '=')
-    throw FileError(file, "header.descr", "'" + h.descr + "': expected a byte-order character first");
+    throw InputError(file, "header.descr", "'" + h.descr + "': expected a byte-order character first");
   h.big_endian = order == '>' || (order == '=' && !host_is_little_endian());
   h.kind = h.descr[1];
   try {
     h.item_size = std::stoi(h.descr.substr(2));
   } catch (const std::exception&) {
-    throw FileError(file, "header.descr", "'" + h.descr + "': expected an item size after the kind");
+    throw InputError(file, "header.descr", "'" + h.descr + "': expected an item size after the kind");
   }
   const auto fortran = dict.find("fortran_order");
   if (fortran == dict.end() || !fortran->is_boolean())
-    throw FileError(file, "header.fortran_order", "missing; expected True or False");
+    throw InputError(file, "header.fortran_order", "missing; expected True or False");
   h.fortran_order = fortran->get<bool>();
   const auto shape = dict.find("shape");
   if (shape == dict.end() || !shape->is_array())
-    throw FileError(file, "header.shape", "missing; expected a tuple of integers");
+    throw InputError(file, "header.shape", "missing; expected a tuple of integers");
   for (const auto& d : *shape) {
     if (!d.is_number_integer() || d.get<long long>() < 0)
-      throw FileError(file, "header.shape", "expected non-negative integers, found " + shape->dump());
+      throw InputError(file, "header.shape", "expected non-negative integers, found " + shape->dump());
     h.shape.push_back(d.get<std::size_t>());
   }
   return h;
@@ -133,7 +133,7 @@ MatrixRF read_npy_float(const std::string& file) { return read_matrix<float>(fil
 MatrixRD read_npy_double(const std::string& file) { return read_matrix<double>(file); }
 
 void write_npy(const std::string& file, const MatrixRF& m) {
-  if (!host_is_little_endian()) throw FileError(file, "", "write_npy supports little-endian hosts only");
+  if (!host_is_little_endian()) throw InputError(file, "", "write_npy supports little-endian hosts only");
   std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(m.rows()) + ", " +
                        std::to_string(m.cols()) + "), }";
   // Pad with spaces and a newline so that the data starts on a 64-byte boundary.
@@ -147,7 +147,7 @@ void write_npy(const std::string& file, const MatrixRF& m) {
   out += static_cast<char>((header.size() >> 8) & 0xFF);
   out += header;
   out.append(reinterpret_cast<const char*>(m.data()), static_cast<std::size_t>(m.size()) * sizeof(float));
-  write_file_atomic(file, out);
+  write_atomic(file, out);
 }
 
 }  // namespace mic_support

@@ -3,12 +3,12 @@
 #include <cctype>
 #include <cstdlib>
 
-#include "mic/base/files.hpp"
+#include "mic/base/io.hpp"
 #include "mic/text/utf8.hpp"
 
 namespace mic_support {
 
-using mic::base::FileError;
+using mic::base::InputError;
 
 namespace {
 
@@ -25,7 +25,7 @@ class LiteralParser {
 
  private:
   [[noreturn]] void fail(const std::string& what) const {
-    throw FileError(where_, "", "Python literal: " + what + " at offset " + std::to_string(i_));
+    throw InputError(where_, "", "Python literal: " + what + " at offset " + std::to_string(i_));
   }
   void skip_space() {
     while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;

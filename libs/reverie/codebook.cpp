@@ -4,20 +4,20 @@
 #include <set>
 #include <sstream>
 
-#include "mic/base/files.hpp"
+#include "mic/base/io.hpp"
 #include "mic/text/text.hpp"
 
 namespace mic_support {
 
-using mic::base::FileError;
-using mic::base::read_file;
-using mic::base::read_json_file;
+using mic::base::InputError;
+using mic::base::read_text;
+using mic::base::read_json;
 
 std::string viewpoint_key(const std::string& scan, const std::string& viewpoint) { return scan + "_" + viewpoint; }
 
 ViewpointLabels read_viewpoint_labels(const std::string& file) {
-  const nlohmann::json j = read_json_file(file);
-  if (!j.is_object()) throw FileError(file, "", "expected an object {\"{scan}_{viewpoint}\": [labels...]}");
+  const nlohmann::json j = read_json(file);
+  if (!j.is_object()) throw InputError(file, "", "expected an object {\"{scan}_{viewpoint}\": [labels...]}");
   ViewpointLabels out;
   out.reserve(j.size());
   for (const auto& [key, value] : j.items()) {
@@ -26,11 +26,11 @@ ViewpointLabels read_viewpoint_labels(const std::string& file) {
       labels.push_back(value.get<std::string>());
     } else if (value.is_array()) {
       for (const auto& v : value) {
-        if (!v.is_string()) throw FileError(file, key, "expected a list of strings, found " + value.dump());
+        if (!v.is_string()) throw InputError(file, key, "expected a list of strings, found " + value.dump());
         labels.push_back(v.get<std::string>());
       }
     } else {
-      throw FileError(file, key, "expected a label or a list of labels, found " + value.dump());
+      throw InputError(file, key, "expected a label or a list of labels, found " + value.dump());
     }
     out.emplace(key, std::move(labels));
   }
@@ -46,7 +46,7 @@ std::vector<std::string> room_classes(const ViewpointLabels& room_table) {
 
 std::vector<std::string> room_classes(const std::string& room_labels_file) {
   auto classes = room_classes(read_viewpoint_labels(room_labels_file));
-  if (classes.empty()) throw FileError(room_labels_file, "", "no room labels");
+  if (classes.empty()) throw InputError(room_labels_file, "", "no room labels");
   return classes;
 }
 
@@ -54,15 +54,15 @@ ObjectCodebook ObjectCodebook::load(const std::string& file) {
   // ordered_json keeps the file's order, so class names come out as published.
   nlohmann::ordered_json ordered;
   try {
-    ordered = nlohmann::ordered_json::parse(read_file(file));
+    ordered = nlohmann::ordered_json::parse(read_text(file));
   } catch (const nlohmann::json::parse_error& e) {
-    throw FileError(file, "", std::string("not valid JSON: ") + e.what());
+    throw InputError(file, "", std::string("not valid JSON: ") + e.what());
   }
-  if (!ordered.is_object()) throw FileError(file, "", "expected an object {label: clean name}");
+  if (!ordered.is_object()) throw InputError(file, "", "expected an object {label: clean name}");
   ObjectCodebook book;
   std::set<std::string> seen;
   for (const auto& [label, clean] : ordered.items()) {
-    if (!clean.is_string()) throw FileError(file, label, "expected a clean name (string), found " + clean.dump());
+    if (!clean.is_string()) throw InputError(file, label, "expected a clean name (string), found " + clean.dump());
     const std::string name = clean.get<std::string>();
     book.clean_[normalize_name(label)] = name;
     if (seen.insert(name).second) book.class_names_.push_back(name);
@@ -79,13 +79,13 @@ std::string ObjectCodebook::clean(const std::string& label) const {
 bool ObjectCodebook::contains(const std::string& label) const { return clean_.count(normalize_name(label)) != 0; }
 
 std::vector<std::string> read_class_names(const std::string& file) {
-  const std::string text = read_file(file);
+  const std::string text = read_text(file);
   std::vector<std::string> names;
   const auto first = text.find_first_not_of(" \t\r\n");
   if (first != std::string::npos && text[first] == '[') {
-    const nlohmann::json j = read_json_file(file);
+    const nlohmann::json j = read_json(file);
     for (std::size_t k = 0; k < j.size(); ++k) {
-      if (!j[k].is_string()) throw FileError(file, "[" + std::to_string(k) + "]", "expected a class name (string)");
+      if (!j[k].is_string()) throw InputError(file, "[" + std::to_string(k) + "]", "expected a class name (string)");
       names.push_back(j[k].get<std::string>());
     }
   } else {
@@ -97,12 +97,12 @@ std::vector<std::string> read_class_names(const std::string& file) {
       if (!line.empty() && line.back() == '\r') line.pop_back();
       if (line.empty()) {
         if (in.peek() == std::char_traits<char>::eof()) break;  // a trailing newline
-        throw FileError(file, "line " + std::to_string(number), "empty class name");
+        throw InputError(file, "line " + std::to_string(number), "empty class name");
       }
       names.push_back(line);
     }
   }
-  if (names.empty()) throw FileError(file, "", "no class names");
+  if (names.empty()) throw InputError(file, "", "no class names");
   return names;
 }
 

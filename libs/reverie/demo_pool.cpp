@@ -5,15 +5,16 @@
 #include <sstream>
 #include <unordered_set>
 
-#include "mic/base/files.hpp"
+#include "mic/base/hash.hpp"
+#include "mic/base/io.hpp"
 #include "mic/formats/pyliteral.hpp"
 #include "mic/reverie/ranking.hpp"
 
 namespace mic_support {
 
-using mic::base::FileError;
+using mic::base::InputError;
 using mic::base::fnv1a;
-using mic::base::read_json_file;
+using mic::base::read_json;
 
 namespace {
 
@@ -52,8 +53,8 @@ std::uint64_t DemoPool::content_hash() const {
 }
 
 DemoPool load_mic_pool(const std::string& path, const std::string& shown_file) {
-  const nlohmann::json j = read_json_file(path);
-  if (!j.is_array()) throw FileError(path, "", "expected a list of demonstrations (\"\\nStep 1: ...\")");
+  const nlohmann::json j = read_json(path);
+  if (!j.is_array()) throw InputError(path, "", "expected a list of demonstrations (\"\\nStep 1: ...\")");
   DemoPool pool;
   pool.name = "mic";
   pool.file = shown_file;
@@ -61,7 +62,7 @@ DemoPool load_mic_pool(const std::string& path, const std::string& shown_file) {
   std::unordered_set<std::string> keys;
   for (std::size_t i = 0; i < j.size(); ++i) {
     const std::string where = "[" + std::to_string(i) + "]";
-    if (!j[i].is_string()) throw FileError(path, where, "expected a string of steps, found " + j[i].dump());
+    if (!j[i].is_string()) throw InputError(path, where, "expected a string of steps, found " + j[i].dump());
     mic::Demonstration demo;
     std::istringstream lines(j[i].get<std::string>());
     std::string line;
@@ -72,16 +73,16 @@ DemoPool load_mic_pool(const std::string& path, const std::string& shown_file) {
       demo.key += step_body(line);
       demo.steps.push_back(line);
     }
-    if (demo.steps.empty()) throw FileError(path, where, "empty demonstration");
+    if (demo.steps.empty()) throw InputError(path, where, "empty demonstration");
     add_unique(pool, keys, std::move(demo));
   }
-  if (pool.demos.empty()) throw FileError(path, "", "no demonstrations");
+  if (pool.demos.empty()) throw InputError(path, "", "no demonstrations");
   return pool;
 }
 
 DemoPool load_fgr2r_pool(const std::string& path, const std::string& shown_file) {
-  const nlohmann::json j = read_json_file(path);
-  if (!j.is_array()) throw FileError(path, "", "expected a list of FGR2R episodes");
+  const nlohmann::json j = read_json(path);
+  if (!j.is_array()) throw InputError(path, "", "expected a list of FGR2R episodes");
   DemoPool pool;
   pool.name = "fgr2r";
   pool.file = shown_file;
@@ -90,21 +91,21 @@ DemoPool load_fgr2r_pool(const std::string& path, const std::string& shown_file)
     const std::string where = "[" + std::to_string(e) + "]";
     const auto& ep = j[e];
     if (!ep.is_object() || !ep.contains("instructions") || !ep["instructions"].is_array())
-      throw FileError(path, where + ".instructions", "missing; expected a list of instructions");
+      throw InputError(path, where + ".instructions", "missing; expected a list of instructions");
     if (!ep.contains("new_instructions") || !ep["new_instructions"].is_string())
-      throw FileError(path, where + ".new_instructions", "missing; expected a Python-literal string");
+      throw InputError(path, where + ".new_instructions", "missing; expected a Python-literal string");
     const auto& instructions = ep["instructions"];
     const nlohmann::json subs =
         parse_python_literal(ep["new_instructions"].get<std::string>(), path + ": " + where + ".new_instructions");
-    if (!subs.is_array()) throw FileError(path, where + ".new_instructions", "expected a list per instruction");
+    if (!subs.is_array()) throw InputError(path, where + ".new_instructions", "expected a list per instruction");
     pool.entries_read += instructions.size();
     // Sub-instruction lists pair with instructions by position; an episode
     // may list fewer (path 757 of val_seen has 3 for 4): the rest is skipped.
     if (subs.size() < instructions.size()) pool.skipped += instructions.size() - subs.size();
     for (std::size_t k = 0; k < std::min(subs.size(), instructions.size()); ++k) {
       const std::string field = where + ".new_instructions[" + std::to_string(k) + "]";
-      if (!instructions[k].is_string()) throw FileError(path, where + ".instructions", "expected strings");
-      if (!subs[k].is_array()) throw FileError(path, field, "expected a list of sub-instructions");
+      if (!instructions[k].is_string()) throw InputError(path, where + ".instructions", "expected strings");
+      if (!subs[k].is_array()) throw InputError(path, field, "expected a list of sub-instructions");
       mic::Demonstration demo;
       demo.key = trim(instructions[k].get<std::string>());
       for (const auto& sub : subs[k]) {
@@ -113,12 +114,12 @@ DemoPool load_fgr2r_pool(const std::string& path, const std::string& shown_file)
           text = trim(sub.get<std::string>());
         } else if (sub.is_array()) {
           for (const auto& w : sub) {
-            if (!w.is_string()) throw FileError(path, field, "expected words (strings), found " + w.dump());
+            if (!w.is_string()) throw InputError(path, field, "expected words (strings), found " + w.dump());
             if (!text.empty()) text += ' ';
             text += w.get<std::string>();
           }
         } else {
-          throw FileError(path, field, "expected a sub-instruction (word list or string), found " + sub.dump());
+          throw InputError(path, field, "expected a sub-instruction (word list or string), found " + sub.dump());
         }
         if (text.empty()) continue;
         demo.steps.push_back("Step " + std::to_string(demo.steps.size() + 1) + ": " + text);
@@ -130,7 +131,7 @@ DemoPool load_fgr2r_pool(const std::string& path, const std::string& shown_file)
       add_unique(pool, keys, std::move(demo));
     }
   }
-  if (pool.demos.empty()) throw FileError(path, "", "no demonstrations");
+  if (pool.demos.empty()) throw InputError(path, "", "no demonstrations");
   return pool;
 }
 

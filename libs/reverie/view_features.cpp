@@ -5,12 +5,12 @@
 #include <filesystem>
 #include <fstream>
 
+#include "mic/base/io.hpp"
 #include "mic/reverie/codebook.hpp"
-#include "mic/base/files.hpp"
 
 namespace mic_support {
 
-using mic::base::FileError;
+using mic::base::InputError;
 
 namespace {
 
@@ -48,7 +48,7 @@ std::string decode_base64(const std::string& text, const std::string& where) {
     if (c == '=') break;
     if (c == ' ' || c == '\n' || c == '\r' || c == '\t') continue;
     const int v = table[c];
-    if (v < 0) throw FileError(where, "", std::string("bad base64 character '") + static_cast<char>(c) + "'");
+    if (v < 0) throw InputError(where, "", std::string("bad base64 character '") + static_cast<char>(c) + "'");
     acc = (acc << 6) | static_cast<std::uint32_t>(v);
     bits += 6;
     if (bits >= 8) {
@@ -65,7 +65,7 @@ ViewFeatures ViewFeatures::open(const std::string& path) {
   f.path_ = path;
   if (fs::is_directory(path)) return f;
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw FileError(path, "", "cannot open (expected a feature .tsv or a folder of {scan}_{viewpoint}.npy)");
+  if (!in) throw InputError(path, "", "cannot open (expected a feature .tsv or a folder of {scan}_{viewpoint}.npy)");
   f.is_tsv_ = true;
   std::string line;
   std::uint64_t offset = 0;
@@ -79,11 +79,11 @@ ViewFeatures ViewFeatures::open(const std::string& path) {
     const auto tab1 = line.find('\t');
     const auto tab2 = tab1 == std::string::npos ? tab1 : line.find('\t', tab1 + 1);
     if (tab2 == std::string::npos)
-      throw FileError(path, "line " + std::to_string(number),
+      throw InputError(path, "line " + std::to_string(number),
                       "expected tab-separated scanId, viewpointId, image_w, image_h, vfov, features");
     f.tsv_offsets_[line.substr(0, tab1) + "_" + line.substr(tab1 + 1, tab2 - tab1 - 1)] = start;
   }
-  if (f.tsv_offsets_.empty()) throw FileError(path, "", "no feature rows");
+  if (f.tsv_offsets_.empty()) throw InputError(path, "", "no feature rows");
   return f;
 }
 
@@ -97,25 +97,25 @@ MatrixRF ViewFeatures::read(const std::string& scan, const std::string& viewpoin
   MatrixRF m;
   if (!is_tsv_) {
     const std::string file = (std::filesystem::path(path_) / (key + ".npy")).string();
-    if (!std::filesystem::exists(file)) throw FileError(file, "", "no features for viewpoint " + key);
+    if (!std::filesystem::exists(file)) throw InputError(file, "", "no features for viewpoint " + key);
     m = read_npy_float(file);
     if (m.rows() != kViewsPerViewpoint)
-      throw FileError(file, "shape", std::to_string(m.rows()) + " rows: expected 36 views");
+      throw InputError(file, "shape", std::to_string(m.rows()) + " rows: expected 36 views");
     return m;
   }
   const auto it = tsv_offsets_.find(key);
-  if (it == tsv_offsets_.end()) throw FileError(path_, key, "no feature row for this viewpoint");
+  if (it == tsv_offsets_.end()) throw InputError(path_, key, "no feature row for this viewpoint");
   std::ifstream in(path_, std::ios::binary);
   in.seekg(static_cast<std::streamoff>(it->second));
   std::string line;
-  if (!std::getline(in, line)) throw FileError(path_, key, "cannot read the row");
+  if (!std::getline(in, line)) throw InputError(path_, key, "cannot read the row");
   const auto fields = split_tabs(line, 6);
   if (fields.size() != 6)
-    throw FileError(path_, key, std::to_string(fields.size()) + " fields: expected 6 (scanId .. features)");
+    throw InputError(path_, key, std::to_string(fields.size()) + " fields: expected 6 (scanId .. features)");
   const std::string bytes = decode_base64(fields[5], path_ + ": " + key + ": features");
   const std::size_t floats = bytes.size() / sizeof(float);
   if (bytes.size() % sizeof(float) != 0 || floats == 0 || floats % kViewsPerViewpoint != 0)
-    throw FileError(path_, key + ": features",
+    throw InputError(path_, key + ": features",
                     std::to_string(bytes.size()) + " bytes: expected float32 [36 x D]");
   m.resize(kViewsPerViewpoint, static_cast<Eigen::Index>(floats / kViewsPerViewpoint));
   std::memcpy(m.data(), bytes.data(), bytes.size());  // little-endian float32, as numpy writes on x86

@@ -2,18 +2,18 @@
 
 #include <sstream>
 
-#include "mic/base/files.hpp"
+#include "mic/base/io.hpp"
 #include "mic/text/text.hpp"
 
 namespace mic_support {
 
-using mic::base::FileError;
-using mic::base::read_file;
+using mic::base::InputError;
+using mic::base::read_text;
 
 WordVectors WordVectors::load(const std::string& npy, const std::string& vocab) {
   WordVectors v;
   v.vectors_ = read_npy_double(npy);
-  std::istringstream lines(read_file(vocab));
+  std::istringstream lines(read_text(vocab));
   std::string word;
   int row = 0;
   while (std::getline(lines, word)) {
@@ -21,7 +21,7 @@ WordVectors WordVectors::load(const std::string& npy, const std::string& vocab) 
     v.rows_.emplace(word, row++);
   }
   if (row != v.vectors_.rows())
-    throw FileError(npy, "shape", std::to_string(v.vectors_.rows()) + " rows, but " + vocab + " has " +
+    throw InputError(npy, "shape", std::to_string(v.vectors_.rows()) + " rows, but " + vocab + " has " +
                                       std::to_string(row) + " words");
   return v;
 }

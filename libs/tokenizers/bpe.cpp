@@ -7,6 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mic/base/io.hpp"
+
 namespace mic_support {
 namespace {
 
@@ -164,14 +166,7 @@ Gpt2Tokenizer::Gpt2Tokenizer(const std::string& encoder_json, const std::string&
     inverse[cp] = static_cast<std::uint32_t>(b);
   }
 
-  std::ifstream ej(encoder_json);
-  if (!ej) throw std::runtime_error(encoder_json + ": cannot open the GPT-2 vocabulary (encoder.json)");
-  nlohmann::json vocab;
-  try {
-    vocab = nlohmann::json::parse(ej);
-  } catch (const std::exception& e) {
-    throw std::runtime_error(encoder_json + ": not valid JSON: " + e.what());
-  }
+  const nlohmann::json vocab = mic::base::read_json(encoder_json);
   if (!vocab.is_object() || vocab.empty()) {
     throw std::runtime_error(encoder_json + ": expected an object {token: id}");
   }

@@ -2,13 +2,13 @@
 
 #include <sstream>
 
-#include "mic/base/files.hpp"
+#include "mic/base/io.hpp"
 #include "mic/text/utf8.hpp"
 
 namespace mic_support {
 
-using mic::base::FileError;
-using mic::base::read_file;
+using mic::base::InputError;
+using mic::base::read_text;
 
 namespace {
 
@@ -53,7 +53,7 @@ char32_t fold(char32_t c) {
 }  // namespace
 
 WordPieceTokenizer WordPieceTokenizer::load(const std::string& vocab_file, bool lower_case) {
-  std::istringstream in(read_file(vocab_file));
+  std::istringstream in(read_text(vocab_file));
   WordPieceTokenizer t;
   t.lower_case_ = lower_case;
   std::string line;
@@ -64,7 +64,7 @@ WordPieceTokenizer WordPieceTokenizer::load(const std::string& vocab_file, bool 
   }
   auto special = [&](const char* name) {
     auto it = t.ids_.find(name);
-    if (it == t.ids_.end()) throw FileError(vocab_file, name, "missing: a BERT vocab.txt needs [CLS] [SEP] [PAD] [UNK]");
+    if (it == t.ids_.end()) throw InputError(vocab_file, name, "missing: a BERT vocab.txt needs [CLS] [SEP] [PAD] [UNK]");
     return it->second;
   };
   t.cls_ = special("[CLS]");

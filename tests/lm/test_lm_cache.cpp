@@ -12,8 +12,8 @@
 #include <mutex>
 #include <thread>
 
-#include "mic/base/sha256.hpp"
 #include "lm/cached_language_model.hpp"
+#include "mic/base/sha256.hpp"
 
 namespace fs = std::filesystem;
 using mic::core::CachedLanguageModel;

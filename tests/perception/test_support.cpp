@@ -8,18 +8,18 @@
 
 #include <gtest/gtest.h>
 
-#include "mic/reverie/codebook.hpp"
-#include "mic/reverie/demo_pool.hpp"
-#include "mic/base/files.hpp"
+#include "mic/base/io.hpp"
 #include "mic/formats/npy.hpp"
 #include "mic/formats/pyliteral.hpp"
+#include "mic/reverie/codebook.hpp"
+#include "mic/reverie/demo_pool.hpp"
 #include "mic/tokenizers/wordpiece.hpp"
 #include "scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace mic_support;
-using mic::base::FileError;
-using mic::base::read_file;
+using mic::base::InputError;
+using mic::base::read_text;
 
 namespace {
 
@@ -106,7 +106,7 @@ TEST(Npy, WriteThenReadRoundTrips) {
   const fs::path p = scratch("roundtrip.npy");
   write_npy(p.string(), m);
   EXPECT_EQ(read_npy_float(p.string()), m);
-  EXPECT_EQ(read_file(p.string()).size() % 64, (6u * 4u) % 64u);  // data starts on a 64-byte boundary
+  EXPECT_EQ(read_text(p.string()).size() % 64, (6u * 4u) % 64u);  // data starts on a 64-byte boundary
 }
 
 TEST(Npy, RefusesWrongDtypeTruncationAndNonNpy) {
@@ -116,22 +116,22 @@ TEST(Npy, RefusesWrongDtypeTruncationAndNonNpy) {
       {
         try {
           read_npy_float(ints.string());
-        } catch (const FileError& e) {
+        } catch (const InputError& e) {
           EXPECT_NE(std::string(e.what()).find("descr"), std::string::npos) << e.what();
           EXPECT_NE(std::string(e.what()).find("<i8"), std::string::npos) << e.what();
           throw;
         }
       },
-      FileError);
+      InputError);
   std::string cut = npy_bytes<float>("<f4", false, 3, 4, stored_values<float>(3, 4, false));
   cut.resize(cut.size() - 4);
   const fs::path truncated = scratch("truncated.npy");
   write_bytes(truncated, cut);
-  EXPECT_THROW(read_npy_float(truncated.string()), FileError);
+  EXPECT_THROW(read_npy_float(truncated.string()), InputError);
   const fs::path text = scratch("text.npy");
   write_bytes(text, "hello, not numpy");
-  EXPECT_THROW(read_npy_float(text.string()), FileError);
-  EXPECT_THROW(read_npy_float(scratch("missing.npy").string()), FileError);
+  EXPECT_THROW(read_npy_float(text.string()), InputError);
+  EXPECT_THROW(read_npy_float(scratch("missing.npy").string()), InputError);
 }
 
 TEST(Npy, ReadsTheGloveMatrixOfTheRelease) {
@@ -156,9 +156,9 @@ TEST(PythonLiteral, ParsesNestedListsQuotesAndDicts) {
   EXPECT_EQ(v[2]["k"], true);
   EXPECT_TRUE(v[2]["n"].is_null());
   EXPECT_EQ(parse_python_literal(R"('it\'s \x41\n')", "t"), "it's A\n");
-  EXPECT_THROW(parse_python_literal("[1, 2", "t"), FileError);
-  EXPECT_THROW(parse_python_literal("[1] x", "t"), FileError);
-  EXPECT_THROW(parse_python_literal("{1: 2}", "t"), FileError);
+  EXPECT_THROW(parse_python_literal("[1, 2", "t"), InputError);
+  EXPECT_THROW(parse_python_literal("[1] x", "t"), InputError);
+  EXPECT_THROW(parse_python_literal("{1: 2}", "t"), InputError);
 }
 
 TEST(Codebook, RoomClassesAndObjectNamesOfTheRelease) {
@@ -193,13 +193,13 @@ TEST(Codebook, ClassNameListsAndMalformedTables) {
   EXPECT_EQ(read_class_names(js.string()).size(), 3u);
   const fs::path gap = scratch("gap.txt");
   std::ofstream(gap) << "a\n\nb\n";
-  EXPECT_THROW(read_class_names(gap.string()), FileError);
+  EXPECT_THROW(read_class_names(gap.string()), InputError);
   const fs::path bad = scratch("bad_table.json");
   std::ofstream(bad) << R"({"s_v": [1, 2]})";
   try {
     read_viewpoint_labels(bad.string());
     FAIL() << "a non-string label was accepted";
-  } catch (const FileError& e) {
+  } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("s_v"), std::string::npos) << e.what();
   }
 }
@@ -262,7 +262,7 @@ TEST(WordPiece, BasicTokenizerThenGreedyLongestMatch) {
   EXPECT_EQ(cased.tokenize("The"), (std::vector<std::string>{"[UNK]"}));
   const fs::path no_cls = scratch("vocab_bad.txt");
   std::ofstream(no_cls) << "[PAD]\n[UNK]\n";
-  EXPECT_THROW(WordPieceTokenizer::load(no_cls.string()), FileError);
+  EXPECT_THROW(WordPieceTokenizer::load(no_cls.string()), InputError);
 }
 
 TEST(DemoPool, Fgr2rSubInstructionsAsStringsOrWordLists) {
@@ -283,7 +283,7 @@ TEST(DemoPool, Fgr2rSubInstructionsAsStringsOrWordLists) {
   try {
     load_fgr2r_pool(p.string(), "small.json");
     FAIL() << "a broken literal was accepted";
-  } catch (const FileError& e) {
+  } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("[0].new_instructions"), std::string::npos) << e.what();
   }
 }

@@ -14,8 +14,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "mic/base/io.hpp"
 #include "fixture_world.hpp"
+#include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
 
 namespace mic::testing {

@@ -18,10 +18,11 @@
 
 #include <torch/script.h>
 
+#include "mic/base/hash.hpp"
+#include "mic/base/io.hpp"
+#include "mic/formats/npy.hpp"
 #include "mic/mic.hpp"
 #include "mic/reverie/demo_pool.hpp"
-#include "mic/base/files.hpp"
-#include "mic/formats/npy.hpp"
 #include "mic/tokenizers/wordpiece.hpp"
 
 namespace {
@@ -41,13 +42,13 @@ class SentenceEmbeddingSelector : public mic::DemoSelector {
     try {
       module_ = torch::jit::load(model_file_);
     } catch (const c10::Error& e) {
-      throw mic::base::FileError(model_file_, "", std::string("not a TorchScript module: ") + e.what_without_backtrace());
+      throw mic::base::InputError(model_file_, "", std::string("not a TorchScript module: ") + e.what_without_backtrace());
     }
     module_.eval();
     const std::string cache_key = mic::base::hex64(mic::base::fnv1a(
-        mic::base::read_file(vocab_file_) + "|" + std::to_string(max_length_) + "|" +
+        mic::base::read_text(vocab_file_) + "|" + std::to_string(max_length_) + "|" +
             std::to_string(p.get_bool("lower_case")) + "|" + mic::base::hex64(pool_.content_hash()),
-        mic::base::fnv1a(mic::base::read_file(model_file_))));
+        mic::base::fnv1a(mic::base::read_text(model_file_))));
     const std::string cache_file = (fs::path(ctx.cache_dir()) / ("sentence-embedding-" + cache_key + ".npy")).string();
     const bool cache = p.get_bool("cache");
     if (cache && fs::exists(cache_file)) {

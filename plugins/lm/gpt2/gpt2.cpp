@@ -14,9 +14,9 @@
 #include <sstream>
 
 #include "gpt2_model.hpp"
+#include "mic/base/hash.hpp"
 #include "mic/mic.hpp"
 #include "mic/tokenizers/bpe.hpp"
-#include "mic/base/hash.hpp"
 
 namespace fs = std::filesystem;
 
@@ -50,7 +50,7 @@ std::string fingerprint(const fs::path& folder) {
   };
   mix_file(folder / "config.json", false);
   mix_file(folder / "model.safetensors", true);
-  return mic::base::hex16(h);
+  return mic::base::hex64(h);
 }
 
 // The tokenizer files: an explicit folder, else the checkpoint folder when it

@@ -9,19 +9,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mic/base/io.hpp"
 #include "mic/formats/safetensors.hpp"
 
 namespace mic_gpt2 {
 
 Gpt2Config Gpt2Config::from_file(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw std::runtime_error(path + ": cannot open the GPT-2 config (config.json)");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(f);
-  } catch (const std::exception& e) {
-    throw std::runtime_error(path + ": not valid JSON: " + e.what());
-  }
+  nlohmann::json j = mic::base::read_json(path);
   Gpt2Config c;
   auto get_int = [&](const char* key, int& out) {
     if (!j.contains(key)) throw std::runtime_error(path + ": " + key + ": missing (expected a positive integer)");

@@ -8,8 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mic/mic.hpp"
 #include "mic/base/hash.hpp"
+#include "mic/mic.hpp"
 
 namespace {
 
@@ -47,7 +47,7 @@ class ReplayLanguageModel : public mic::LanguageModel {
                                  std::to_string(it->second.second) + " with another completion");
       }
     }
-    model_id_ = "replay@" + mic::base::hex16(h);
+    model_id_ = "replay@" + mic::base::hex64(h);
   }
 
   std::string model_id() const override { return model_id_; }

@@ -18,9 +18,9 @@
 
 #include <Eigen/Dense>
 
+#include "mic/base/io.hpp"
 #include "mic/mic.hpp"
 #include "mic/reverie/codebook.hpp"
-#include "mic/base/files.hpp"
 #include "mic/reverie/ranking.hpp"
 #include "mic/reverie/view_features.hpp"
 
@@ -38,7 +38,7 @@ struct Codebook {
     c.names = mic_support::read_class_names(names_file);
     c.text = mic_support::read_npy_float(npy);
     if (static_cast<std::size_t>(c.text.rows()) != c.names.size())
-      throw mic::base::FileError(npy, "shape", std::to_string(c.text.rows()) + " rows, but " + names_file +
+      throw mic::base::InputError(npy, "shape", std::to_string(c.text.rows()) + " rows, but " + names_file +
                                                      " names " + std::to_string(c.names.size()) + " classes");
     c.text.rowwise().normalize();
     return c;

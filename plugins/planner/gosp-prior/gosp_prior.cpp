@@ -35,9 +35,10 @@
 #include <memory>
 #include <mutex>
 
+#include "mic/base/hash.hpp"
+#include "mic/base/io.hpp"
 #include "mic/mic.hpp"
 #include "mic/reverie/codebook.hpp"
-#include "mic/base/files.hpp"
 #include "mic/reverie/navigation_goal.hpp"
 #include "mic/text/prompting.hpp"
 #include "mic/text/text.hpp"
@@ -93,9 +94,9 @@ std::string object_key(const std::string& name) {
 
 RoomPrior compute_prior(const std::string& episodes_file, const std::string& box_folder,
                         const std::string& rooms_file, const mic_support::ObjectCodebook& codebook) {
-  using mic::base::FileError;
-  const json episodes = mic::base::read_json_file(episodes_file);
-  if (!episodes.is_array()) throw FileError(episodes_file, "", "expected a list of episodes");
+  using mic::base::InputError;
+  const json episodes = mic::base::read_json(episodes_file);
+  if (!episodes.is_array()) throw InputError(episodes_file, "", "expected a list of episodes");
   const mic_support::ViewpointLabels rooms = mic_support::read_viewpoint_labels(rooms_file);
   RoomPrior prior;
   for (std::size_t i = 0; i < episodes.size(); ++i) {
@@ -104,13 +105,13 @@ RoomPrior compute_prior(const std::string& episodes_file, const std::string& box
     if (!e.is_object() || !e.contains("scan") || !e["scan"].is_string() || !e.contains("path") ||
         !e["path"].is_array() || e["path"].empty() || !e["path"].back().is_string() || !e.contains("objId") ||
         !e["objId"].is_number_integer()) {
-      throw FileError(episodes_file, where, "expected an episode with \"scan\", a non-empty \"path\" and \"objId\"");
+      throw InputError(episodes_file, where, "expected an episode with \"scan\", a non-empty \"path\" and \"objId\"");
     }
     const std::string scan = e["scan"], goal = e["path"].back();
     const std::string box_file = (fs::path(box_folder) / (scan + "_" + goal + ".json")).string();
-    const json boxes = mic::base::read_json_file(box_file);
+    const json boxes = mic::base::read_json(box_file);
     if (!boxes.is_object() || !boxes.contains(goal) || !boxes[goal].is_object())
-      throw FileError(box_file, goal, "expected the objects visible from viewpoint " + goal);
+      throw InputError(box_file, goal, "expected the objects visible from viewpoint " + goal);
     const std::string obj = std::to_string(e["objId"].get<long long>());
     const json& at_goal = boxes[goal];
     const auto room = rooms.find(mic_support::viewpoint_key(scan, goal));
@@ -124,7 +125,7 @@ RoomPrior compute_prior(const std::string& episodes_file, const std::string& box
     ++prior.overall[goal_room];
     ++prior.goals_used;
   }
-  if (prior.goals_used == 0) throw FileError(episodes_file, "", "no train episode gave a goal room");
+  if (prior.goals_used == 0) throw InputError(episodes_file, "", "no train episode gave a goal room");
   return prior;
 }
 
@@ -145,7 +146,7 @@ RoomPrior from_json(const json& j) {
 json file_stamp(const std::string& path) {
   std::error_code ec;
   const auto mtime = fs::last_write_time(path, ec);
-  if (ec) throw mic::base::FileError(path, "", "missing (" + ec.message() + ")");
+  if (ec) throw mic::base::InputError(path, "", "missing (" + ec.message() + ")");
   const auto size = fs::is_regular_file(path) ? fs::file_size(path) : 0;
   return {{"file", path}, {"size", size}, {"mtime", static_cast<long long>(mtime.time_since_epoch().count())}};
 }
@@ -167,7 +168,7 @@ std::shared_ptr<const RoomPrior> load_prior(mic::PluginContext& ctx, const mic_s
   std::lock_guard<std::mutex> lock(mutex);
   if (fs::exists(cache_file)) {
     try {
-      const json cached = mic::base::read_json_file(cache_file);
+      const json cached = mic::base::read_json(cache_file);
       if (cached.value("format", 0) == kPriorFormat && cached.value("inputs", json()) == inputs)
         return std::make_shared<RoomPrior>(from_json(cached));
     } catch (const std::exception&) {
@@ -175,7 +176,7 @@ std::shared_ptr<const RoomPrior> load_prior(mic::PluginContext& ctx, const mic_s
     }
   }
   auto fresh = std::make_shared<RoomPrior>(compute_prior(episodes, boxes, rooms, codebook));
-  mic::base::write_file_atomic(cache_file, to_json(*fresh, inputs).dump(1));
+  mic::base::write_atomic(cache_file, to_json(*fresh, inputs).dump(1));
   return fresh;
 }
 

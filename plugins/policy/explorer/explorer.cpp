@@ -89,8 +89,8 @@
 #include <Eigen/Core>
 
 #include "mic/mic.hpp"
-#include "mic/reverie/codebook.hpp"
 #include "mic/navigation/graph_memory.hpp"
+#include "mic/reverie/codebook.hpp"
 #include "mic/reverie/navigation_goal.hpp"
 #include "mic/reverie/word_vectors.hpp"
 

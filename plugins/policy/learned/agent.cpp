@@ -8,7 +8,7 @@
 #include <random>
 #include <sstream>
 
-#include "mic/base/files.hpp"
+#include "mic/base/io.hpp"
 #include "mic/formats/npy.hpp"
 
 namespace mic_learned {
@@ -30,15 +30,15 @@ std::string in(const std::string& folder, const char* file) { return (fs::path(f
 void save_archive(torch::serialize::OutputArchive& archive, const std::string& path) {
   std::ostringstream bytes;
   archive.save_to(bytes);
-  mic::base::write_file_atomic(path, bytes.str());
+  mic::base::write_atomic(path, bytes.str());
 }
 
 void load_archive(torch::serialize::InputArchive& archive, const std::string& path, const torch::Device& device) {
-  if (!fs::is_regular_file(path)) throw mic::base::FileError(path, "", "missing (not a checkpoint folder of `mic train`?)");
+  if (!fs::is_regular_file(path)) throw mic::base::InputError(path, "", "missing (not a checkpoint folder of `mic train`?)");
   try {
     archive.load_from(path, device);
   } catch (const c10::Error& e) {
-    throw mic::base::FileError(path, "", std::string("not a libtorch archive: ") + e.what_without_backtrace());
+    throw mic::base::InputError(path, "", std::string("not a libtorch archive: ") + e.what_without_backtrace());
   }
 }
 
@@ -55,9 +55,9 @@ torch::Device pick_device(const std::string& request) {
 // Rows of GloVe for the words it knows; the others keep their random start.
 int init_glove(PolicyNet& net, const Vocabulary& vocab, const std::string& npy, const std::string& vocab_file) {
   const mic_support::MatrixRF vectors = mic_support::read_npy_float(npy);
-  const Vocabulary glove = Vocabulary::parse(mic::base::read_file(vocab_file), 1);
+  const Vocabulary glove = Vocabulary::parse(mic::base::read_text(vocab_file), 1);
   if (vectors.rows() != static_cast<long>(glove.words().size()) || vectors.cols() != net->config().word_dim)
-    throw mic::base::FileError(npy, "shape", "expected " + std::to_string(glove.words().size()) + " x " +
+    throw mic::base::InputError(npy, "shape", "expected " + std::to_string(glove.words().size()) + " x " +
                                                    std::to_string(net->config().word_dim) + " (one row per word of " +
                                                    vocab_file + ")");
   torch::NoGradGuard no_grad;
@@ -255,13 +255,13 @@ mic::Action decide(const StepInput& input, const Scores& scores, int64_t row) {
 
 Agent load_agent(const std::string& folder, const torch::Device& device) {
   const std::string config_file = in(folder, kConfigFile);
-  const nlohmann::json config = mic::base::read_json_file(config_file);
-  if (!config.contains("model")) throw mic::base::FileError(config_file, "model", "missing; expected an object");
+  const nlohmann::json config = mic::base::read_json(config_file);
+  if (!config.contains("model")) throw mic::base::InputError(config_file, "model", "missing; expected an object");
   Agent a;
   a.config = ModelConfig::from_json(config.at("model"), config_file);
-  a.vocab = Vocabulary::parse(mic::base::read_file(in(folder, kVocabFile)), a.config.oov_buckets);
+  a.vocab = Vocabulary::parse(mic::base::read_text(in(folder, kVocabFile)), a.config.oov_buckets);
   if (a.vocab.size() != a.config.vocab_size)
-    throw mic::base::FileError(in(folder, kVocabFile), "", "holds " + std::to_string(a.vocab.size()) +
+    throw mic::base::InputError(in(folder, kVocabFile), "", "holds " + std::to_string(a.vocab.size()) +
                                                                  " ids, the model expects " + std::to_string(a.config.vocab_size));
   a.device = device;
   a.net = PolicyNet(a.config);
@@ -291,13 +291,13 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
   nlohmann::json config;
   const bool resuming = fs::is_regular_file(in(folder, kConfigFile));
   if (resuming) {
-    config = mic::base::read_json_file(in(folder, kConfigFile));
+    config = mic::base::read_json(in(folder, kConfigFile));
     if (config.value("config_hash", "") != world.config_hash())
       throw std::runtime_error(folder + " holds a model of another training config (hash " +
                                config.value("config_hash", "?") + ", this config " + world.config_hash() +
                                "); choose another output folder or delete it");
     a.config = ModelConfig::from_json(config.at("model"), in(folder, kConfigFile));
-    a.vocab = Vocabulary::parse(mic::base::read_file(in(folder, kVocabFile)), a.config.oov_buckets);
+    a.vocab = Vocabulary::parse(mic::base::read_text(in(folder, kVocabFile)), a.config.oov_buckets);
   } else {
     world.log("learned: building the vocabulary from " + std::to_string(train_ids.size()) + " training episodes");
     a.vocab = build_vocabulary(world, train_ids, p.min_count, a.config.oov_buckets);
@@ -327,15 +327,15 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
     last.read("best", best_t);
     start_epoch = static_cast<int>(epoch.item<int64_t>());
     best = best_t.item<double>();
-    if (fs::is_regular_file(in(folder, kHistoryFile))) history = mic::base::read_json_file(in(folder, kHistoryFile));
+    if (fs::is_regular_file(in(folder, kHistoryFile))) history = mic::base::read_json(in(folder, kHistoryFile));
     world.log("learned: resuming " + folder + " after epoch " + std::to_string(start_epoch));
   } else {
     config = {{"config_hash", world.config_hash()},
               {"config", nlohmann::json::parse(world.config_json())},
               {"model", a.config.to_json()},
               {"training", p.to_json()}};
-    mic::base::write_file_atomic(in(folder, kVocabFile), a.vocab.to_text());
-    mic::base::write_file_atomic(in(folder, kConfigFile), config.dump(2) + "\n");
+    mic::base::write_atomic(in(folder, kVocabFile), a.vocab.to_text());
+    mic::base::write_atomic(in(folder, kConfigFile), config.dump(2) + "\n");
   }
 
   Trainer trainer(world, p, a);
@@ -383,7 +383,7 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
     last.write("epoch", torch::tensor(static_cast<int64_t>(epoch + 1)));
     last.write("best", torch::tensor(best, torch::kDouble));
     save_archive(last, in(folder, kLastFile));
-    mic::base::write_file_atomic(in(folder, kHistoryFile), history.dump(2) + "\n");
+    mic::base::write_atomic(in(folder, kHistoryFile), history.dump(2) + "\n");
     world.log(line + (improved ? " (best)" : ""));
   }
   if (!fs::is_regular_file(in(folder, kBestFile))) {  // epochs: 0 keeps the initial model

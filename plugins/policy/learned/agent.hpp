@@ -26,7 +26,7 @@ struct Agent {
   torch::Device device{torch::kCPU};
 };
 
-// Reads config.json, vocab.txt and best.pt of a checkpoint folder (FileError
+// Reads config.json, vocab.txt and best.pt of a checkpoint folder (InputError
 // naming the file when one is missing or malformed).
 Agent load_agent(const std::string& folder, const torch::Device& device);
 

@@ -5,7 +5,7 @@
 #include <limits>
 #include <sstream>
 
-#include "mic/base/files.hpp"
+#include "mic/base/hash.hpp"
 #include "mic/text/text.hpp"
 
 namespace mic_learned {

@@ -13,8 +13,8 @@
 
 #include <torch/torch.h>
 
-#include "mic/types.hpp"
 #include "mic/navigation/graph_memory.hpp"
+#include "mic/types.hpp"
 
 namespace mic_learned {
 

@@ -2,7 +2,7 @@
 
 #include <limits>
 
-#include "mic/base/files.hpp"
+#include "mic/base/io.hpp"
 
 namespace mic_learned {
 
@@ -18,7 +18,7 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& f
   ModelConfig c;
   auto get_int = [&](const char* key, int& out) {
     if (!j.contains(key) || !j.at(key).is_number_integer())
-      throw mic::base::FileError(file, std::string("model.") + key, "missing; expected an integer");
+      throw mic::base::InputError(file, std::string("model.") + key, "missing; expected an integer");
     out = j.at(key).get<int>();
   };
   get_int("vocab_size", c.vocab_size);
@@ -30,7 +30,7 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& f
   get_int("max_text", c.max_text);
   get_int("oov_buckets", c.oov_buckets);
   if (!j.contains("dropout") || !j.at("dropout").is_number())
-    throw mic::base::FileError(file, "model.dropout", "missing; expected a number");
+    throw mic::base::InputError(file, "model.dropout", "missing; expected a number");
   c.dropout = j.at("dropout").get<double>();
   return c;
 }

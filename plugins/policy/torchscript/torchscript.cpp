@@ -40,11 +40,12 @@
 #include <cmath>
 #include <memory>
 
+#include "mic/base/hash.hpp"
+#include "mic/base/io.hpp"
 #include "mic/mic.hpp"
-#include "mic/tokenizers/bpe.hpp"
-#include "mic/base/files.hpp"
 #include "mic/navigation/graph_memory.hpp"
 #include "mic/text/text.hpp"
+#include "mic/tokenizers/bpe.hpp"
 #include "mic/tokenizers/wordpiece.hpp"
 
 namespace {
@@ -62,7 +63,7 @@ class Tokenizer {
     } else if (kind == "wordpiece") {
       wordpiece_ = std::make_unique<mic_support::WordPieceTokenizer>(mic_support::WordPieceTokenizer::load(vocab));
     } else if (kind == "words") {
-      const std::string text = mic::base::read_file(vocab);
+      const std::string text = mic::base::read_text(vocab);
       std::size_t line = 0, begin = 0;
       while (begin < text.size()) {
         std::size_t end = text.find('\n', begin);
@@ -73,7 +74,7 @@ class Tokenizer {
         begin = end + 1;
       }
       auto unk = words_.find("<UNK>");
-      if (unk == words_.end()) throw mic::base::FileError(vocab, "", "a word vocabulary must hold <UNK>");
+      if (unk == words_.end()) throw mic::base::InputError(vocab, "", "a word vocabulary must hold <UNK>");
       unk_ = unk->second;
     } else {
       throw std::runtime_error("torchscript: tokenizer must be gpt2, wordpiece or words, got '" + kind + "'");
@@ -120,7 +121,7 @@ class TorchScriptPolicy : public mic::Policy {
     try {
       module_ = torch::jit::load(file, device_);
     } catch (const c10::Error& e) {
-      throw mic::base::FileError(file, "", std::string("not a loadable TorchScript module: ") + e.what_without_backtrace());
+      throw mic::base::InputError(file, "", std::string("not a loadable TorchScript module: ") + e.what_without_backtrace());
     }
     module_.eval();
   }

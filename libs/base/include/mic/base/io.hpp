@@ -1,4 +1,4 @@
-// Small I/O helpers every core area uses: errors that name the file and the
+// File I/O for the core and the plugins: errors that name the file and the
 // field, JSON files read with such errors, and atomic writes (temp + rename)
 // so that a killed run never leaves a half-written result.
 #pragma once
@@ -11,7 +11,8 @@
 
 namespace mic::base {
 
-// An error in an input file. what() reads "FILE: FIELD: MESSAGE".
+// An error in an input file. what() reads "FILE: FIELD: MESSAGE" (no FIELD
+// part when the field is empty).
 class InputError : public std::runtime_error {
  public:
   InputError(const std::string& file, const std::string& field, const std::string& message);
@@ -31,10 +32,12 @@ nlohmann::json read_json(const std::filesystem::path& file);
 const nlohmann::json& require(const nlohmann::json& obj, const std::string& key, nlohmann::json::value_t type,
                               const std::filesystem::path& file, const std::string& where);
 
-// Reads a whole text file (InputError if missing).
+// Reads a whole file as bytes (InputError if it cannot be opened).
 std::string read_text(const std::filesystem::path& file);
 
-// Writes `content` to `file` atomically: a temporary beside it, fsync, rename.
+// Writes `content` to `file` atomically: a temporary beside it (named by
+// process and thread, so concurrent writers never share one), fsync, rename.
+// Creates parent folders.
 void write_atomic(const std::filesystem::path& file, const std::string& content);
 
 }  // namespace mic::base

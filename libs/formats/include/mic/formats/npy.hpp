@@ -28,7 +28,7 @@ struct NpyHeader {
 };
 
 // Parses the magic string and header of a .npy held in `bytes`. Errors
-// (FileError) name `file`, the header field and what was expected.
+// (InputError) name `file`, the header field and what was expected.
 NpyHeader parse_npy_header(const std::string& bytes, const std::string& file);
 
 // A 1-D (read as one row) or 2-D float32/float64 array, converted to the

@@ -11,7 +11,7 @@
 
 namespace mic_support {
 
-// Parses one literal. Throws FileError(`where`, "", "... at offset N") on a
+// Parses one literal. Throws InputError(`where`, "", "... at offset N") on a
 // syntax error, so the message names the file (and field) that held it.
 nlohmann::json parse_python_literal(const std::string& text, const std::string& where);
 

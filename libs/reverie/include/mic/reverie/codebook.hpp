@@ -20,7 +20,7 @@ inline constexpr const char* kObjectCodebookFile = "mic/ROASP/reverie_label_name
 std::string viewpoint_key(const std::string& scan, const std::string& viewpoint);
 
 // A per-viewpoint label table. Values may be a list of strings (as published)
-// or one string. FileError names the file and key of a malformed entry.
+// or one string. InputError names the file and key of a malformed entry.
 using ViewpointLabels = std::unordered_map<std::string, std::vector<std::string>>;
 ViewpointLabels read_viewpoint_labels(const std::string& file);
 

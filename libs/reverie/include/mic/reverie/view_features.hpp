@@ -20,10 +20,10 @@ inline constexpr int kViewsPerViewpoint = 36;  // 12 headings x 3 elevations
 
 class ViewFeatures {
  public:
-  // A .tsv file or a folder of .npy files; FileError if neither.
+  // A .tsv file or a folder of .npy files; InputError if neither.
   static ViewFeatures open(const std::string& path);
 
-  // The [36 x D] features of a viewpoint. FileError when the viewpoint is
+  // The [36 x D] features of a viewpoint. InputError when the viewpoint is
   // missing or its row is malformed (wrong view count, bad base64).
   MatrixRF read(const std::string& scan, const std::string& viewpoint) const;
   bool contains(const std::string& scan, const std::string& viewpoint) const;
@@ -35,7 +35,7 @@ class ViewFeatures {
   std::unordered_map<std::string, std::uint64_t> tsv_offsets_;  // "{scan}_{viewpoint}" -> line start
 };
 
-// Standard base64 (RFC 4648, '=' padding, white space ignored); FileError
+// Standard base64 (RFC 4648, '=' padding, white space ignored); InputError
 // naming `where` on a bad character.
 std::string decode_base64(const std::string& text, const std::string& where);
 

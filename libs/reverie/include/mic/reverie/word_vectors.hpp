@@ -15,7 +15,7 @@ namespace mic_support {
 
 class WordVectors {
  public:
-  // Errors (FileError) name the file: missing, malformed, or rows != words.
+  // Errors (InputError) name the file: missing, malformed, or rows != words.
   static WordVectors load(const std::string& npy, const std::string& vocab);
 
   int dim() const { return static_cast<int>(vectors_.cols()); }

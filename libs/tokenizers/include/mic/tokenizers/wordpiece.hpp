@@ -18,7 +18,7 @@ namespace mic_support {
 class WordPieceTokenizer {
  public:
   // vocab.txt: one token a line, the line number (from 0) is its id. It must
-  // hold [CLS], [SEP], [PAD] and [UNK]; FileError otherwise.
+  // hold [CLS], [SEP], [PAD] and [UNK]; InputError otherwise.
   static WordPieceTokenizer load(const std::string& vocab_file, bool lower_case = true);
 
   // Word pieces of `text`, without special tokens.
