@@ -1,11 +1,10 @@
 #include "world/nav_graph.hpp"
 
 #include <cmath>
-#include <functional>
 #include <limits>
-#include <queue>
 
 #include "mic/base/io.hpp"
+#include "mic/base/shortest_paths.hpp"
 
 namespace mic::core {
 
@@ -107,28 +106,11 @@ ShortestPaths::ShortestPaths(const NavGraph& g) : n_(g.size()) {
   const double inf = std::numeric_limits<double>::infinity();
   dist_.assign(static_cast<size_t>(n_) * n_, inf);
   next_.assign(static_cast<size_t>(n_) * n_, -1);
-  using Item = std::pair<double, int>;
-  std::vector<double> d(n_);
-  std::vector<int> toward(n_);
+  std::vector<double> d;
+  std::vector<int> toward;
+  const auto neighbors = [&g](int v) -> const std::vector<NavGraph::Edge>& { return g.neighbors(v); };
   for (int t = 0; t < n_; ++t) {
-    std::fill(d.begin(), d.end(), inf);
-    std::fill(toward.begin(), toward.end(), -1);
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
-    d[t] = 0;
-    queue.push({0.0, t});
-    while (!queue.empty()) {
-      auto [dv, v] = queue.top();
-      queue.pop();
-      if (dv > d[v]) continue;
-      for (const auto& e : g.neighbors(v)) {
-        double nd = dv + e.length;
-        if (nd < d[e.to]) {
-          d[e.to] = nd;
-          toward[e.to] = v;
-          queue.push({nd, e.to});
-        }
-      }
-    }
+    base::shortest_paths(n_, t, neighbors, d, toward);
     for (int v = 0; v < n_; ++v) {
       dist_[static_cast<size_t>(v) * n_ + t] = d[v];
       next_[static_cast<size_t>(v) * n_ + t] = toward[v];

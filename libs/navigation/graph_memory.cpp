@@ -1,8 +1,6 @@
 #include "mic/navigation/graph_memory.hpp"
 
-#include <functional>
-#include <limits>
-#include <queue>
+#include "mic/base/shortest_paths.hpp"
 
 namespace mic_support {
 
@@ -53,27 +51,10 @@ std::vector<int> GraphMemory::frontier() const {
 }
 
 std::vector<double> GraphMemory::distances_from(int source, std::vector<int>* previous) const {
-  const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> dist(nodes_.size(), inf);
-  if (previous) previous->assign(nodes_.size(), -1);
-  if (source < 0 || source >= size()) return dist;
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
-  dist[source] = 0.0;
-  queue.push({0.0, source});
-  while (!queue.empty()) {
-    auto [d, u] = queue.top();
-    queue.pop();
-    if (d > dist[u]) continue;
-    for (const auto& e : nodes_[u].edges) {
-      const double nd = d + e.length;
-      if (nd < dist[e.to]) {
-        dist[e.to] = nd;
-        if (previous) (*previous)[e.to] = u;
-        queue.push({nd, e.to});
-      }
-    }
-  }
+  std::vector<double> dist;
+  std::vector<int> own_previous;
+  const auto edges = [this](int v) -> const std::vector<Edge>& { return nodes_[v].edges; };
+  mic::base::shortest_paths(size(), source, edges, dist, previous ? *previous : own_previous);
   return dist;
 }
 
