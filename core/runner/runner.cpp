@@ -6,6 +6,7 @@
 #include <set>
 #include <thread>
 
+#include "mic/base/evenly_spaced.hpp"
 #include "mic/base/io.hpp"
 #include "runner/cell_context.hpp"
 #include "runner/episode_loop.hpp"
@@ -61,8 +62,7 @@ std::vector<const Episode*> select_episodes(const World& world, const Experiment
     case EpisodeSelection::Kind::Spread: {
       // N evenly spaced over the file: every house of the split is sampled,
       // where the first N would be a few houses only.
-      const size_t n = std::min(sel.count, all.size());
-      for (size_t i = 0; i < n; ++i) out.push_back(&all[i * all.size() / n]);
+      for (size_t i : base::evenly_spaced(all.size(), sel.count)) out.push_back(&all[i]);
       break;
     }
     case EpisodeSelection::Kind::Ids: {

@@ -4,7 +4,9 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "mic/base/evenly_spaced.hpp"
 #include "mic/base/io.hpp"
+#include "mic/base/metrics_json.hpp"
 #include "mic/base/sha256.hpp"
 #include "training/training_world.hpp"
 
@@ -43,8 +45,7 @@ std::vector<std::string> evaluation_ids(const CellConfig& cell, const std::vecto
     case EpisodeSelection::Kind::Ids: return cell.episodes.ids;
     case EpisodeSelection::Kind::Spread: {
       std::vector<std::string> out;
-      const size_t n = std::min(cell.episodes.count, all.size());
-      for (size_t i = 0; i < n; ++i) out.push_back(all[i * all.size() / n]);
+      for (size_t i : base::evenly_spaced(all.size(), cell.episodes.count)) out.push_back(all[i]);
       return out;
     }
   }
@@ -104,9 +105,9 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
     result.val_seen = training.evaluate(reloaded, "val_seen", evaluation_ids(cell, training.episodes("val_seen")));
     result.evaluated = true;
     const mic::NavMetrics& m = result.val_seen;
-    const nlohmann::json report = {{"TL", m.tl},         {"OSR", 100 * m.osr},     {"SR", 100 * m.sr},
-                                   {"SPL", 100 * m.spl}, {"RGS", 100 * m.rgs},     {"RGSPL", 100 * m.rgspl},
-                                   {"episodes", m.episodes}, {"cell", cell.name}};
+    nlohmann::json report = base::percent_metrics_json(m);
+    report["episodes"] = m.episodes;
+    report["cell"] = cell.name;
     write_atomic(result.dir / "val_seen_metrics.json", report.dump(2) + "\n");
   }
   result.minutes = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() / 60;

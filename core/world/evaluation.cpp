@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "mic/base/io.hpp"
+#include "mic/base/metrics_json.hpp"
 
 namespace mic::core {
 
@@ -43,7 +44,7 @@ double ratio_or_one(double d, double length) {
 }  // namespace
 
 json Metrics::to_json() const {
-  return json{{"TL", tl}, {"OSR", 100 * osr}, {"SR", 100 * sr}, {"SPL", 100 * spl}, {"RGS", 100 * rgs}, {"RGSPL", 100 * rgspl}};
+  return base::percent_metrics_json(mic::NavMetrics{tl, osr, sr, spl, rgs, rgspl, episodes});
 }
 
 std::vector<SubmissionEntry> read_submission(const std::filesystem::path& file) {

@@ -8,7 +8,9 @@
 #include <random>
 #include <sstream>
 
+#include "mic/base/evenly_spaced.hpp"
 #include "mic/base/io.hpp"
+#include "mic/base/metrics_json.hpp"
 #include "mic/formats/npy.hpp"
 
 namespace mic_learned {
@@ -75,13 +77,14 @@ int init_glove(PolicyNet& net, const Vocabulary& vocab, const std::string& npy, 
 std::vector<std::string> spread(std::vector<std::string> ids, int count) {
   if (count <= 0 || static_cast<size_t>(count) >= ids.size()) return ids;
   std::vector<std::string> out;
-  for (int i = 0; i < count; ++i) out.push_back(ids[i * ids.size() / count]);
+  for (std::size_t i : mic::base::evenly_spaced(ids.size(), static_cast<std::size_t>(count))) out.push_back(ids[i]);
   return out;
 }
 
 nlohmann::json metrics_json(const mic::NavMetrics& m) {
-  return {{"TL", m.tl},         {"OSR", 100 * m.osr}, {"SR", 100 * m.sr}, {"SPL", 100 * m.spl},
-          {"RGS", 100 * m.rgs}, {"RGSPL", 100 * m.rgspl}, {"episodes", m.episodes}};
+  nlohmann::json out = mic::base::percent_metrics_json(m);
+  out["episodes"] = m.episodes;
+  return out;
 }
 
 class Trainer {
