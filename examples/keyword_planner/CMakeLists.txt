@@ -11,5 +11,6 @@ find_package(mic 0.1 REQUIRED)
 # Out of tree the folder is not plugins/<kind>/<name>/, so name the library
 # as in-tree plugins are named: mic_<kind>_<name>. It lands in this build
 # folder (build/mic_planner_keyword.so); `cmake --install` puts it in
-# <prefix>/lib/mic/plugins, where the `mic` of that prefix looks.
-mic_plugin(keyword_planner.cpp NAME mic_planner_keyword)
+# <prefix>/lib/mic/plugins, where the `mic` of that prefix looks. It links
+# the installed helper library mic::text (words of an instruction).
+mic_plugin(keyword_planner.cpp NAME mic_planner_keyword LIBS mic::text)

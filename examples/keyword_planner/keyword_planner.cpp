@@ -6,27 +6,14 @@
 // The object -> room table is a parameter, so an ablation can compare a
 // hand-made prior with the language model's. An instruction that names no
 // known object gets no W_G (W = [W_I]), exactly as the hli baseline.
-#include <cctype>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "mic/mic.hpp"
+#include "mic/text/text.hpp"
 
 namespace {
-
-std::vector<std::string> words_of(const std::string& text) {
-  std::vector<std::string> words(1);
-  for (unsigned char c : text) {
-    if (std::isalnum(c)) {
-      words.back() += static_cast<char>(std::tolower(c));
-    } else if (!words.back().empty()) {
-      words.emplace_back();
-    }
-  }
-  if (words.back().empty()) words.pop_back();
-  return words;
-}
 
 std::string with_article(const std::string& noun) {
   const bool vowel = std::string("aeiouAEIOU").find(noun[0]) != std::string::npos;
@@ -54,7 +41,7 @@ class KeywordPlanner : public mic::Planner {
         throw std::invalid_argument("planner/keyword: parameter 'objects': entry '" + item +
                                     "' is not of the form object=room");
       }
-      Entry e{item.substr(0, eq), item.substr(eq + 1), words_of(item.substr(0, eq))};
+      Entry e{item.substr(0, eq), item.substr(eq + 1), mic_support::words(item.substr(0, eq))};
       if (e.words.empty()) throw std::invalid_argument("planner/keyword: entry '" + item + "' names no object");
       table_.push_back(std::move(e));
     }
@@ -64,7 +51,7 @@ class KeywordPlanner : public mic::Planner {
                      std::vector<mic::PromptRecord>&) override {
     const Entry* best = nullptr;
     std::size_t best_at = 0;
-    const auto said = words_of(episode.instruction);
+    const auto said = mic_support::words(episode.instruction);
     // The longest match wins ("washing machine" over "machine"), then the
     // earliest in the instruction (the verb's object usually comes first).
     for (const auto& e : table_) {
