@@ -1,4 +1,4 @@
-mic_core_area(plugin_registry DEPS mic_common yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+mic_core_area(plugin_registry DEPS mic_base yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 
 # mic-manifest: writes a plugin library's manifest; mic_plugin() runs it after
 # every link (in tree: this target; out of tree: mic::manifest, installed).

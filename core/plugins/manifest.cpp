@@ -8,7 +8,7 @@
 #include <cstring>
 #include <fstream>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "plugins/registry.hpp"
 
 namespace mic::core {

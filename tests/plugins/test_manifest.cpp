@@ -18,7 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "plugins/manifest.hpp"
 #include "plugins/registry.hpp"
 #include "run_command.hpp"

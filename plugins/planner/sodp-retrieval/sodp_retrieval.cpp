@@ -9,8 +9,8 @@
 // numbering runs on after those an earlier planner added. The pick is
 // recorded as "sodp-retrieval/demonstration".
 #include "mic/mic.hpp"
-#include "mic_support/demo_pool.hpp"
-#include "mic_support/prompting.hpp"
+#include "mic/reverie/demo_pool.hpp"
+#include "mic/text/prompting.hpp"
 
 namespace {
 

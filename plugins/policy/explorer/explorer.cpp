@@ -1,7 +1,7 @@
 // explorer: a training-free, language-grounded frontier explorer. It acts on
 // W and on what the perceiver reports, nothing else (no ground truth).
 //
-// What it reads from W (mic_support/navigation_goal.hpp):
+// What it reads from W (mic/reverie/navigation_goal.hpp):
 //   target object  W_G's object (mic::Goal::object) when a planner gave one,
 //                  else the head of the first noun phrase after the action
 //                  verb of W_I, matched against the object codebook C_obj.
@@ -100,11 +100,11 @@
 #include <Eigen/Core>
 
 #include "mic/mic.hpp"
-#include "mic_support/codebook.hpp"
-#include "mic_support/graph_memory.hpp"
-#include "mic_support/navigation_goal.hpp"
-#include "mic_support/object_names.hpp"
-#include "mic_support/word_vectors.hpp"
+#include "mic/navigation/graph_memory.hpp"
+#include "mic/reverie/codebook.hpp"
+#include "mic/reverie/navigation_goal.hpp"
+#include "mic/reverie/object_names.hpp"
+#include "mic/reverie/word_vectors.hpp"
 
 namespace {
 

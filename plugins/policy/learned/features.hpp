@@ -21,7 +21,6 @@
 
 #include "mic/plugin.hpp"
 #include "mic/types.hpp"
-#include "mic_support/graph_memory.hpp"
 
 namespace mic_learned {
 

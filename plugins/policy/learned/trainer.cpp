@@ -11,8 +11,9 @@
 #include "agent.hpp"
 #include "batch.hpp"
 #include "dataset.hpp"
-#include "mic_support/files.hpp"
-#include "mic_support/npy.hpp"
+#include "mic/base/io.hpp"
+#include "mic/base/hash.hpp"
+#include "mic/formats/npy.hpp"
 
 namespace mic_learned {
 
@@ -27,7 +28,7 @@ std::string in(const std::string& folder, const char* file) { return (fs::path(f
 void save_archive(torch::serialize::OutputArchive& archive, const std::string& path) {
   std::ostringstream bytes;
   archive.save_to(bytes);
-  mic_support::write_file_atomic(path, bytes.str());
+  mic::base::write_atomic(path, bytes.str());
 }
 
 torch::Device pick_device(const std::string& request) {
@@ -43,9 +44,9 @@ torch::Device pick_device(const std::string& request) {
 // Rows of GloVe for the words it knows; the others keep their random start.
 int init_glove(PolicyNet& net, const Vocabulary& vocab, const std::string& npy, const std::string& vocab_file) {
   const mic_support::MatrixRF vectors = mic_support::read_npy_float(npy);
-  const Vocabulary glove = Vocabulary::parse(mic_support::read_file(vocab_file), 1);
+  const Vocabulary glove = Vocabulary::parse(mic::base::read_text(vocab_file), 1);
   if (vectors.rows() != static_cast<long>(glove.words().size()) || vectors.cols() != net->config().word_dim)
-    throw mic_support::FileError(npy, "shape", "expected " + std::to_string(glove.words().size()) + " x " +
+    throw mic::base::InputError(npy, "shape", "expected " + std::to_string(glove.words().size()) + " x " +
                                                    std::to_string(net->config().word_dim) + " (one row per word of " +
                                                    vocab_file + ")");
   torch::NoGradGuard no_grad;
@@ -198,9 +199,9 @@ void Trainer::rebuild(const std::vector<std::string>& train_ids, int rounds) {
              std::to_string(train_ids.size()) + " episodes in " + std::to_string(seconds_since(started)) + " s");
   if (rounds <= 0) return;
   const std::string file = in(folder_, "traces.json");
-  traces_ = mic_support::read_json_file(file);
+  traces_ = mic::base::read_json(file);
   if (!traces_.is_array() || traces_.size() < static_cast<size_t>(rounds))
-    throw mic_support::FileError(file, "", "expected the traces of " + std::to_string(rounds) + " DAgger rounds");
+    throw mic::base::InputError(file, "", "expected the traces of " + std::to_string(rounds) + " DAgger rounds");
   traces_.erase(traces_.begin() + rounds, traces_.end());
   RolloutSpec replay = spec_;
   replay.mode = RolloutMode::Replay;
@@ -236,8 +237,8 @@ void Trainer::save(const Progress& progress, bool improved, const nlohmann::json
     a_.net->save(out);
     save_archive(out, in(folder_, "best.pt"));
   }
-  mic_support::write_file_atomic(in(folder_, "traces.json"), traces_.dump() + "\n");
-  mic_support::write_file_atomic(in(folder_, "history.json"), history.dump(2) + "\n");
+  mic::base::write_atomic(in(folder_, "traces.json"), traces_.dump() + "\n");
+  mic::base::write_atomic(in(folder_, "history.json"), history.dump(2) + "\n");
   torch::serialize::OutputArchive last, net_part, optim_part;
   a_.net->save(net_part);
   optimizer_->save(optim_part);
@@ -261,7 +262,7 @@ void Trainer::resume_state(Progress& progress) {
     a_.net->load(net_part);
     optimizer_->load(optim_part);
   } catch (const c10::Error& e) {
-    throw mic_support::FileError(file, "", std::string("not a checkpoint of this model: ") + e.what_without_backtrace());
+    throw mic::base::InputError(file, "", std::string("not a checkpoint of this model: ") + e.what_without_backtrace());
   }
   torch::Tensor round, step, best, stale;
   last.read("round", round);
@@ -336,13 +337,13 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
   // Resume only a run of the same config; anything else would mix two models.
   const bool resuming = fs::is_regular_file(in(folder, "config.json"));
   if (resuming) {
-    const nlohmann::json config = mic_support::read_json_file(in(folder, "config.json"));
+    const nlohmann::json config = mic::base::read_json(in(folder, "config.json"));
     if (config.value("config_hash", "") != world.config_hash())
       throw std::runtime_error(folder + " holds a model of another training config (hash " +
                                config.value("config_hash", "?") + ", this config " + world.config_hash() +
                                "); choose another output folder or delete it");
     a.config = ModelConfig::from_json(config.at("model"), in(folder, "config.json"));
-    a.vocab = Vocabulary::parse(mic_support::read_file(in(folder, "vocab.txt")), a.config.oov_buckets);
+    a.vocab = Vocabulary::parse(mic::base::read_text(in(folder, "vocab.txt")), a.config.oov_buckets);
   } else {
     std::map<std::string, int> counts;
     count_training_words(world, train_ids, names, counts);
@@ -363,7 +364,7 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
   nlohmann::json history = nlohmann::json::array();
   if (resuming) {
     trainer.resume_state(progress);
-    if (fs::is_regular_file(in(folder, "history.json"))) history = mic_support::read_json_file(in(folder, "history.json"));
+    if (fs::is_regular_file(in(folder, "history.json"))) history = mic::base::read_json(in(folder, "history.json"));
     if (history.is_array() && history.size() > static_cast<size_t>(progress.round))  // written before last.pt
       history.erase(history.begin() + progress.round, history.end());
   } else {
@@ -371,8 +372,8 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
                                    {"config", nlohmann::json::parse(world.config_json())},
                                    {"model", a.config.to_json()},
                                    {"training", p.to_json()}};
-    mic_support::write_file_atomic(in(folder, "vocab.txt"), a.vocab.to_text());
-    mic_support::write_file_atomic(in(folder, "config.json"), config.dump(2) + "\n");
+    mic::base::write_atomic(in(folder, "vocab.txt"), a.vocab.to_text());
+    mic::base::write_atomic(in(folder, "config.json"), config.dump(2) + "\n");
   }
   trainer.run(train_ids, progress, history);
   if (!fs::is_regular_file(in(folder, "best.pt"))) {  // rounds: 0 keeps the initial model
