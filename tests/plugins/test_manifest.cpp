@@ -86,7 +86,7 @@ class ManifestTest : public ::testing::Test {
     return dir / (kStem + ".so");
   }
   static void edit_manifest(const fs::path& library, const std::function<void(json&)>& edit) {
-    json j = mic::core::read_json(mic::core::manifest_path(library));
+    json j = mic::base::read_json(mic::core::manifest_path(library));
     edit(j);
     std::ofstream(mic::core::manifest_path(library)) << j.dump(2);
   }

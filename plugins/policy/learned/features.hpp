@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "mic/plugin.hpp"
+#include "mic/navigation/graph_memory.hpp"
 #include "mic/types.hpp"
 
 namespace mic_learned {
