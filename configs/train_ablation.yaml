@@ -1,17 +1,16 @@
-# mic train configs/train_ablation.yaml
-# One learned model per planner setting, as the paper trains each ablation
-# row: HLI, HLI+GOSP(-prior), HLI+GOSP(-prior)+SODP(-retrieval). The no-model
-# planner variants make the rows trainable without a language model; with an
-# LM configured, gosp/sodp rows train the same way (their answers are cached).
-# The TF-IDF selector feeds sodp-retrieval (Sentence-BERT weights are not shipped).
+# mic train configs/train_ablation.yaml --threads 2
+# The paper's Table 2 ablation with the learned policy, annotated-names
+# setting: one model per planner row (HLI, +GOSP, +SODP, +GOSP+SODP with the
+# no-model stand-ins gosp-prior / sodp-retrieval), two seeds each, as the
+# paper trains each row. 8 trainings of up to ~30 min on 2 cores.
 name: train_ablation
-description: learned policy per planner setting (no-model planner variants)
+description: learned policy per planner setting (no-model planner variants), 2 seeds
 split: val_seen
 max_actions: 15
 defaults:
   perceiver: roasp-clip-labels
   demo_selector: tfidf
-  policy: {name: learned, params: {epochs: 4, teacher_epochs: 3}}
-  seed: 0
+  policy: {name: learned, params: {object_names: annotations}}
 matrix:
-  planner: [[hli], [hli, gosp-prior], [hli, gosp-prior, sodp-retrieval]]
+  planner: [[hli], [hli, gosp-prior], [hli, sodp-retrieval], [hli, gosp-prior, sodp-retrieval]]
+  seed: [0, 1]

@@ -1,15 +1,17 @@
-# mic train configs/train_hli.yaml
-# The learned policy (plugins/policy/learned) trained by imitation on REVERIE
-# train for the HLI planner setting (W = [W_I]); the selected model is scored
-# on val_seen. The checkpoint folder is printed (<cache>/models/learned-<hash>);
-# use it as the policy's `checkpoint` parameter in `mic run` experiments.
+# mic train configs/train_hli.yaml --threads 2
+# The learned policy (plugins/policy/learned), CLIP only: it perceives
+# through the MiC authors' CLIP labels (room and top-3 objects per viewpoint)
+# and the objects' ids, views and boxes, never their annotated names. HLI
+# planner setting (W = [W_I]); the selected model is scored on val_seen.
+# The model folder is printed (<cache>/models/learned-<hash>); `mic run` on
+# the same cell finds it there by itself.
 name: train_hli
-description: learned policy, HLI planner setting
+description: learned policy, HLI planner setting, CLIP labels only
 split: val_seen
 max_actions: 15
 defaults:
   planner: [hli]
   perceiver: roasp-clip-labels
-  demo_selector: tfidf  # as train_ablation's HLI row, so that the two share one model
-  policy: {name: learned, params: {epochs: 4, teacher_epochs: 3}}
+  demo_selector: tfidf  # as train_ablation's rows
+  policy: {name: learned, params: {object_names: none, rounds: 4, updates: 1500}}
   seed: 0

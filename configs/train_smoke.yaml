@@ -1,7 +1,7 @@
-# mic train configs/train_smoke.yaml
-# A few-minute check that training works end to end on the real data: a
-# small model, 2 epochs over 800 train episodes, validation on 200 episodes
-# per split. Not for reporting.
+# mic train configs/train_smoke.yaml --out /tmp/smoke
+# A few-minute check that training works end to end on the real data: 800
+# train episodes, 2 rounds of 300 updates (teacher forcing, then DAgger on
+# 400 rollouts), validation on 200 episodes per split. Not for reporting.
 name: train_smoke
 description: learned policy, reduced run for checking the pipeline
 split: val_seen
@@ -12,5 +12,5 @@ defaults:
   perceiver: roasp-clip-labels
   policy:
     name: learned
-    params: {epochs: 2, teacher_epochs: 1, train_episodes: 800, val_episodes: 200}
+    params: {rounds: 2, updates: 300, warmup: 50, dagger_episodes: 400, train_episodes: 800, val_episodes: 200}
   seed: 0

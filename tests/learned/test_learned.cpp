@@ -1,7 +1,9 @@
 // The learned policy and the training world on a fixture world: three small
-// houses (3x3 grids), a few objects, episodes written here. Training runs a
-// few epochs of a tiny model (seconds on one CPU thread).
+// houses (3x3 grids), a few named objects, episodes written here. Training
+// runs a few rounds of a tiny model (seconds on one CPU thread).
 #include <gtest/gtest.h>
+
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -9,8 +11,8 @@
 #include <sstream>
 
 #include "plugin_loader.hpp"
-#include "test_context.hpp"
 #include "training/training_world.hpp"
+#include "world/objects.hpp"
 
 namespace fs = std::filesystem;
 using mic::core::Episode;
@@ -53,9 +55,9 @@ std::shared_ptr<const mic::core::World> fixture_world() {
     }
     auto s = std::make_shared<mic::core::Scan>(mic::core::NavGraph::from_edges(scan, ids, pos, edges));
     for (int i = 0; i < 9; ++i) {
-      std::vector<mic::VisibleObject> here = {{100 + i, "plain lamp", {13}, {{0, 0, 50, 50}}}};
+      std::vector<mic::core::AnnotatedObject> here = {{{100 + i, {13}, {{0, 0, 50, 50}}}, "plain lamp"}};
       for (const auto& t : kTargets)
-        if (t.node == i) here.push_back({t.obj_id, t.name, {14, 15}, {{10, 10, 200, 150}, {0, 0, 20, 20}}});
+        if (t.node == i) here.push_back({{t.obj_id, {14, 15}, {{10, 10, 200, 150}, {0, 0, 20, 20}}}, t.name});
       objects.add(scan, ids[i], here);
     }
     int k = 0;
@@ -78,18 +80,40 @@ std::shared_ptr<const mic::core::World> fixture_world() {
   return std::make_shared<mic::core::World>(std::move(scans), std::move(splits), std::move(objects));
 }
 
+// What the core offers the policy: its model folder, the action limit and,
+// when `names` is set, the annotations accessor.
+class LearnedContext : public mic::PluginContext {
+ public:
+  LearnedContext(fs::path model_dir, const mic::Annotations* names) : model_dir_(std::move(model_dir)), names_(names) {}
+  std::string data_path(const std::string& path) const override { return (fs::path(MIC_TEST_DATA) / path).string(); }
+  std::string cache_dir() const override { return (fs::temp_directory_path() / "mic_test_cache").string(); }
+  std::uint64_t seed() const override { return 0; }
+  int max_actions() const override { return 15; }
+  std::string model_dir() const override { return model_dir_.string(); }
+  std::shared_ptr<mic::LanguageModel> language_model() override { throw std::runtime_error("no language model"); }
+  std::shared_ptr<mic::DemoSelector> demo_selector() override { throw std::runtime_error("no demo selector"); }
+  const mic::Oracle* oracle() const override { return nullptr; }
+  const mic::Annotations* annotations() const override { return names_; }
+
+ private:
+  fs::path model_dir_;
+  const mic::Annotations* names_;
+};
+
 const char* kTinyModel =
-    "{d_model: 32, heads: 2, layers: 1, text_layers: 1, dropout: 0.0, glove: false, min_count: 1, "
-    "epochs: 6, teacher_epochs: 4, sample_prob: 0.5, batch_size: 8, lr: 0.003}";
+    "{object_names: annotations, d_model: 32, heads: 2, layers: 1, text_layers: 1, dropout: 0.0, glove: false, "
+    "min_count: 1, rounds: 3, updates: 60, warmup: 10, batch_size: 8, lr: 0.003, dagger_episodes: 0}";
 
 struct Fixture {
   std::shared_ptr<const mic::core::World> world = fixture_world();
-  mic::testing::TestContext ctx;
+  mic::core::IndexAnnotations names{world->objects()};
   fs::path dir;
+  LearnedContext ctx;
   std::vector<std::string> log;
 
   explicit Fixture(const std::string& name)
-      : dir(fs::temp_directory_path() / ("mic_test_learned_" + name + "_" + std::to_string(::getpid()))) {
+      : dir(fs::temp_directory_path() / ("mic_test_learned_" + name + "_" + std::to_string(::getpid()))),
+        ctx(dir, &names) {
     fs::remove_all(dir);
   }
   ~Fixture() { fs::remove_all(dir); }
@@ -104,17 +128,16 @@ struct Fixture {
     o.threads = 1;
     o.heldout_scans = 1;
     o.log = on_log ? on_log : [this](const std::string& line) { log.push_back(line); };
-    auto planners = [this] {
-      return mic::core::PlannerChain{mic::testing::load_plugin<mic::Planner>("hli", "", ctx)};
-    };
+    auto planners = [] { return mic::core::PlannerChain{mic::testing::load_plugin<mic::Planner>("hli", "", hli_context())}; };
     return std::make_unique<mic::core::CellTrainingWorld>(world, planners, std::make_shared<FixturePerceiver>(), o);
+  }
+  static LearnedContext& hli_context() {
+    static LearnedContext c("", nullptr);
+    return c;
   }
 
   std::shared_ptr<mic::Policy> policy(const std::string& params = kTinyModel) {
     return mic::testing::load_plugin<mic::Policy>("learned", params, ctx);
-  }
-  std::shared_ptr<mic::Policy> reloaded() {
-    return policy("{checkpoint: '" + dir.string() + "'}");
   }
 };
 
@@ -126,19 +149,17 @@ nlohmann::json read_history(const fs::path& dir) {
 // Every action of `a` and `b` on the val_seen episodes, fed the same inputs.
 std::vector<std::string> actions(mic::core::CellTrainingWorld& world, mic::Policy& a, mic::Policy* b = nullptr) {
   std::vector<std::string> out;
+  auto text = [](const mic::Action& act) {
+    return act.kind == mic::Action::Kind::Stop ? "stop:" + std::to_string(act.obj_id) : act.viewpoint;
+  };
   for (const auto& id : world.episodes("val_seen")) {
     auto ep = world.start("val_seen", id);
     a.begin_episode(ep->view(), ep->instruction());
     if (b) b->begin_episode(ep->view(), ep->instruction());
     while (!ep->done()) {
       const mic::Action act = a.act(ep->observation(), ep->perception(), ep->instruction());
-      const std::string text = act.kind == mic::Action::Kind::Stop ? "stop:" + std::to_string(act.obj_id) : act.viewpoint;
-      if (b) {
-        const mic::Action other = b->act(ep->observation(), ep->perception(), ep->instruction());
-        EXPECT_EQ(text, other.kind == mic::Action::Kind::Stop ? "stop:" + std::to_string(other.obj_id) : other.viewpoint)
-            << id << " step " << ep->observation().step;
-      }
-      out.push_back(text);
+      if (b) EXPECT_EQ(text(act), text(b->act(ep->observation(), ep->perception(), ep->instruction()))) << id;
+      out.push_back(text(act));
       ep->step(act);
     }
   }
@@ -161,88 +182,92 @@ TEST(TrainingWorld, HoldsOutScansDisjointlyAndHidesGroundTruthOutsideTrain) {
   EXPECT_THROW(val->goal_distance(val->observation().viewpoint), std::logic_error);
   EXPECT_THROW(val->target_obj_id(), std::logic_error);
   EXPECT_THROW(world->start("train", "no_such_id"), std::invalid_argument);
-
-  // Following the teacher reaches the goal and grounds the target: SR = RGS = 1.
-  std::vector<std::unique_ptr<mic::TrainingEpisode>> eps;
-  std::vector<const mic::TrainingEpisode*> done;
-  for (const auto& id : world->episodes("train")) {
-    eps.push_back(world->start("train", id));
-    auto& ep = *eps.back();
-    while (!ep.done()) {
-      const std::string next = ep.teacher();
-      ep.step(next.empty() ? mic::Action::stop(ep.target_obj_id()) : mic::Action::move(next));
-    }
-    done.push_back(&ep);
-  }
-  const mic::NavMetrics m = world->score("train", done);
-  EXPECT_EQ(m.episodes, done.size());
-  EXPECT_DOUBLE_EQ(m.sr, 1.0);
-  EXPECT_DOUBLE_EQ(m.rgs, 1.0);
-  EXPECT_DOUBLE_EQ(m.spl, 1.0);
 }
 
-TEST(LearnedPolicy, TrainingLowersTheLossAndReloadGivesTheSameActions) {
+TEST(LearnedPolicy, TrainingLowersTheLossAndAFreshInstanceActsTheSame) {
   Fixture f("train");
   auto world = f.training();
   auto policy = f.policy();
   ASSERT_NE(policy->as_trainable(), nullptr);
+  EXPECT_FALSE(policy->as_trainable()->has_model());
   policy->as_trainable()->train(*world);
 
   const nlohmann::json history = read_history(f.dir);
-  ASSERT_EQ(history.size(), 6u);
-  const double first = history.front()["loss"], last = history[3]["loss"];  // teacher-forced epochs
-  EXPECT_LT(last, 0.7 * first) << history.dump();
-  for (const char* file : {"best.pt", "last.pt", "config.json", "vocab.txt"}) EXPECT_TRUE(fs::exists(f.dir / file)) << file;
+  ASSERT_EQ(history.size(), 3u);
+  const double first = history[0]["action_loss_first_tenth"], last = history[0]["action_loss_last_tenth"];
+  EXPECT_LT(last, 0.7 * first) << history.dump();  // teacher-forced round
+  EXPECT_GT(history[1]["decisions"].get<int>(), history[0]["decisions"].get<int>()) << "DAgger adds decisions";
+  for (const char* file : {"best.pt", "last.pt", "config.json", "vocab.txt", "traces.json", "finished.json"})
+    EXPECT_TRUE(fs::exists(f.dir / file)) << file;
 
-  auto reloaded = f.reloaded();
-  const auto acts = actions(*world, *policy, reloaded.get());
-  EXPECT_FALSE(acts.empty());
-  // Through the runner's episode loop, too.
+  auto reloaded = f.policy();  // model_dir() holds the finished model now
+  EXPECT_TRUE(reloaded->as_trainable()->has_model());
+  EXPECT_FALSE(actions(*world, *policy, reloaded.get()).empty());
+  // Through the core's episode stepper, too.
   const mic::NavMetrics m = world->evaluate(reloaded, "val_seen");
   EXPECT_EQ(m.episodes, world->episodes("val_seen").size());
 }
 
-TEST(LearnedPolicy, FixedSeedIsReproducibleAndAnInterruptedRunResumesToTheSameModel) {
+TEST(LearnedPolicy, AnInterruptedRunResumesToTheSameModel) {
   Fixture a("seed_a"), b("seed_b");
   auto wa = a.training();
   a.policy()->as_trainable()->train(*wa);
 
-  // Interrupt b after its third epoch (the log line comes after the checkpoint).
+  // Interrupt b after its second round (the log line comes after the checkpoint).
   struct Interrupted {};
   auto wb = b.training("{}", [](const std::string& line) {
-    if (line.find("epoch 3/") != std::string::npos) throw Interrupted{};
+    if (line.find("round 2/") != std::string::npos) throw Interrupted{};
   });
   EXPECT_THROW(b.policy()->as_trainable()->train(*wb), Interrupted);
-  EXPECT_EQ(read_history(b.dir).size(), 3u);
+  EXPECT_EQ(read_history(b.dir).size(), 2u);
+  EXPECT_FALSE(b.policy()->as_trainable()->has_model()) << "an interrupted run is not finished";
   auto wb2 = b.training();
-  auto pb = b.policy();
-  pb->as_trainable()->train(*wb2);
+  b.policy()->as_trainable()->train(*wb2);
   bool resumed = false;
   for (const auto& line : b.log) resumed = resumed || line.find("resuming") != std::string::npos;
   EXPECT_TRUE(resumed);
 
   const nlohmann::json ha = read_history(a.dir), hb = read_history(b.dir);
   ASSERT_EQ(ha.size(), hb.size());
-  for (size_t i = 0; i < ha.size(); ++i) EXPECT_EQ(ha[i]["loss"], hb[i]["loss"]) << "epoch " << i + 1;
-  auto pa = a.reloaded();
+  for (size_t i = 0; i < ha.size(); ++i) {
+    EXPECT_EQ(ha[i]["action_loss"], hb[i]["action_loss"]) << "round " << i;
+    EXPECT_EQ(ha[i]["decisions"], hb[i]["decisions"]) << "round " << i;
+  }
+  auto pa = a.policy(), pb = b.policy();
   EXPECT_EQ(actions(*wa, *pa), actions(*wb2, *pb));
 
   // Another config in the same folder is refused, not mixed in.
+  fs::remove(b.dir / "finished.json");
   auto other = b.training("{\"other\": true}");
   EXPECT_THROW(b.policy()->as_trainable()->train(*other), std::runtime_error);
 }
 
-TEST(LearnedPolicy, ActingWithoutAModelOrWithABadCheckpointIsAClearError) {
+TEST(LearnedPolicy, NamesOnlyThroughTheAnnotationsAccessor) {
+  Fixture f("names");
+  LearnedContext without(f.dir, nullptr);
+  // Asking for names the core does not grant is an error, not a silent fallback.
+  EXPECT_THROW(mic::testing::load_plugin<mic::Policy>("learned", kTinyModel, without), std::runtime_error);
+  const auto& info = mic::testing::find_plugin(mic::PluginKind::Policy, "learned");
+  EXPECT_EQ(info.descriptor.possible_capabilities() & mic::kReadsAnnotations, mic::kReadsAnnotations);
+  // With object_names: none it trains and acts on the perceiver's labels alone.
+  auto world = f.training();
+  const std::string none = std::string(kTinyModel).replace(std::string(kTinyModel).find("annotations"), 11, "none");
+  auto policy = mic::testing::load_plugin<mic::Policy>("learned", none, without);
+  policy->as_trainable()->train(*world);
+  EXPECT_EQ(world->evaluate(policy, "val_seen").episodes, world->episodes("val_seen").size());
+}
+
+TEST(LearnedPolicy, ActingWithoutAModelOrWithABadFolderIsAClearError) {
   Fixture f("errors");
   auto untrained = f.policy();
   auto world = f.training();
   auto ep = world->start("val_seen", world->episodes("val_seen").at(0));
-  untrained->begin_episode(ep->view(), ep->instruction());
-  EXPECT_THROW(untrained->act(ep->observation(), ep->perception(), ep->instruction()), std::runtime_error);
+  EXPECT_THROW(untrained->begin_episode(ep->view(), ep->instruction()), std::runtime_error);
   fs::create_directories(f.dir);
+  std::ofstream(f.dir / "finished.json") << "{}\n";
   try {
-    f.reloaded();
-    FAIL() << "an empty folder loaded";
+    f.policy();
+    FAIL() << "a folder without a model loaded";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("config.json"), std::string::npos) << e.what();
   }

@@ -71,6 +71,8 @@ mic::Action decide(const StepInput& input, const Scores& scores, int64_t row) {
   return mic::Action::stop(best_object(input, scores, row));
 }
 
+bool finished_model(const std::string& folder) { return fs::is_regular_file(fs::path(folder) / "finished.json"); }
+
 Agent load_agent(const std::string& folder, const torch::Device& device) {
   const std::string config_file = (fs::path(folder) / "config.json").string();
   const std::string vocab_file = (fs::path(folder) / "vocab.txt").string();

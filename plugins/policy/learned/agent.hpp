@@ -6,7 +6,8 @@
 // selected model), last.pt (model + optimizer + round, for resuming),
 // traces.json (the actions of the DAgger rollouts, so that a resumed run
 // rebuilds the same training set without the models that chose them) and
-// history.json (per-round losses, speeds and validation metrics).
+// history.json (per-round losses, speeds and validation metrics); finished.json
+// marks a training that ran to its end.
 #pragma once
 
 #include <string>
@@ -28,6 +29,9 @@ struct Agent {
   torch::Device device{torch::kCPU};
 };
 
+// Whether `folder` holds a model whose training finished (finished.json).
+bool finished_model(const std::string& folder);
+
 // Reads config.json, vocab.txt and best.pt of a checkpoint folder (FileError
 // naming the file when one is missing or malformed).
 Agent load_agent(const std::string& folder, const torch::Device& device);
@@ -39,16 +43,16 @@ int best_object(const StepInput& input, const Scores& scores, int64_t row);
 
 struct TrainingParams {
   int rounds = 4;                // round 0: teacher forcing; each later round first adds DAgger rollouts
-  int updates = 2500;            // optimiser steps per round
-  int batch_size = 64;           // decisions per step
+  int updates = 2000;            // optimiser steps per round
+  int batch_size = 32;           // decisions per step
   double lr = 5e-4;              // AdamW peak, after `warmup` steps; cosine decay to lr/10 over all rounds
   int warmup = 400;
   double weight_decay = 0.01;
   double grounding_weight = 1.0;
   double progress_weight = 0.5;
   double grad_clip = 5.0;
-  double sample_prob = 1.0;      // DAgger: per step, follow a sample of the policy (else the teacher)
-  int dagger_episodes = 3000;    // training episodes rolled out per DAgger round (a fresh spread each round)
+  double sample_prob = 0.5;      // DAgger: per step, follow a sample of the policy (else the teacher)
+  int dagger_episodes = 2000;    // training episodes rolled out per DAgger round (a fresh spread each round)
   int patience = 0;              // stop after this many rounds without a better `select_on` SPL (0: never)
   int train_episodes = 0;        // 0: all of the training split
   int val_episodes = 0;          // per validation split, evenly spaced; 0: all

@@ -1,14 +1,38 @@
 #include "batch.hpp"
 
 #include <algorithm>
+#include <unordered_map>
 
 namespace mic_learned {
 
 namespace {
-// Writes one label into row `at` of words [.., kLabelWords] and feats [.., 2].
-template <class W, class F>
-void put_label(const Label& l, W words, F feats) {
-  for (int k = 0; k < kLabelWords; ++k) words[k] = l.words[k];
+// The distinct labels of a batch, by their words; index 0 is "no label".
+class LabelTable {
+ public:
+  LabelTable() : rows_(1) {}
+  int64_t index(const Label& l) {
+    if (l.empty()) return 0;
+    std::uint64_t key = 0;
+    for (auto w : l.words) key = key * 65536 + static_cast<std::uint16_t>(w);
+    auto [it, added] = index_.emplace(key, static_cast<int64_t>(rows_.size()));
+    if (added) rows_.push_back(l.words);
+    return it->second;
+  }
+  torch::Tensor tensor() const {
+    torch::Tensor t = torch::zeros({static_cast<int64_t>(rows_.size()), kLabelWords}, torch::kLong);
+    auto a = t.accessor<int64_t, 2>();
+    for (size_t i = 0; i < rows_.size(); ++i)
+      for (int k = 0; k < kLabelWords; ++k) a[i][k] = rows_[i][k];
+    return t;
+  }
+
+ private:
+  std::vector<std::array<std::int16_t, kLabelWords>> rows_;
+  std::unordered_map<std::uint64_t, int64_t> index_;
+};
+
+template <class F>
+void put_feats(const Label& l, F feats) {
   feats[0] = l.score;
   feats[1] = static_cast<float>(l.source);
 }
@@ -16,12 +40,14 @@ void put_label(const Label& l, W words, F feats) {
 
 Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& device) {
   const int64_t B = static_cast<int64_t>(steps.size());
-  int64_t L = 1, N = 1, M = 1, P = 1;
+  int64_t L = 1, N = 1, M = 1, R = 1;
   for (const auto* s : steps) {
     L = std::max<int64_t>(L, s->text->ids.size());
     N = std::max<int64_t>(N, s->nodes.size());
     M = std::max<int64_t>(M, s->objects.size());
-    for (const auto& n : s->nodes) P = std::max<int64_t>(P, n.labels.size());
+    int64_t labels = 0;
+    for (const auto& n : s->nodes) labels += static_cast<int64_t>(n.labels.size());
+    R = std::max(R, labels);
   }
   const auto longs = torch::TensorOptions().dtype(torch::kLong);
   const auto bools = torch::TensorOptions().dtype(torch::kBool);
@@ -29,17 +55,18 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   b.text = torch::zeros({B, L}, longs);
   b.segment = torch::zeros({B, L}, longs);
   b.text_pad = torch::ones({B, L}, bools);
-  b.label_words = torch::zeros({B, N, P, kLabelWords}, longs);
-  b.label_feats = torch::zeros({B, N, P, 2});
-  b.label_pad = torch::ones({B, N, P}, bools);
-  b.room_words = torch::zeros({B, N, kLabelWords}, longs);
+  b.label_index = torch::zeros({B, R}, longs);
+  b.label_feats = torch::zeros({B, R, 2});
+  b.label_pad = torch::ones({B, R}, bools);
+  b.label_owner = torch::zeros({B, R}, longs);
+  b.room_index = torch::zeros({B, N}, longs);
   b.room_feats = torch::zeros({B, N, 2});
   b.room_pad = torch::ones({B, N}, bools);
   b.node_geometry = torch::zeros({B, N, kNodeGeometry});
   b.node_type = torch::zeros({B, N}, longs);
   b.node_pad = torch::ones({B, N}, bools);
   b.selectable = torch::zeros({B, N}, bools);
-  b.object_words = torch::zeros({B, M, kLabelWords}, longs);
+  b.object_index = torch::zeros({B, M}, longs);
   b.object_feats = torch::zeros({B, M, 2});
   b.object_name_pad = torch::ones({B, M}, bools);
   b.object_geometry = torch::zeros({B, M, kObjectGeometry});
@@ -47,16 +74,18 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   b.current = torch::zeros({B}, longs);
   auto t = b.text.accessor<int64_t, 2>(), sg = b.segment.accessor<int64_t, 2>();
   auto tp = b.text_pad.accessor<bool, 2>();
-  auto lw = b.label_words.accessor<int64_t, 4>();
-  auto lf = b.label_feats.accessor<float, 4>();
-  auto lp = b.label_pad.accessor<bool, 3>();
-  auto rw = b.room_words.accessor<int64_t, 3>();
+  LabelTable table;
+  auto lw = b.label_index.accessor<int64_t, 2>();
+  auto lf = b.label_feats.accessor<float, 3>();
+  auto lp = b.label_pad.accessor<bool, 2>();
+  auto lo = b.label_owner.accessor<int64_t, 2>();
+  auto rw = b.room_index.accessor<int64_t, 2>();
   auto rf = b.room_feats.accessor<float, 3>();
   auto rp = b.room_pad.accessor<bool, 2>();
   auto ng = b.node_geometry.accessor<float, 3>();
   auto nt = b.node_type.accessor<int64_t, 2>();
   auto np = b.node_pad.accessor<bool, 2>(), sel = b.selectable.accessor<bool, 2>();
-  auto ow = b.object_words.accessor<int64_t, 3>();
+  auto ow = b.object_index.accessor<int64_t, 2>();
   auto of = b.object_feats.accessor<float, 3>();
   auto onp = b.object_name_pad.accessor<bool, 2>();
   auto og = b.object_geometry.accessor<float, 3>();
@@ -69,13 +98,17 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
       sg[i][k] = s.text->segment[k];
       tp[i][k] = false;
     }
+    int64_t r = 0;
     for (size_t n = 0; n < s.nodes.size(); ++n) {
       const StepInput::Node& node = s.nodes[n];
-      for (size_t p = 0; p < node.labels.size(); ++p) {
-        put_label(node.labels[p], lw[i][n][p], lf[i][n][p]);
-        lp[i][n][p] = false;
+      for (const Label& label : node.labels) {
+        lw[i][r] = table.index(label);
+        put_feats(label, lf[i][r]);
+        lp[i][r] = false;
+        lo[i][r++] = static_cast<int64_t>(n);
       }
-      put_label(node.room, rw[i][n], rf[i][n]);
+      rw[i][n] = table.index(node.room);
+      put_feats(node.room, rf[i][n]);
       rp[i][n] = node.room.empty();
       for (int g = 0; g < kNodeGeometry; ++g) ng[i][n][g] = node.geometry[g];
       nt[i][n] = node.type;
@@ -85,16 +118,18 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
     }
     for (size_t m = 0; m < s.objects.size(); ++m) {
       const StepInput::Object& obj = s.objects[m];
-      put_label(obj.name, ow[i][m], of[i][m]);
+      ow[i][m] = table.index(obj.name);
+      put_feats(obj.name, of[i][m]);
       onp[i][m] = obj.name.empty();
       for (int g = 0; g < kObjectGeometry; ++g) og[i][m][g] = obj.geometry[g];
       op[i][m] = false;
     }
   }
+  b.label_table = table.tensor();
   if (device.is_cpu()) return b;
-  for (torch::Tensor* x : {&b.text, &b.segment, &b.text_pad, &b.label_words, &b.label_feats, &b.label_pad, &b.room_words,
+  for (torch::Tensor* x : {&b.text, &b.segment, &b.text_pad, &b.label_table, &b.label_index, &b.label_feats, &b.label_pad, &b.label_owner, &b.room_index,
                            &b.room_feats, &b.room_pad, &b.node_geometry, &b.node_type, &b.node_pad, &b.selectable,
-                           &b.object_words, &b.object_feats, &b.object_name_pad, &b.object_geometry, &b.object_pad,
+                           &b.object_index, &b.object_feats, &b.object_name_pad, &b.object_geometry, &b.object_pad,
                            &b.current})
     *x = x->to(device);
   return b;

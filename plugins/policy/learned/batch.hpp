@@ -11,10 +11,15 @@ namespace mic_learned {
 
 struct Batch {
   torch::Tensor text, segment, text_pad;                      // [B, L] (pad: true where no token)
-  torch::Tensor label_words, label_feats, label_pad;          // [B, N, P, kLabelWords], [B, N, P, 2], [B, N, P]
-  torch::Tensor room_words, room_feats, room_pad;             // [B, N, kLabelWords], [B, N, 2], [B, N]
+  // The distinct labels of the batch [U, kLabelWords] (row 0: no label); the
+  // others index into it, so each label's word vectors are projected once.
+  torch::Tensor label_table;
+  // The labels of a row's nodes, packed (no padding per node): [B, R] indices, [B, R, 2], [B, R];
+  // label_owner [B, R] is the node each belongs to (0 on padding).
+  torch::Tensor label_index, label_feats, label_pad, label_owner;
+  torch::Tensor room_index, room_feats, room_pad;             // [B, N], [B, N, 2], [B, N]
   torch::Tensor node_geometry, node_type, node_pad, selectable;  // [B, N, G], [B, N]
-  torch::Tensor object_words, object_feats, object_name_pad;  // [B, M, kLabelWords], [B, M, 2], [B, M]
+  torch::Tensor object_index, object_feats, object_name_pad;  // [B, M], [B, M, 2], [B, M]
   torch::Tensor object_geometry, object_pad;                  // [B, M, G], [B, M]
   torch::Tensor current;                                      // [B]: index of the current node
 };

@@ -52,14 +52,14 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
       training_.glove_npy = ctx.data_path(p.get_string("glove_npy"));
       training_.glove_vocab = ctx.data_path(p.get_string("glove_vocab"));
     }
+    if (!model_dir_.empty() && mic_learned::finished_model(model_dir_))
+      agent_ = std::make_unique<mic_learned::Agent>(mic_learned::load_agent(model_dir_, torch::kCPU));
   }
 
   void begin_episode(const mic::EpisodeView&, const mic::Instruction&) override {
-    if (!agent_) {
-      if (model_dir_.empty()) throw std::runtime_error("learned policy: the core gave no model folder (model_dir())");
-      // `mic run` trains a missing model before its episodes start, so the folder holds one here.
-      agent_ = std::make_unique<mic_learned::Agent>(mic_learned::load_agent(model_dir_, torch::kCPU));
-    }
+    if (!agent_)
+      throw std::runtime_error("learned policy: no finished model in '" + model_dir_ +
+                               "' (train it with `mic train`; `mic run` trains a missing model first)");
     state_.reset();
   }
 
@@ -73,6 +73,7 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
   }
 
   mic::Trainable* as_trainable() override { return this; }
+  bool has_model() const override { return agent_ != nullptr; }
 
   void train(mic::TrainingWorld& world) override {
     agent_ = std::make_unique<mic_learned::Agent>(mic_learned::train_agent(world, model_, training_, names_));
@@ -108,15 +109,15 @@ MIC_PLUGIN(LearnedPolicy, "learned", "2.0.0",
            mic::param("glove_vocab", "glove/train_vocab.txt", "the words of glove_npy, one per line"),
            mic::param("rounds", 4, "training rounds: the first on teacher-forced decisions, each later one "
                                    "adding DAgger rollouts first"),
-           mic::param("updates", 2500, "optimiser steps per round"),
-           mic::param("batch_size", 64, "decisions per optimiser step"),
+           mic::param("updates", 2000, "optimiser steps per round"),
+           mic::param("batch_size", 32, "decisions per optimiser step"),
            mic::param("lr", 5e-4, "AdamW peak learning rate (warm-up, then cosine decay to a tenth)"),
            mic::param("warmup", 400, "warm-up steps"), mic::param("weight_decay", 0.01, "AdamW weight decay"),
            mic::param("grounding_weight", 1.0, "weight of the object grounding loss (every step the target is in view)"),
            mic::param("progress_weight", 0.5, "weight of the distance-to-goal auxiliary loss"),
            mic::param("grad_clip", 5.0, "gradient norm clip"),
-           mic::param("sample_prob", 1.0, "DAgger: chance per step to follow a sample of the policy (else the teacher)"),
-           mic::param("dagger_episodes", 3000, "training episodes rolled out per DAgger round (0: all)"),
+           mic::param("sample_prob", 0.5, "DAgger: chance per step to follow a sample of the policy (else the teacher)"),
+           mic::param("dagger_episodes", 2000, "training episodes rolled out per DAgger round (0: all)"),
            mic::param("patience", 0, "stop after this many rounds without a better select_on SPL (0: never)"),
            mic::param("train_episodes", 0, "training episodes, evenly spaced (0: all)"),
            mic::param("val_episodes", 0, "validation episodes per split per round, evenly spaced (0: all)"),

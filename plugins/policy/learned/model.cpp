@@ -85,39 +85,41 @@ PolicyNetImpl::TextState PolicyNetImpl::encode_text(const Batch& b) {
   return t;
 }
 
-torch::Tensor PolicyNetImpl::label_vectors(const torch::Tensor& label_words) {
-  torch::Tensor mask = (label_words != 0).unsqueeze(-1).to(torch::kFloat);  // [B, X, K, 1]
-  return (words(label_words) * mask).sum(2) / mask.sum(2).clamp_min(1.0);
+PolicyNetImpl::LabelState PolicyNetImpl::encode_labels(const torch::Tensor& table) {
+  torch::Tensor vec = F::embedding_bag(table, words->weight,
+                                       F::EmbeddingBagFuncOptions().mode(torch::kMean).padding_idx(Vocabulary::kPad));
+  return {F::normalize(vec, F::NormalizeFuncOptions().dim(-1)), label_proj(vec), label_query(vec)};
 }
 
-std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::labels(const torch::Tensor& label_words,
-                                                              const torch::Tensor& feats, const TextState& text) {
-  torch::Tensor vec = label_vectors(label_words);  // [B, X, dw]
-  torch::Tensor cos = torch::bmm(F::normalize(vec, F::NormalizeFuncOptions().dim(-1)), text.unit.transpose(1, 2));
+std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::labels(const torch::Tensor& index, const torch::Tensor& feats,
+                                                              const TextState& text, const LabelState& table) {
+  const int64_t B = index.size(0), X = index.size(1);
+  auto rows = [&](const torch::Tensor& t) { return t.index_select(0, index.reshape({-1})).view({B, X, -1}); };
+  torch::Tensor cos = torch::bmm(rows(table.unit), text.unit.transpose(1, 2));  // [B, X, L]
   std::vector<torch::Tensor> match;
   for (int64_t s = 0; s < 3; ++s) {
     torch::Tensor outside = (text.segment != s).unsqueeze(1);  // [B, 1, L]
     torch::Tensor best = cos.masked_fill(outside, -2.0).amax(-1);
     match.push_back(torch::where(best < -1.5, torch::zeros_like(best), best));  // 0 when the segment is empty
   }
-  torch::Tensor att = torch::bmm(label_query(vec), text.hidden.transpose(1, 2)) / std::sqrt(double(config_.d_model));
+  torch::Tensor att = torch::bmm(rows(table.query), text.hidden.transpose(1, 2)) / std::sqrt(double(config_.d_model));
   match.push_back(att.masked_fill(text.pad.unsqueeze(1), -1e4).amax(-1));
   torch::Tensor m = torch::stack(match, -1);  // [B, X, kMatchFeatures]
-  return {label_proj(vec) + label_feat_proj(torch::cat({feats, m}, -1)), m};
+  return {rows(table.token) + label_feat_proj(torch::cat({feats, m}, -1)), m};
 }
 
-torch::Tensor PolicyNetImpl::node_tokens(const Batch& b, const TextState& text) {
-  const int64_t B = b.node_type.size(0), N = b.node_type.size(1), P = b.label_pad.size(2);
-  auto [tokens, match] = labels(b.label_words.view({B, N * P, kLabelWords}), b.label_feats.view({B, N * P, 2}), text);
-  tokens = tokens.view({B, N, P, -1});
-  match = match.view({B, N, P, kMatchFeatures});
-  torch::Tensor keep = b.label_pad.logical_not();
-  torch::Tensor weight = torch::softmax(pool_score(tokens).squeeze(-1).masked_fill(b.label_pad, -1e9), -1) *
-                         keep.to(torch::kFloat);
-  torch::Tensor pooled = (weight.unsqueeze(-1) * tokens).sum(2);  // [B, N, d]
-  torch::Tensor best = match.masked_fill(b.label_pad.unsqueeze(-1), -1e9).amax(2);
-  best = torch::where(keep.any(2).unsqueeze(-1), best, torch::zeros_like(best));
-  auto [room, room_match] = labels(b.room_words, b.room_feats, text);
+torch::Tensor PolicyNetImpl::node_tokens(const Batch& b, const TextState& text, const LabelState& table) {
+  const int64_t B = b.node_type.size(0), N = b.node_type.size(1), R = b.label_pad.size(1);
+  auto [tokens, match] = labels(b.label_index, b.label_feats, text, table);  // [B, R, d], [B, R, kMatchFeatures]
+  // Attention pooling of each node's labels (a softmax over the labels it owns), and their best matches.
+  torch::Tensor owns = (b.label_owner.unsqueeze(1) == torch::arange(N, b.label_owner.options()).view({1, N, 1}))
+                           .logical_and(b.label_pad.logical_not().unsqueeze(1));  // [B, N, R]
+  torch::Tensor score = pool_score(tokens).squeeze(-1).unsqueeze(1).expand({B, N, R}).masked_fill(owns.logical_not(), -1e9);
+  torch::Tensor weight = torch::softmax(score, -1) * owns.to(torch::kFloat);  // rows without labels: all 0
+  torch::Tensor pooled = torch::bmm(weight, tokens);  // [B, N, d]
+  torch::Tensor best = match.unsqueeze(1).masked_fill(owns.logical_not().unsqueeze(-1), -1e9).amax(2);  // [B, N, F]
+  best = torch::where(best < -1e8, torch::zeros_like(best), best);  // a node without labels
+  auto [room, room_match] = labels(b.room_index, b.room_feats, text, table);
   torch::Tensor has_room = b.room_pad.logical_not().unsqueeze(-1).to(torch::kFloat);
   return node_types(b.node_type) + node_geometry_proj(b.node_geometry) + pooled + room * has_room +
          node_match_proj(torch::cat({best, room_match * has_room}, -1));
@@ -126,8 +128,9 @@ torch::Tensor PolicyNetImpl::node_tokens(const Batch& b, const TextState& text) 
 Scores PolicyNetImpl::forward(const Batch& b) {
   const float neg_inf = -std::numeric_limits<float>::infinity();
   const TextState text = encode_text(b);
+  const LabelState table = encode_labels(b.label_table);
   torch::Tensor memory = text.hidden.transpose(0, 1);  // [L, B, d]
-  torch::Tensor nodes = node_norm(node_tokens(b, text)).transpose(0, 1);
+  torch::Tensor nodes = node_norm(node_tokens(b, text, table)).transpose(0, 1);
   nodes = cross->forward(nodes, memory, torch::Tensor(), torch::Tensor(), b.node_pad, b.text_pad).transpose(0, 1);
   Scores out;
   out.actions = action_head->forward(nodes).squeeze(-1).masked_fill(b.selectable.logical_not(), neg_inf);
@@ -135,7 +138,7 @@ Scores PolicyNetImpl::forward(const Batch& b) {
   torch::Tensor current = nodes.gather(1, b.current.view({-1, 1, 1}).expand({-1, 1, d})).squeeze(1);
   out.progress = progress_head->forward(current).squeeze(-1);
 
-  auto [names, name_match] = labels(b.object_words, b.object_feats, text);
+  auto [names, name_match] = labels(b.object_index, b.object_feats, text, table);
   torch::Tensor has_name = b.object_name_pad.logical_not().unsqueeze(-1).to(torch::kFloat);
   torch::Tensor objects = object_norm(object_geometry_proj(b.object_geometry) + names * has_name).transpose(0, 1);
   torch::Tensor attended = std::get<0>(object_attention->forward(objects, memory, memory, b.text_pad, false));

@@ -54,13 +54,19 @@ class PolicyNetImpl : public torch::nn::Module {
     torch::Tensor segment;  // [B, L]: 0/1/2 for words, -1 for [CLS]/[SEP]/padding
     torch::Tensor pad;      // [B, L]
   };
+  // The batch's distinct labels, projected once.
+  struct LabelState {
+    torch::Tensor unit;   // [U, word_dim]: unit mean word vectors
+    torch::Tensor token;  // [U, d]
+    torch::Tensor query;  // [U, d]
+  };
   TextState encode_text(const Batch& b);
-  // Mean word vector of labels [B, X, kLabelWords] -> [B, X, word_dim].
-  torch::Tensor label_vectors(const torch::Tensor& label_words);
-  // Label tokens [B, X, d] and their match features [B, X, kMatchFeatures].
-  std::pair<torch::Tensor, torch::Tensor> labels(const torch::Tensor& words, const torch::Tensor& feats,
-                                                 const TextState& text);
-  torch::Tensor node_tokens(const Batch& b, const TextState& text);
+  LabelState encode_labels(const torch::Tensor& table);
+  // Label tokens [B, X, d] and their match features [B, X, kMatchFeatures]
+  // for labels `index` [B, X] of the table with features `feats` [B, X, 2].
+  std::pair<torch::Tensor, torch::Tensor> labels(const torch::Tensor& index, const torch::Tensor& feats,
+                                                 const TextState& text, const LabelState& table);
+  torch::Tensor node_tokens(const Batch& b, const TextState& text, const LabelState& table);
 
   ModelConfig config_;
   torch::nn::Embedding words{nullptr}, word_gate{nullptr}, positions{nullptr}, segments{nullptr}, node_types{nullptr};

@@ -4,6 +4,7 @@
 // val_seen and the scan-disjoint train slice after every round.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -86,6 +87,7 @@ double lr_at(const TrainingParams& p, int64_t step, int64_t total) {
 struct Losses {
   double action = 0, object = 0, progress = 0;
   int steps = 0;
+  double first_tenth = 0, last_tenth = 0;  // mean action loss of the round's first and last 10% of updates
 };
 
 // What last.pt holds besides the model and the optimiser.
@@ -166,21 +168,31 @@ Losses Trainer::update(const std::vector<Decision>& data, int round, int64_t& st
   Losses sums;
   a_.net->train();
   const auto started = Clock::now();
+  const std::clock_t cpu_started = std::clock();
+  double forward_s = 0;
   for (int u = 0; u < p_.updates; ++u, ++step) {
     if (at + p_.batch_size > order.size()) std::shuffle(order.begin(), order.end(), rng), at = 0;
     std::vector<const Decision*> batch;
     for (int i = 0; i < p_.batch_size && at < order.size(); ++i) batch.push_back(&data[order[at++]]);
     for (auto& g : optimizer_->param_groups())
       static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr_at(p_, step, total));
+    const auto t0 = Clock::now();
+    const double before = sums.action;
     torch::Tensor l = loss(batch, sums);
+    forward_s += seconds_since(t0);
+    const int tenth = std::max(1, p_.updates / 10);
+    if (u < tenth) sums.first_tenth += (sums.action - before) / tenth;
+    if (u >= p_.updates - tenth) sums.last_tenth += (sums.action - before) / tenth;
     optimizer_->zero_grad();
     l.backward();
     torch::nn::utils::clip_grad_norm_(a_.net->parameters(), p_.grad_clip);
     optimizer_->step();
-    if ((u + 1) % 500 == 0)
+    if ((u + 1) % 200 == 0)
       world_.log("learned: round " + std::to_string(round) + " update " + std::to_string(u + 1) + "/" +
                  std::to_string(p_.updates) + " action loss " + std::to_string(sums.action / sums.steps) + " (" +
-                 std::to_string((u + 1) / seconds_since(started)) + " updates/s)");
+                 std::to_string((u + 1) / seconds_since(started)) + " updates/s; per update " +
+                 std::to_string(1000 * forward_s / (u + 1)) + " ms collate+forward, " +
+                 std::to_string(1000.0 * (std::clock() - cpu_started) / CLOCKS_PER_SEC / (u + 1)) + " ms CPU)");
   }
   return sums;
 }
@@ -292,6 +304,8 @@ void Trainer::run(const std::vector<std::string>& train_ids, Progress progress, 
                              {"decisions", data_.size()},
                              {"updates", progress.step},
                              {"action_loss", l.action / std::max(1, l.steps)},
+                             {"action_loss_first_tenth", l.first_tenth},
+                             {"action_loss_last_tenth", l.last_tenth},
                              {"object_loss", l.object / std::max(1, l.steps)},
                              {"progress_loss", l.progress / std::max(1, l.steps)},
                              {"updates_per_s", p_.updates / std::max(1e-9, train_secs)},
@@ -380,7 +394,9 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
     a.net->save(out);
     save_archive(out, in(folder, "best.pt"));
   }
-  world.log("learned: training done in " + std::to_string(seconds_since(started) / 60) + " min");
+  const double minutes = seconds_since(started) / 60;
+  mic_support::write_file_atomic(in(folder, "finished.json"), nlohmann::json({{"minutes_this_session", minutes}}).dump() + "\n");
+  world.log("learned: training done in " + std::to_string(minutes) + " min");
   return load_agent(folder, a.device);
 }
 

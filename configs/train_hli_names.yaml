@@ -1,0 +1,16 @@
+# mic train configs/train_hli_names.yaml --threads 2
+# The learned policy with the annotated object names (object_names:
+# annotations; rows marked "(annotations)", as OSMaN's ground-truth objects
+# are): the names of the objects in view here and toward each candidate, on
+# top of the CLIP room and object labels. HLI planner setting; the selected
+# model is scored on val_seen.
+name: train_hli_names
+description: learned policy, HLI planner setting, annotated object names
+split: val_seen
+max_actions: 15
+defaults:
+  planner: [hli]
+  perceiver: roasp-clip-labels
+  demo_selector: tfidf
+  policy: {name: learned, params: {object_names: annotations, rounds: 4, updates: 1500}}
+  seed: 0
