@@ -229,8 +229,12 @@ TEST(LearnedPolicy, AnInterruptedRunResumesToTheSameModel) {
 
   const nlohmann::json ha = read_history(a.dir), hb = read_history(b.dir);
   ASSERT_EQ(ha.size(), hb.size());
+  // The same data and steps; losses agree up to float rounding (libtorch's
+  // CPU kernels may sum in another order for tensors placed elsewhere in
+  // memory), and the models act the same on every val_seen step.
   for (size_t i = 0; i < ha.size(); ++i) {
-    EXPECT_EQ(ha[i]["action_loss"], hb[i]["action_loss"]) << "round " << i;
+    const double la = ha[i]["action_loss"], lb = hb[i]["action_loss"];
+    EXPECT_NEAR(la, lb, 1e-6 * std::abs(la)) << "round " << i;
     EXPECT_EQ(ha[i]["decisions"], hb[i]["decisions"]) << "round " << i;
   }
   auto pa = a.policy(), pb = b.policy();

@@ -198,7 +198,7 @@ Losses Trainer::update(const std::vector<Decision>& data, int round, int64_t& st
 }
 
 // The teacher-forced decisions, plus the DAgger rollouts of rounds
-// 1..rounds replayed from traces.json (a resumed run).
+// 1..rounds-1 replayed from traces.json (a run resumed after `rounds` rounds).
 void Trainer::rebuild(const std::vector<std::string>& train_ids, int rounds) {
   const auto started = Clock::now();
   std::mt19937_64 unused(0);
@@ -208,19 +208,20 @@ void Trainer::rebuild(const std::vector<std::string>& train_ids, int rounds) {
   collect(world_, a_, train_ids, teacher, 64, unused, none, data_);
   world_.log("learned: " + std::to_string(data_.size()) + " teacher-forced decisions from " +
              std::to_string(train_ids.size()) + " episodes in " + std::to_string(seconds_since(started)) + " s");
-  if (rounds <= 0) return;
+  const int dagger_rounds = rounds - 1;  // round 0 is teacher forcing only
+  if (dagger_rounds <= 0) return;
   const std::string file = in(folder_, "traces.json");
   traces_ = mic_support::read_json_file(file);
-  if (!traces_.is_array() || traces_.size() < static_cast<size_t>(rounds))
-    throw mic_support::FileError(file, "", "expected the traces of " + std::to_string(rounds) + " DAgger rounds");
-  traces_.erase(traces_.begin() + rounds, traces_.end());
+  if (!traces_.is_array() || traces_.size() < static_cast<size_t>(dagger_rounds))
+    throw mic_support::FileError(file, "", "expected the traces of " + std::to_string(dagger_rounds) + " DAgger rounds");
+  traces_.erase(traces_.begin() + dagger_rounds, traces_.end());
   RolloutSpec replay = spec_;
   replay.mode = RolloutMode::Replay;
   for (const auto& r : traces_) {
     std::vector<std::vector<int>> traces = r.at("traces").get<std::vector<std::vector<int>>>();
     collect(world_, a_, r.at("ids").get<std::vector<std::string>>(), replay, 64, unused, traces, data_);
   }
-  world_.log("learned: replayed " + std::to_string(rounds) + " DAgger rounds: " + std::to_string(data_.size()) + " decisions");
+  world_.log("learned: replayed " + std::to_string(dagger_rounds) + " DAgger rounds: " + std::to_string(data_.size()) + " decisions");
 }
 
 void Trainer::dagger(const std::vector<std::string>& train_ids, int round) {

@@ -1,0 +1,14 @@
+# The learned policy's speeds on the real data: teacher-forced decisions/s,
+# optimiser updates/s, single-decision inference (as `mic run` acts) and
+# batched rollouts (validation, DAgger). Compiles the plugin's sources in.
+if(MIC_WITH_TORCH)
+  set(learned_dir ${PROJECT_SOURCE_DIR}/plugins/policy/learned)
+  add_executable(bench_learned bench_learned.cpp ${learned_dir}/features.cpp ${learned_dir}/batch.cpp
+                 ${learned_dir}/model.cpp ${learned_dir}/dataset.cpp ${learned_dir}/agent.cpp ${learned_dir}/trainer.cpp)
+  target_include_directories(bench_learned PRIVATE ${learned_dir})
+  target_link_libraries(bench_learned PRIVATE mic_training mic_plugin_registry mic_plugin_support ${TORCH_LIBRARIES})
+  target_compile_options(bench_learned PRIVATE ${MIC_WARNINGS})
+  target_compile_definitions(bench_learned PRIVATE MIC_BENCH_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+                             MIC_BENCH_PLUGIN_DIR="${MIC_PLUGIN_OUTPUT_DIR}")
+  add_dependencies(bench_learned mic_perceiver_roasp_clip_labels)
+endif()

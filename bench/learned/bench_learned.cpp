@@ -1,0 +1,124 @@
+// bench_learned: the learned policy's speeds on REVERIE (train + val_seen),
+// perceiving through roasp-clip-labels with the annotated names (the costlier
+// setting: more labels per node), HLI (W = W_I), an untrained model of the
+// default size:
+//   - teacher-forced decisions/s (rollouts along the teacher, features only),
+//   - optimiser updates/s (batch 32: collate, forward, backward, AdamW),
+//   - decisions/s acting one decision at a time (as `mic run` calls act()),
+//   - greedy rollout episodes/s in batches of 128 (validation) and DAgger
+//     rollout episodes/s (batches of 64, sampling).
+//   bench_learned [--threads N] [--episodes N] [--updates N]
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <random>
+
+#include <yaml-cpp/yaml.h>
+
+#include "agent.hpp"
+#include "batch.hpp"
+#include "dataset.hpp"
+#include "plugins/registry.hpp"
+#include "training/training_world.hpp"
+#include "world/objects.hpp"
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+class BenchContext : public mic::PluginContext {
+ public:
+  std::string data_path(const std::string& path) const override { return std::string(MIC_BENCH_DATA) + "/" + path; }
+  std::string cache_dir() const override { return "/tmp"; }
+  std::uint64_t seed() const override { return 0; }
+  int max_actions() const override { return 15; }
+  std::string model_dir() const override { return ""; }
+  std::shared_ptr<mic::LanguageModel> language_model() override { throw std::runtime_error("none"); }
+  std::shared_ptr<mic::DemoSelector> demo_selector() override { throw std::runtime_error("none"); }
+  const mic::Oracle* oracle() const override { return nullptr; }
+  const mic::Annotations* annotations() const override { return nullptr; }
+};
+
+int arg(int argc, char** argv, const char* name, int fallback) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::strcmp(argv[i], name) == 0) return std::atoi(argv[i + 1]);
+  return fallback;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int threads = arg(argc, argv, "--threads", 2), episodes = arg(argc, argv, "--episodes", 1000);
+  const int updates = arg(argc, argv, "--updates", 100);
+  torch::set_num_threads(threads);
+  auto world = mic::core::World::load(mic::core::DataPaths::under(MIC_BENCH_DATA), {"train", "val_seen"});
+  mic::core::IndexAnnotations names(world->objects());
+  mic::core::PluginRegistry registry;
+  const std::string reason = registry.add_library(std::string(MIC_BENCH_PLUGIN_DIR) + "/mic_perceiver_roasp_clip_labels.so");
+  if (!reason.empty()) throw std::runtime_error(reason);
+  BenchContext ctx;
+  const auto& info = registry.find(mic::PluginKind::Perceiver, "roasp-clip-labels");
+  auto perceiver = registry.create<mic::Perceiver>("roasp-clip-labels", mic::core::validate_params(info.descriptor, YAML::Node(), "bench"), ctx);
+  mic::core::TrainingOptions o;
+  o.checkpoint_dir = "/tmp/bench_learned_model";
+  o.config_json = "{}";
+  o.log = [](const std::string&) {};
+  mic::core::CellTrainingWorld training(world, [] { return mic::core::PlannerChain{}; }, perceiver, o);
+
+  mic_learned::Agent agent;
+  std::map<std::string, int> counts;
+  std::vector<std::string> ids = training.episodes("train");
+  ids.resize(std::min<size_t>(ids.size(), episodes));
+  mic_learned::count_training_words(training, ids, &names, counts);
+  agent.vocab = mic_learned::Vocabulary::build(counts, 2, 64);
+  agent.config.vocab_size = agent.vocab.size();
+  torch::manual_seed(0);
+  agent.net = mic_learned::PolicyNet(agent.config);
+  mic_learned::RolloutSpec spec;
+  spec.names = &names;
+  std::mt19937_64 rng(0);
+  std::vector<std::vector<int>> traces;
+  std::vector<mic_learned::Decision> data;
+
+  auto t = Clock::now();
+  mic_learned::collect(training, agent, ids, spec, 64, rng, traces, data);
+  std::printf("teacher-forced: %zu decisions from %zu episodes, %.0f decisions/s\n", data.size(), ids.size(),
+              data.size() / since(t));
+
+  torch::optim::AdamW opt(agent.net->parameters(), torch::optim::AdamWOptions(5e-4));
+  agent.net->train();
+  t = Clock::now();
+  for (int u = 0; u < updates; ++u) {
+    std::vector<const mic_learned::StepInput*> batch;
+    std::vector<int64_t> labels;
+    for (int i = 0; i < 32; ++i) {
+      const auto& d = data[(u * 32 + i) * 7919 % data.size()];
+      batch.push_back(&d.input);
+      labels.push_back(d.action);
+    }
+    const mic_learned::Scores s = agent.net->forward(mic_learned::collate(batch, agent.device));
+    torch::Tensor loss = torch::nll_loss(torch::log_softmax(s.actions, 1), torch::tensor(labels));
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+  }
+  std::printf("updates (batch 32): %.2f updates/s, %.0f decisions/s\n", updates / since(t), 32.0 * updates / since(t));
+
+  agent.net->eval();
+  torch::NoGradGuard no_grad;
+  t = Clock::now();
+  const size_t singles = std::min<size_t>(data.size(), 2000);
+  for (size_t i = 0; i < singles; ++i) agent.net->forward(mic_learned::collate({&data[i].input}, agent.device));
+  std::printf("acting one decision at a time: %.0f decisions/s\n", singles / since(t));
+
+  std::vector<std::string> val = training.episodes("val_seen");
+  t = Clock::now();
+  mic_learned::validate(training, agent, "val_seen", val, spec, 128);
+  std::printf("greedy rollouts (batches of 128): %.1f episodes/s over %zu val_seen episodes\n", val.size() / since(t), val.size());
+  spec.mode = mic_learned::RolloutMode::Policy;
+  std::vector<mic_learned::Decision> dagger;
+  t = Clock::now();
+  mic_learned::collect(training, agent, ids, spec, 64, rng, traces, dagger);
+  std::printf("DAgger rollouts (batches of 64, sample_prob 1): %.1f episodes/s, %zu decisions\n", ids.size() / since(t),
+              dagger.size());
+  return 0;
+}
