@@ -12,6 +12,5 @@ max_actions: 15
 defaults:
   planner: [hli]
   perceiver: roasp-clip-labels
-  demo_selector: tfidf  # as train_ablation's rows
   policy: {name: learned, params: {object_names: none, rounds: 4, updates: 1500}}
   seed: 0

@@ -11,6 +11,5 @@ max_actions: 15
 defaults:
   planner: [hli]
   perceiver: roasp-clip-labels
-  demo_selector: tfidf
   policy: {name: learned, params: {object_names: annotations, rounds: 4, updates: 1500}}
   seed: 0
