@@ -12,5 +12,5 @@ max_actions: 15
 defaults:
   planner: [hli]
   perceiver: roasp-clip-labels
-  policy: {name: learned, params: {object_names: none, rounds: 4, updates: 1500}}
+  policy: {name: learned, params: {object_names: none, rounds: 4, updates: 1250}}
   seed: 0

@@ -158,7 +158,9 @@ std::vector<std::string> actions(mic::core::CellTrainingWorld& world, mic::Polic
     if (b) b->begin_episode(ep->view(), ep->instruction());
     while (!ep->done()) {
       const mic::Action act = a.act(ep->observation(), ep->perception(), ep->instruction());
-      if (b) EXPECT_EQ(text(act), text(b->act(ep->observation(), ep->perception(), ep->instruction()))) << id;
+      if (b) {
+        EXPECT_EQ(text(act), text(b->act(ep->observation(), ep->perception(), ep->instruction()))) << id;
+      }
       out.push_back(text(act));
       ep->step(act);
     }
