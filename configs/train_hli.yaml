@@ -12,5 +12,5 @@ max_actions: 15
 defaults:
   planner: [hli]
   perceiver: roasp-clip-labels
-  policy: {name: learned, params: {object_names: none, rounds: 4, updates: 1250}}
+  policy: {name: learned, params: {object_names: none, rounds: 4, updates: 900}}
   seed: 0

@@ -11,5 +11,5 @@ max_actions: 15
 defaults:
   planner: [hli]
   perceiver: roasp-clip-labels
-  policy: {name: learned, params: {object_names: annotations, rounds: 4, updates: 1250}}
+  policy: {name: learned, params: {object_names: annotations, rounds: 4, updates: 900}}
   seed: 0

@@ -73,7 +73,6 @@ int main(int argc, char** argv) {
   agent.config.vocab_size = agent.vocab.size();
   torch::manual_seed(0);
   agent.net = mic_learned::PolicyNet(agent.config);
-  agent.match = agent.net->match_table();
   mic_learned::RolloutSpec spec;
   spec.names = &names;
   std::mt19937_64 rng(0);
@@ -96,7 +95,7 @@ int main(int argc, char** argv) {
       batch.push_back(&d.input);
       labels.push_back(d.action);
     }
-    const mic_learned::Scores s = agent.net->forward(mic_learned::collate(batch, agent.match, agent.device));
+    const mic_learned::Scores s = agent.net->forward(mic_learned::collate(batch, agent.device));
     torch::Tensor loss = torch::nll_loss(torch::log_softmax(s.actions, 1), torch::tensor(labels));
     opt.zero_grad();
     loss.backward();
@@ -108,7 +107,7 @@ int main(int argc, char** argv) {
   torch::NoGradGuard no_grad;
   t = Clock::now();
   const size_t singles = std::min<size_t>(data.size(), 2000);
-  for (size_t i = 0; i < singles; ++i) agent.net->forward(mic_learned::collate({&data[i].input}, agent.match, agent.device));
+  for (size_t i = 0; i < singles; ++i) agent.net->forward(mic_learned::collate({&data[i].input}, agent.device));
   std::printf("acting one decision at a time: %.0f decisions/s\n", singles / since(t));
 
   std::vector<std::string> val = training.episodes("val_seen");

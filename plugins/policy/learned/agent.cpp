@@ -98,7 +98,6 @@ Agent load_agent(const std::string& folder, const torch::Device& device) {
   }
   a.net->to(device);
   a.net->eval();
-  a.match = a.net->match_table();
   return a;
 }
 

@@ -26,7 +26,6 @@ struct Agent {
   ModelConfig config;
   Vocabulary vocab;
   PolicyNet net{nullptr};
-  MatchTable match;  // from net's frozen word vectors (PolicyNetImpl::match_table)
   torch::Device device{torch::kCPU};
 };
 

@@ -84,7 +84,7 @@ struct Rollouts {
     std::vector<const StepInput*> ptrs;
     for (const auto& s : inputs) ptrs.push_back(&s);
     torch::NoGradGuard no_grad;
-    return agent.net->forward(collate(ptrs, agent.match, agent.device));
+    return agent.net->forward(collate(ptrs, agent.device));
   }
 };
 

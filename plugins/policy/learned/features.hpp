@@ -52,7 +52,7 @@ class Vocabulary {
 };
 
 inline constexpr int kLabelWords = 4;     // words kept per label ("kitchen cabinet door")
-inline constexpr int kNodeLabels = 12;    // labels kept per node (largest boxes first)
+inline constexpr int kNodeLabels = 8;     // labels kept per node (largest boxes first)
 inline constexpr int kNodeGeometry = 11;
 inline constexpr int kObjectGeometry = 8;
 enum NodeType : int { kStopNode = 0, kVisitedNode = 1, kCurrentNode = 2, kFrontierNode = 3, kNodeTypes = 4 };

@@ -68,7 +68,7 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
     torch::NoGradGuard no_grad;
     const mic_learned::StepInput input =
         state_.observe(obs, perception, w, agent_->vocab, agent_->config.max_text, training_.max_actions);
-    const mic_learned::Scores scores = agent_->net->forward(mic_learned::collate({&input}, agent_->match, agent_->device));
+    const mic_learned::Scores scores = agent_->net->forward(mic_learned::collate({&input}, agent_->device));
     return mic_learned::decide(input, scores, 0);
   }
 

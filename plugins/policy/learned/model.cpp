@@ -1,5 +1,6 @@
 #include "model.hpp"
 
+#include <cmath>
 #include <limits>
 
 #include "mic_support/files.hpp"
@@ -39,17 +40,17 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& f
 PolicyNetImpl::PolicyNetImpl(const ModelConfig& c) : config_(c) {
   const int64_t d = c.d_model, dw = c.word_dim;
   words = register_module("words", nn::Embedding(nn::EmbeddingOptions(c.vocab_size, dw).padding_idx(0)));
-  match_words = register_buffer("match_words", torch::zeros({c.vocab_size, dw}));
+  word_gate = register_module("word_gate", nn::Embedding(c.vocab_size, 1));
   positions = register_module("positions", nn::Embedding(c.max_text + 1, d));
   segments = register_module("segments", nn::Embedding(3, d));
   node_types = register_module("node_types", nn::Embedding(kNodeTypes, d));
   word_proj = register_module("word_proj", nn::Linear(dw, d));
   label_proj = register_module("label_proj", nn::Linear(dw, d));
-  room_proj = register_module("room_proj", nn::Linear(dw, d));
-  name_proj = register_module("name_proj", nn::Linear(dw, d));
-  node_match_proj = register_module("node_match_proj", nn::Linear(kNodeMatch, d));
+  label_query = register_module("label_query", nn::Linear(dw, d));
+  label_feat_proj = register_module("label_feat_proj", nn::Linear(2 + kMatchFeatures, d));
+  pool_score = register_module("pool_score", nn::Linear(d, 1));
   node_geometry_proj = register_module("node_geometry_proj", nn::Linear(kNodeGeometry, d));
-  object_match_proj = register_module("object_match_proj", nn::Linear(kObjectMatch, d));
+  node_match_proj = register_module("node_match_proj", nn::Linear(2 * kMatchFeatures, d));
   object_geometry_proj = register_module("object_geometry_proj", nn::Linear(kObjectGeometry, d));
   text_norm = register_module("text_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
   node_norm = register_module("node_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
@@ -66,47 +67,80 @@ PolicyNetImpl::PolicyNetImpl(const ModelConfig& c) : config_(c) {
   action_head = register_module("action_head", nn::Sequential(nn::Linear(d, d), nn::ReLU(), nn::Linear(d, 1)));
   object_head = register_module("object_head", nn::Sequential(nn::Linear(2 * d, d), nn::ReLU(), nn::Linear(d, 1)));
   progress_head = register_module("progress_head", nn::Sequential(nn::Linear(d, d), nn::ReLU(), nn::Linear(d, 1)));
-  freeze_match_vectors();
-}
-
-void PolicyNetImpl::freeze_match_vectors() {
   torch::NoGradGuard no_grad;
-  match_words.copy_(words->weight);
+  word_gate->weight.fill_(2.0);  // every word counts at first (sigmoid(2) = 0.88); training learns which do not
 }
 
-MatchTable PolicyNetImpl::match_table() const {
-  torch::NoGradGuard no_grad;
-  torch::Tensor unit = F::normalize(match_words.to(torch::kCPU), F::NormalizeFuncOptions().dim(-1));
-  return {torch::mm(unit, unit.t()).contiguous()};
+PolicyNetImpl::TextState PolicyNetImpl::encode_text(const Batch& b) {
+  const int64_t L = b.text.size(1);
+  torch::Tensor raw = words(b.text);  // [B, L, dw]
+  torch::Tensor pos = torch::arange(L, b.text.options()).clamp_max(config_.max_text).unsqueeze(0);
+  torch::Tensor x = text_norm(word_proj(raw) + positions(pos) + segments(b.segment));
+  TextState t;
+  t.hidden = text_encoder->forward(x.transpose(0, 1), torch::Tensor(), b.text_pad).transpose(0, 1);
+  t.unit = F::normalize(raw, F::NormalizeFuncOptions().dim(-1)) * torch::sigmoid(word_gate(b.text));
+  torch::Tensor special = (b.text == Vocabulary::kCls).logical_or(b.text == Vocabulary::kSep).logical_or(b.text_pad);
+  t.segment = b.segment.masked_fill(special, -1);
+  t.pad = b.text_pad;
+  return t;
 }
 
-// Mean word vector of each bag, as [B, N, word_dim]; empty bags are zeros.
-torch::Tensor PolicyNetImpl::bag(const torch::Tensor& ids, const torch::Tensor& offsets, int64_t B, int64_t N) {
-  return F::embedding_bag(ids, words->weight, F::EmbeddingBagFuncOptions().offsets(offsets).mode(torch::kMean))
-      .view({B, N, -1});
+PolicyNetImpl::LabelState PolicyNetImpl::encode_labels(const torch::Tensor& table) {
+  torch::Tensor vec = F::embedding_bag(table, words->weight,
+                                       F::EmbeddingBagFuncOptions().mode(torch::kMean).padding_idx(Vocabulary::kPad));
+  return {F::normalize(vec, F::NormalizeFuncOptions().dim(-1)), label_proj(vec), label_query(vec)};
+}
+
+std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::labels(const torch::Tensor& index, const torch::Tensor& feats,
+                                                              const TextState& text, const LabelState& table) {
+  const int64_t B = index.size(0), X = index.size(1);
+  auto rows = [&](const torch::Tensor& t) { return t.index_select(0, index.reshape({-1})).view({B, X, -1}); };
+  torch::Tensor cos = torch::bmm(rows(table.unit), text.unit.transpose(1, 2));  // [B, X, L]
+  std::vector<torch::Tensor> match;
+  for (int64_t s = 0; s < 3; ++s) {
+    torch::Tensor outside = (text.segment != s).unsqueeze(1);  // [B, 1, L]
+    torch::Tensor best = cos.masked_fill(outside, -2.0).amax(-1);
+    match.push_back(torch::where(best < -1.5, torch::zeros_like(best), best));  // 0 when the segment is empty
+  }
+  torch::Tensor att = torch::bmm(rows(table.query), text.hidden.transpose(1, 2)) / std::sqrt(double(config_.d_model));
+  match.push_back(att.masked_fill(text.pad.unsqueeze(1), -1e4).amax(-1));
+  torch::Tensor m = torch::stack(match, -1);  // [B, X, kMatchFeatures]
+  return {rows(table.token) + label_feat_proj(torch::cat({feats, m}, -1)), m};
+}
+
+torch::Tensor PolicyNetImpl::node_tokens(const Batch& b, const TextState& text, const LabelState& table) {
+  const int64_t B = b.node_type.size(0), N = b.node_type.size(1), R = b.label_pad.size(1);
+  auto [tokens, match] = labels(b.label_index, b.label_feats, text, table);  // [B, R, d], [B, R, kMatchFeatures]
+  // Attention pooling of each node's labels (a softmax over the labels it owns), and their best matches.
+  torch::Tensor owns = (b.label_owner.unsqueeze(1) == torch::arange(N, b.label_owner.options()).view({1, N, 1}))
+                           .logical_and(b.label_pad.logical_not().unsqueeze(1));  // [B, N, R]
+  torch::Tensor score = pool_score(tokens).squeeze(-1).unsqueeze(1).expand({B, N, R}).masked_fill(owns.logical_not(), -1e9);
+  torch::Tensor weight = torch::softmax(score, -1) * owns.to(torch::kFloat);  // rows without labels: all 0
+  torch::Tensor pooled = torch::bmm(weight, tokens);  // [B, N, d]
+  torch::Tensor best = match.unsqueeze(1).masked_fill(owns.logical_not().unsqueeze(-1), -1e9).amax(2);  // [B, N, F]
+  best = torch::where(best < -1e8, torch::zeros_like(best), best);  // a node without labels
+  auto [room, room_match] = labels(b.room_index, b.room_feats, text, table);
+  torch::Tensor has_room = b.room_pad.logical_not().unsqueeze(-1).to(torch::kFloat);
+  return node_types(b.node_type) + node_geometry_proj(b.node_geometry) + pooled + room * has_room +
+         node_match_proj(torch::cat({best, room_match * has_room}, -1));
 }
 
 Scores PolicyNetImpl::forward(const Batch& b) {
   const float neg_inf = -std::numeric_limits<float>::infinity();
-  const int64_t B = b.text.size(0), L = b.text.size(1), N = b.node_type.size(1), M = b.object_pad.size(1);
-  torch::Tensor pos = torch::arange(L, b.text.options()).clamp_max(config_.max_text).unsqueeze(0);
-  torch::Tensor text = text_norm(word_proj(words(b.text)) + positions(pos) + segments(b.segment));
-  torch::Tensor memory = text_encoder->forward(text.transpose(0, 1), torch::Tensor(), b.text_pad);  // [L, B, d]
-
-  torch::Tensor nodes = node_types(b.node_type) + node_geometry_proj(b.node_geometry) +
-                        label_proj(bag(b.label_ids, b.label_offsets, B, N)) +
-                        room_proj(bag(b.room_ids, b.room_offsets, B, N)) + node_match_proj(b.node_match);
-  nodes = cross->forward(node_norm(nodes).transpose(0, 1), memory, torch::Tensor(), torch::Tensor(), b.node_pad, b.text_pad)
-              .transpose(0, 1);  // [B, N, d]
+  const TextState text = encode_text(b);
+  const LabelState table = encode_labels(b.label_table);
+  torch::Tensor memory = text.hidden.transpose(0, 1);  // [L, B, d]
+  torch::Tensor nodes = node_norm(node_tokens(b, text, table)).transpose(0, 1);
+  nodes = cross->forward(nodes, memory, torch::Tensor(), torch::Tensor(), b.node_pad, b.text_pad).transpose(0, 1);
   Scores out;
   out.actions = action_head->forward(nodes).squeeze(-1).masked_fill(b.selectable.logical_not(), neg_inf);
   const int64_t d = nodes.size(2);
   torch::Tensor current = nodes.gather(1, b.current.view({-1, 1, 1}).expand({-1, 1, d})).squeeze(1);
   out.progress = progress_head->forward(current).squeeze(-1);
 
-  torch::Tensor objects = object_geometry_proj(b.object_geometry) + name_proj(bag(b.name_ids, b.name_offsets, B, M)) +
-                          object_match_proj(b.object_match);
-  objects = object_norm(objects).transpose(0, 1);  // [M, B, d]
+  auto [names, name_match] = labels(b.object_index, b.object_feats, text, table);
+  torch::Tensor has_name = b.object_name_pad.logical_not().unsqueeze(-1).to(torch::kFloat);
+  torch::Tensor objects = object_norm(object_geometry_proj(b.object_geometry) + names * has_name).transpose(0, 1);
   torch::Tensor attended = std::get<0>(object_attention->forward(objects, memory, memory, b.text_pad, false));
   torch::Tensor state = nodes.select(1, 0).unsqueeze(0).expand_as(objects);  // STOP's token: where the agent is
   torch::Tensor scored = object_head->forward(torch::cat({objects + attended, state}, -1));

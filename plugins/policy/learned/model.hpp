@@ -1,9 +1,10 @@
 // The cross-modal graph transformer (DUET's global branch, without images):
-// W is encoded by a small transformer; node tokens (STOP + the graph memory)
-// are the mean word vectors of their labels and room, their match features
-// with W (batch.hpp) and their geometry; they attend to each other and to W
-// and are scored as actions. Object tokens visible here (name words, match,
-// geometry) attend to W and are scored for grounding; a progress head
+// W is encoded by a small transformer; each label (a perceived or annotated
+// object or room name) is matched against W's words (cosine of word vectors
+// per segment W_I / W_G / W_S, and a learned attention score), node tokens
+// (STOP + the graph memory) pool their labels by those matches, attend to
+// each other and to W, and are scored as actions; object tokens visible here
+// are matched the same way and scored for grounding; a progress head
 // regresses the distance to the goal from the current node (an auxiliary).
 #pragma once
 
@@ -37,26 +38,41 @@ struct Scores {
   torch::Tensor progress;  // [B]: predicted distance to the goal / 10 m at the current node
 };
 
+inline constexpr int kMatchFeatures = 4;  // cosine max over W_I, W_G, W_S; learned attention max
+
 class PolicyNetImpl : public torch::nn::Module {
  public:
   explicit PolicyNetImpl(const ModelConfig& config);
   Scores forward(const Batch& batch);
   const ModelConfig& config() const { return config_; }
   torch::Tensor word_table() { return words->weight; }
-  // Copies the word vectors as they are now (GloVe-initialised) into the
-  // frozen vectors that the match features use; saved with the model.
-  void freeze_match_vectors();
-  MatchTable match_table() const;
 
  private:
-  torch::Tensor bag(const torch::Tensor& ids, const torch::Tensor& offsets, int64_t B, int64_t N);
+  struct TextState {
+    torch::Tensor hidden;   // [B, L, d]
+    torch::Tensor unit;     // [B, L, word_dim]: unit word vectors, 0 on padding
+    torch::Tensor segment;  // [B, L]: 0/1/2 for words, -1 for [CLS]/[SEP]/padding
+    torch::Tensor pad;      // [B, L]
+  };
+  // The batch's distinct labels, projected once.
+  struct LabelState {
+    torch::Tensor unit;   // [U, word_dim]: unit mean word vectors
+    torch::Tensor token;  // [U, d]
+    torch::Tensor query;  // [U, d]
+  };
+  TextState encode_text(const Batch& b);
+  LabelState encode_labels(const torch::Tensor& table);
+  // Label tokens [B, X, d] and their match features [B, X, kMatchFeatures]
+  // for labels `index` [B, X] of the table with features `feats` [B, X, 2].
+  std::pair<torch::Tensor, torch::Tensor> labels(const torch::Tensor& index, const torch::Tensor& feats,
+                                                 const TextState& text, const LabelState& table);
+  torch::Tensor node_tokens(const Batch& b, const TextState& text, const LabelState& table);
 
   ModelConfig config_;
-  torch::Tensor match_words;  // buffer [V, word_dim]
-  torch::nn::Embedding words{nullptr}, positions{nullptr}, segments{nullptr}, node_types{nullptr};
-  torch::nn::Linear word_proj{nullptr}, label_proj{nullptr}, room_proj{nullptr}, name_proj{nullptr};
-  torch::nn::Linear node_match_proj{nullptr}, node_geometry_proj{nullptr};
-  torch::nn::Linear object_match_proj{nullptr}, object_geometry_proj{nullptr};
+  torch::nn::Embedding words{nullptr}, word_gate{nullptr}, positions{nullptr}, segments{nullptr}, node_types{nullptr};
+  torch::nn::Linear word_proj{nullptr}, label_proj{nullptr}, label_query{nullptr}, label_feat_proj{nullptr};
+  torch::nn::Linear pool_score{nullptr}, node_geometry_proj{nullptr}, node_match_proj{nullptr};
+  torch::nn::Linear object_geometry_proj{nullptr};
   torch::nn::LayerNorm text_norm{nullptr}, node_norm{nullptr}, object_norm{nullptr};
   torch::nn::TransformerEncoder text_encoder{nullptr};
   torch::nn::TransformerDecoder cross{nullptr};

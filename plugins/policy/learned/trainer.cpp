@@ -141,7 +141,7 @@ torch::Tensor Trainer::loss(const std::vector<const Decision*>& batch, Losses& s
     progress.push_back(batch[i]->progress);
     if (batch[i]->object >= 0) object_rows.push_back(static_cast<int64_t>(i)), object_labels.push_back(batch[i]->object);
   }
-  const Scores s = a_.net->forward(collate(inputs, a_.match, a_.device));
+  const Scores s = a_.net->forward(collate(inputs, a_.device));
   const auto longs = torch::TensorOptions().dtype(torch::kLong);
   torch::Tensor action = torch::nll_loss(torch::log_softmax(s.actions, 1), torch::tensor(labels, longs).to(a_.device));
   torch::Tensor prog = torch::smooth_l1_loss(s.progress, torch::tensor(progress).to(a_.device));
@@ -371,7 +371,6 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
   if (!resuming && !p.glove_npy.empty()) {
     const int found = init_glove(a.net, a.vocab, p.glove_npy, p.glove_vocab);
     world.log("learned: GloVe initialised " + std::to_string(found) + " of " + std::to_string(a.vocab.words().size()) + " words");
-    a.net->freeze_match_vectors();
   }
   a.net->to(a.device);
   Trainer trainer(world, p, a, names);
@@ -390,7 +389,6 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
     mic_support::write_file_atomic(in(folder, "vocab.txt"), a.vocab.to_text());
     mic_support::write_file_atomic(in(folder, "config.json"), config.dump(2) + "\n");
   }
-  a.match = a.net->match_table();  // after a resume loaded the frozen vectors
   trainer.run(train_ids, progress, history);
   if (!fs::is_regular_file(in(folder, "best.pt"))) {  // rounds: 0 keeps the initial model
     torch::serialize::OutputArchive out;
