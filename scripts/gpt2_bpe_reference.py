@@ -1,10 +1,10 @@
 #!/usr/bin/python3
-"""Reference GPT-2 token ids for tests/lm/test_gpt2_tokenizer.cpp.
+"""Reference GPT-2 token ids for tests/libs/tokenizers/test_gpt2_bpe.cpp.
 
 An independent pure-Python GPT-2 byte-level BPE: the pre-tokenizer is GPT-2's
 own regex, run by Python's `re` with \\p{L} and \\p{N} expanded from
 `unicodedata` (Python's `re` has no \\p{..}); the merge loop follows
-openai/gpt-2 src/encoder.py. Writes tests/lm/fixtures/gpt2_bpe_cases.json.
+openai/gpt-2 src/encoder.py. Writes tests/libs/tokenizers/fixtures/gpt2_bpe_cases.json.
 
     /usr/bin/python3 scripts/gpt2_bpe_reference.py ../shared/data/tokenizers/gpt2
 """
@@ -119,7 +119,7 @@ def main():
     assert enc.encode("Hello world") == [15496, 995], "reference broken"
     assert enc.encode(" Hello") == [18435], "reference broken"
     cases = [{"text": t, "ids": enc.encode(t), "pieces": PAT.findall(t)} for t in CASES]
-    out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "lm", "fixtures", "gpt2_bpe_cases.json")
+    out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "libs", "tokenizers", "fixtures", "gpt2_bpe_cases.json")
     with open(out, "w", encoding="utf-8") as f:
         f.write('{"generated_by": "scripts/gpt2_bpe_reference.py", "cases": [\n')
         f.write(",\n".join(json.dumps(c, ensure_ascii=False) for c in cases))

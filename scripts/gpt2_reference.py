@@ -3,7 +3,7 @@
 reading the same checkpoint folder as mic's gpt2 plugin: config.json +
 model.safetensors (parsed here with json + numpy; no safetensors package).
 
-Used by tests/lm/test_gpt2_model.cpp (reference logits) and bench/gpt2
+Used by tests/plugins/lm/gpt2/test_gpt2_model.cpp (reference logits) and bench/gpt2
 (PyTorch eager timings). Needs Debian's python3-torch: run with /usr/bin/python3.
 
     /usr/bin/python3 scripts/gpt2_reference.py MODEL_DIR IDS_JSON OUT_JSON

@@ -10,7 +10,7 @@ function(mic_test name)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main mic_interfaces ${T_LIBS})
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_options(${name} PRIVATE ${MIC_WARNINGS})
   target_compile_definitions(${name} PRIVATE
     MIC_TEST_DATA="${MIC_TEST_DATA}"
@@ -21,8 +21,11 @@ function(mic_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "MIC_DATA=${MIC_TEST_DATA}")
 endfunction()
 
-# Each area of the suite keeps its own folder tests/<area>/.
-file(GLOB test_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
+# The suite mirrors the sources: tests/core/<area>/, tests/libs/<lib>/,
+# tests/plugins/<kind>/[<name>/] (tests/support/ holds shared helpers). Every
+# folder below tests/ with a CMakeLists.txt is added; a new folder needs no
+# edit here.
+file(GLOB_RECURSE test_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
 list(SORT test_lists)
 foreach(list_file ${test_lists})
   get_filename_component(dir ${list_file} DIRECTORY)

@@ -1,6 +1,6 @@
 // bench_world: load all 90 graphs + 10,567 BBox files, score a full val_seen
 // submission, and do what `mic eval` does end to end; each next to the
-// straightforward reference of tests/world/reference_scorer.hpp (serial
+// straightforward reference of tests/core/world/reference_scorer.hpp (serial
 // parsing, std::map graphs, one Dijkstra per source as networkx does),
 // measured in the same run. Prints the reference/mic ratio at the end.
 //   bench_world [--data ROOT] [google benchmark flags]

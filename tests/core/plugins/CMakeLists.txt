@@ -43,18 +43,7 @@ add_dependencies(test_plugin_registry ${fixture_targets} mic_planner_hli)
 
 # Every in-tree plugin (plugins/<kind>/<name>/) must load and be listed: the
 # test knows their library names and depends on their targets.
-file(GLOB in_tree_lists ${PROJECT_SOURCE_DIR}/plugins/*/*/CMakeLists.txt)
-set(in_tree_targets)
-foreach(list_file ${in_tree_lists})
-  get_filename_component(dir ${list_file} DIRECTORY)
-  get_filename_component(name ${dir} NAME)
-  get_filename_component(kind_dir ${dir} DIRECTORY)
-  get_filename_component(kind ${kind_dir} NAME)
-  string(REPLACE "-" "_" target mic_${kind}_${name})
-  if(TARGET ${target})
-    list(APPEND in_tree_targets ${target})
-  endif()
-endforeach()
+get_property(in_tree_targets GLOBAL PROPERTY MIC_IN_TREE_PLUGINS)
 string(REPLACE ";" "," in_tree_files "${in_tree_targets}")
 mic_test(test_cli_plugins test_cli_plugins.cpp LIBS GTest::gmock nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli_plugins PRIVATE MIC_FIXTURE_DIR="${MIC_FIXTURE_DIR}"

@@ -17,12 +17,6 @@ add_dependencies(test_runner mic mic_planner_hli mic_policy_oracle mic_perceiver
 # Every ready experiment in configs/ must expand and validate against the
 # real plugins.
 target_compile_definitions(test_configs PRIVATE MIC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
-foreach(p planner_hli planner_gosp planner_sodp planner_gosp_prior planner_sodp_retrieval
-          perceiver_roasp_clip_labels perceiver_roasp_clip perceiver_annotations perceiver_none
-          demo_selector_tfidf demo_selector_fixed demo_selector_random demo_selector_glove
-          demo_selector_sentence_embedding policy_random policy_oracle policy_explorer policy_learned
-          policy_torchscript lm_gpt2 lm_replay)
-  if(TARGET mic_${p})
-    add_dependencies(test_configs mic_${p})
-  endif()
-endforeach()
+# Every shipped config is validated against every in-tree plugin.
+get_property(in_tree_targets GLOBAL PROPERTY MIC_IN_TREE_PLUGINS)
+add_dependencies(test_configs ${in_tree_targets})

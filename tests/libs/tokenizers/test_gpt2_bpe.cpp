@@ -20,7 +20,7 @@ const mic_support::Gpt2Tokenizer& tokenizer() {
 }
 
 nlohmann::json cases() {
-  std::ifstream f(std::string(MIC_TEST_SOURCE_DIR) + "/tests/lm/fixtures/gpt2_bpe_cases.json");
+  std::ifstream f(std::string(MIC_TEST_SOURCE_DIR) + "/tests/libs/tokenizers/fixtures/gpt2_bpe_cases.json");
   EXPECT_TRUE(f.good());
   return nlohmann::json::parse(f)["cases"];
 }

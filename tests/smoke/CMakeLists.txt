@@ -1,1 +1,0 @@
-mic_test(test_common_io test_common_io.cpp LIBS mic::base)
