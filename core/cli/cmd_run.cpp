@@ -1,5 +1,11 @@
 // `mic run EXPERIMENT.yaml`: runs an ablation matrix (see docs/experiments.md).
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <csignal>
+#include <cstring>
+#include <functional>
 #include <iostream>
 
 #include <boost/program_options.hpp>
@@ -19,6 +25,62 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) {
   if (g_stop.exchange(true)) std::_Exit(130);
 }
+
+pid_t g_child = 0;
+// A Ctrl-C from the terminal reaches the child as well (same process group);
+// a signal some process sent to the parent alone (kill PID) is passed on.
+extern "C" void forward_signal(int sig, siginfo_t* info, void*) {
+  if (g_child > 0 && info && (info->si_code == SI_USER || info->si_code == SI_QUEUE)) ::kill(g_child, sig);
+}
+
+// Runs `child` (given the crash notification fd) in a child process. When a
+// plugin's native crash kills it after the crash journal recorded the
+// episode (crash_journal.hpp), a new child resumes: the crashed episode is
+// logged as its error and the rest of the matrix runs. A crash that left no
+// journal entry is reported, not retried (it would recur).
+int supervise(const std::function<int(int)>& child) {
+  for (int starts = 1;; ++starts) {
+    int pipe_fd[2];
+    if (::pipe(pipe_fd) != 0) return child(-1);
+    std::cout.flush();
+    const pid_t pid = ::fork();
+    if (pid < 0) return child(-1);
+    if (pid == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // a killed parent takes its child along
+      if (::getppid() == 1) std::_Exit(137);
+      ::close(pipe_fd[0]);
+      const int code = child(pipe_fd[1]);
+      std::cout.flush();
+      std::exit(code);
+    }
+    ::close(pipe_fd[1]);
+    g_child = pid;
+    struct sigaction sa {};
+    sa.sa_sigaction = forward_signal;
+    sa.sa_flags = SA_SIGINFO | SA_RESTART;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    char note[8] = {};
+    const bool journaled = ::read(pipe_fd[0], note, sizeof note) > 0;
+    ::close(pipe_fd[0]);
+    if (!WIFSIGNALED(status)) return WEXITSTATUS(status);
+    const int sig = WTERMSIG(status);
+    if (!journaled) {
+      std::cerr << "mic run: killed by signal " << sig << " (" << strsignal(sig)
+                << ") outside any episode; finished episodes are saved\n";
+      return 128 + sig;
+    }
+    std::cerr << "mic run: a plugin crashed (signal " << sig << ", " << strsignal(sig)
+              << "); its episode is recorded as failed; resuming the run (start " << starts + 1 << ")\n";
+  }
+}
+
+int run_in_process(mic::core::RunOptions& o, const po::variables_map& vm, const mic::cli::CellLocations& where,
+                   int jobs, int heldout);
 
 int run_run(const std::vector<std::string>& args) {
   std::string experiment, out, shard, lm;
@@ -72,6 +134,15 @@ int run_run(const std::vector<std::string>& args) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
+  auto run = [&](int crash_notify_fd) {
+    o.crash_notify_fd = crash_notify_fd;
+    return run_in_process(o, vm, where, jobs, heldout);
+  };
+  return o.dry_run ? run(-1) : supervise(run);
+}
+
+int run_in_process(mic::core::RunOptions& o, const po::variables_map& vm, const mic::cli::CellLocations& where,
+                   int jobs, int heldout) {
   mic::core::PluginRegistry registry;
   if (!o.dry_run) {
     // A trainable policy runs with its cell's model from the model cache,

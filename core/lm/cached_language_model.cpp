@@ -79,7 +79,7 @@ struct CachedLanguageModel::Db {
     handle = nullptr;
   }
   [[noreturn]] void fail(const std::string& what) const {
-    throw std::runtime_error("LM cache " + file.string() + ": " + what + ": " +
+    throw mic::InfrastructureError("LM cache " + file.string() + ": " + what + ": " +
                              (handle ? sqlite3_errmsg(handle) : "cannot open"));
   }
   void exec(const char* sql) {
@@ -87,7 +87,7 @@ struct CachedLanguageModel::Db {
     if (sqlite3_exec(handle, sql, nullptr, nullptr, &err) != SQLITE_OK) {
       std::string msg = err ? err : "?";
       sqlite3_free(err);
-      throw std::runtime_error("LM cache " + file.string() + ": " + sql + ": " + msg);
+      throw mic::InfrastructureError("LM cache " + file.string() + ": " + sql + ": " + msg);
     }
   }
 
@@ -127,7 +127,24 @@ struct CachedLanguageModel::Db {
         " key TEXT PRIMARY KEY, backend TEXT NOT NULL, model TEXT NOT NULL, decoding TEXT NOT NULL,"
         " prompt TEXT NOT NULL, completion TEXT NOT NULL, finish_reason TEXT NOT NULL,"
         " created TEXT NOT NULL)");
+    check_columns();
     return {};
+  }
+
+  // CREATE TABLE IF NOT EXISTS keeps a table of another shape: check it.
+  void check_columns() {
+    static const char* const kWant = "key backend model decoding prompt completion finish_reason created";
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(handle, "PRAGMA table_info(completions)", -1, &st, nullptr) != SQLITE_OK) fail("table_info");
+    std::string got;
+    while (sqlite3_step(st) == SQLITE_ROW) {
+      const auto* name = reinterpret_cast<const char*>(sqlite3_column_text(st, 1));
+      got += (got.empty() ? "" : " ") + std::string(name ? name : "?");
+    }
+    sqlite3_finalize(st);
+    if (got != kWant)
+      throw std::runtime_error("LM cache " + file.string() + ": table `completions` has the columns (" + got +
+                               "), expected (" + kWant + "): not a mic LM cache; point --lm-cache elsewhere or move it aside");
   }
 
   void open() {
@@ -224,7 +241,7 @@ CachedLanguageModel::~CachedLanguageModel() = default;
 std::string CachedLanguageModel::model_id() const { return model_id_; }
 
 LmCacheStats CachedLanguageModel::stats() const {
-  return {inner_calls_.load(), inner_requests_.load(), hits_.load(), shared_.load()};
+  return {inner_calls_.load(), inner_requests_.load(), hits_.load(), shared_.load(), empty_.load()};
 }
 
 std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<mic::LmRequest>& batch) {
@@ -315,12 +332,16 @@ std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<m
       for (std::size_t j = 0; j < ask.size(); ++j) {
         const std::size_t i = ask[j];
         out[i] = {got[j].text, got[j].finish_reason, false};
+        if (got[j].text.find_first_not_of(" \t\r\n") == std::string::npos) {
+          ++empty_;  // returned to the caller (and recorded with its episode), never cached
+          continue;
+        }
         Db::Row r = rows[i];
         r.completion = got[j].text;
         r.finish_reason = got[j].finish_reason;
         to_store.emplace_back(keys[i], std::move(r));
       }
-      {
+      if (!to_store.empty()) {
         std::lock_guard<std::mutex> lock(db_->m);
         db_->store(to_store);
       }

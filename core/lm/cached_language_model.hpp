@@ -20,7 +20,9 @@
 //
 // A corrupt cache file (not a database, failed integrity check) is renamed
 // aside to "<file>.corrupt-<UTC timestamp>", a warning naming both paths is
-// printed on stderr, and a fresh file is started: never silently used.
+// printed on stderr, and a fresh file is started: never silently used. A
+// valid database whose `completions` table has other columns (not a mic
+// cache, or another version) is refused at construction, naming the columns.
 #pragma once
 
 #include <atomic>
@@ -30,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "mic/errors.hpp"
 #include "mic/language_model.hpp"
 
 
@@ -46,6 +49,7 @@ struct LmCacheStats {
   std::uint64_t inner_requests = 0;  // prompts sent to the wrapped model
   std::uint64_t hits = 0;            // requests answered from the cache file
   std::uint64_t shared = 0;          // requests that waited on another thread's in-flight call
+  std::uint64_t empty = 0;           // empty completions: returned, never cached
 };
 
 class CachedLanguageModel : public mic::LanguageModel {
@@ -65,6 +69,10 @@ class CachedLanguageModel : public mic::LanguageModel {
   // Looks every request up; sends only the misses to the inner model, as one
   // batch, and stores their completions. Cached answers come back with
   // LmCompletion::cached = true. Inner errors propagate (nothing is stored).
+  // An empty (or all-blank) completion is returned but not stored: a server
+  // that answers "" must not poison the cache for later runs. A cache file
+  // that fails while in use throws mic::InfrastructureError (the episode is
+  // retried later, never kept as a result).
   std::vector<mic::LmCompletion> complete(const std::vector<mic::LmRequest>& batch) override;
 
   LmCacheStats stats() const;
@@ -79,7 +87,7 @@ class CachedLanguageModel : public mic::LanguageModel {
   std::string model_id_;
   std::filesystem::path file_;
   std::unique_ptr<Db> db_;
-  std::atomic<std::uint64_t> inner_calls_{0}, inner_requests_{0}, hits_{0}, shared_{0};
+  std::atomic<std::uint64_t> inner_calls_{0}, inner_requests_{0}, hits_{0}, shared_{0}, empty_{0};
 };
 
 }  // namespace mic::core

@@ -11,7 +11,10 @@
 // A plugin that throws, or an action the environment refuses, ends the
 // episode as failed with the reason in error() ("planner gosp: update threw:
 // ..."), the same labels everywhere; the result is still returned (and
-// written) with what happened up to there, never dropped.
+// written) with what happened up to there, never dropped. A
+// mic::InfrastructureError (a server down, a timeout, the LM cache unusable)
+// ends it too, but as unfinished(): the runner does not write it and a later
+// run retries it.
 #pragma once
 
 #include <chrono>
@@ -64,6 +67,7 @@ struct EpisodeResult {
   int actions = 0;
   std::string end_reason;  // "stop", "max_actions", or the failure
   std::string error;       // empty unless the episode failed
+  std::string infrastructure_error;  // set with error: not a result, the episode is to be rerun
   mic::Instruction w;      // the final W
   std::vector<InstructionSnapshot> w_history;
   std::vector<StepRecord> steps;
@@ -71,6 +75,7 @@ struct EpisodeResult {
   EpisodeTimings timings;
 
   bool failed() const { return !error.empty(); }
+  bool unfinished() const { return !infrastructure_error.empty(); }
   // One line of episodes.jsonl. `with_timings` false leaves out what differs
   // between identical runs (timings, cache hits), for comparisons.
   nlohmann::json to_json(bool with_timings = true) const;
@@ -142,13 +147,23 @@ void timed(double& total, Fn&& fn) {
 }
 
 std::string exception_text(std::exception_ptr e);
+// The plugin call in progress on this thread, for the crash journal
+// (crash_journal.hpp); null outside plugin calls.
+void set_crash_stage(const char* stage);
 
 template <class Fn>
 bool EpisodeStepper::guarded(const std::string& label, double& seconds, Fn&& fn) {
   if (!result_.error.empty()) return false;
+  struct Stage {
+    explicit Stage(const std::string& label) { set_crash_stage(label.c_str()); }
+    ~Stage() { set_crash_stage(nullptr); }
+  } stage(label);
   try {
     timed(seconds, fn);
     return true;
+  } catch (const mic::InfrastructureError& e) {
+    result_.error = result_.infrastructure_error = label + ": " + e.what();
+    return false;
   } catch (...) {
     result_.error = label + " threw: " + exception_text(std::current_exception());
     return false;

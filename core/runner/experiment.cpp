@@ -497,6 +497,12 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
       raw.push_back(std::move(c));
     }
   }
+  if (raw.empty() && !axes.empty()) {
+    std::string where;
+    for (const auto& e : root["exclude"]) where += (where.empty() ? "" : ", ") + yaml_location(file, e.Mark());
+    p.fail(root["exclude"], "exclude removes every cell of the matrix (entries at " + where +
+                                "); nothing would run. Narrow the entries, or add cells with include:");
+  }
   if (raw.empty()) raw.push_back(RawCell{});  // no matrix: one cell of the defaults
 
   std::set<std::string> hashes;

@@ -5,7 +5,10 @@
 
 #include <cerrno>
 #include <cstring>
+#include <fstream>
 #include <set>
+
+#include "runner/episode_loop.hpp"
 
 #include "common/io.hpp"
 #include "world/evaluation.hpp"
@@ -14,11 +17,32 @@ namespace mic::core {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::vector<json> read_episode_log(const fs::path& file, bool repair) {
+std::string episode_record_problem(const json& record) {
+  try {
+    const EpisodeResult r = EpisodeResult::from_json(record);
+    if (r.trajectory.empty()) return "its trajectory is empty";
+    return "";
+  } catch (const json::exception& e) {
+    return std::string("not a whole episode record (") + e.what() + ")";
+  }
+}
+
+namespace {
+// Rewrites the log without its rejected lines, which go to
+// episodes.rejected.jsonl (appended, never lost).
+void move_rejected(const fs::path& file, const std::string& kept, const std::string& bad) {
+  const fs::path aside = file.parent_path() / "episodes.rejected.jsonl";
+  std::ofstream(aside, std::ios::app) << bad;
+  write_atomic(file, kept);
+}
+}  // namespace
+
+std::vector<json> read_episode_log(const fs::path& file, bool repair, std::vector<std::string>* rejected) {
   std::vector<json> out;
   if (!fs::exists(file)) return out;
   const std::string text = read_text(file);
   std::set<std::string> ids;
+  std::string kept, bad;
   size_t pos = 0, good_end = 0;
   int line_no = 0;
   while (pos < text.size()) {
@@ -30,20 +54,27 @@ std::vector<json> read_episode_log(const fs::path& file, bool repair) {
     const bool last = next >= text.size();
     json j = json::parse(line, nullptr, false);
     const bool ok = complete && !j.is_discarded() && j.is_object() && j.contains("instr_id") && j["instr_id"].is_string();
+    const std::string where = file.string() + ":" + std::to_string(line_no);
     if (!ok) {
       if (last) break;  // torn by a kill mid-write: the episode runs again
-      throw InputError(file.string() + ":" + std::to_string(line_no), "",
-                       "not a complete episode record (the log is damaged; move the cell folder aside to rerun it)");
+      throw InputError(where, "", "not a complete episode record (the log is damaged; move the cell folder aside to rerun it)");
+    }
+    good_end = pos = next;
+    if (const std::string problem = episode_record_problem(j); !problem.empty()) {
+      if (!rejected) throw InputError(where, "", "episode " + j["instr_id"].get<std::string>() + ": " + problem);
+      rejected->push_back(where + ": episode " + j["instr_id"].get<std::string>() + ": " + problem);
+      bad += line + "\n";
+      continue;
     }
     if (!ids.insert(j["instr_id"].get<std::string>()).second) {
-      throw InputError(file.string() + ":" + std::to_string(line_no), "instr_id",
-                       "episode " + j["instr_id"].get<std::string>() + " is logged twice");
+      throw InputError(where, "instr_id", "episode " + j["instr_id"].get<std::string>() + " is logged twice");
     }
+    kept += line + "\n";
     out.push_back(std::move(j));
-    good_end = next;
-    pos = next;
   }
-  if (repair && good_end < text.size()) {
+  if (repair && !bad.empty()) {
+    move_rejected(file, kept, bad);
+  } else if (repair && good_end < text.size()) {
     std::error_code ec;
     fs::resize_file(file, good_end, ec);
     if (ec) throw std::runtime_error(file.string() + ": cannot cut off its torn last line: " + ec.message());
@@ -53,7 +84,7 @@ std::vector<json> read_episode_log(const fs::path& file, bool repair) {
 
 EpisodeLog::EpisodeLog(const fs::path& file) : file_(file) {
   fs::create_directories(file.parent_path());
-  for (auto& j : read_episode_log(file, true)) {
+  for (auto& j : read_episode_log(file, true, &rejected_)) {
     std::string id = j["instr_id"].get<std::string>();
     finished_.emplace(std::move(id), std::move(j));
   }
@@ -147,10 +178,23 @@ json finalize_cell(const World& world, const json& config, const std::vector<jso
     prompts += r.at("prompts").size();
   }
   write_atomic(dir / "submission.json", submission_to_json(entries).dump(2) + "\n");
+  json summary = {{"name", config.at("name")},     {"group", config.at("group")},
+                  {"marks", config.at("marks")},   {"hash", config.at("hash")},
+                  {"split", split},                {"episodes", records.size()},
+                  {"failed_episodes", failures.size()}, {"failures", failures},
+                  {"prompts", prompts},            {"time", time}};
+  const auto& all = world.episodes(split);
+  if (!all.empty() && !all.front().has_goal()) {
+    // No ground truth (test): the submission is the result; metrics.json says why there are none.
+    summary["metrics"] = nullptr;
+    summary["note"] = "split " + split + " has no ground truth: submit submission.json to the REVERIE leaderboard";
+    write_atomic(dir / "metrics.json", json{{"scored", false}, {"note", summary["note"]}}.dump(2) + "\n");
+    write_atomic(dir / "summary.json", summary.dump(2) + "\n");
+    return summary;
+  }
 
   // Score the episodes the cell ran: the whole split, or a world holding just
   // the cell's subset (the official checks then apply to that subset).
-  const auto& all = world.episodes(split);
   EvaluationReport report;
   if (entries.size() == all.size()) {
     report = evaluate(world, split, entries);
@@ -166,19 +210,9 @@ json finalize_cell(const World& world, const json& config, const std::vector<jso
   }
   const json metrics = report.metrics.to_json();
   write_atomic(dir / "metrics.json", metrics.dump(2) + "\n");
-  json summary = {{"name", config.at("name")},
-                  {"group", config.at("group")},
-                  {"marks", config.at("marks")},
-                  {"hash", config.at("hash")},
-                  {"split", split},
-                  {"metrics", metrics},
-                  {"episodes", records.size()},
-                  {"failed_episodes", failures.size()},
-                  {"failures", failures},
-                  {"prompts", prompts},
-                  {"time", time},
-                  {"warnings", report.warnings},
-                  {"per_episode", per_episode_to_json(report.per_episode)}};
+  summary["metrics"] = metrics;
+  summary["warnings"] = report.warnings;
+  summary["per_episode"] = per_episode_to_json(report.per_episode);
   write_atomic(dir / "summary.json", summary.dump(2) + "\n");
   return summary;
 }

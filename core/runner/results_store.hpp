@@ -30,7 +30,15 @@ namespace mic::core {
 // A last line without its newline or that does not parse is torn (a kill
 // mid-write): it is dropped, and cut off the file when `repair` is set. A bad
 // line before the last, or an id logged twice, is an InputError (FILE:LINE).
-std::vector<nlohmann::json> read_episode_log(const std::filesystem::path& file, bool repair = false);
+// A line that parses but is not a whole episode record (e.g. a bare
+// {"instr_id": ...}) is an InputError too, unless `rejected` is given: then
+// it is left out and described there ("FILE:LINE: why"), and with `repair`
+// moved to episodes.rejected.jsonl beside the log, so that its episode reruns.
+std::vector<nlohmann::json> read_episode_log(const std::filesystem::path& file, bool repair = false,
+                                             std::vector<std::string>* rejected = nullptr);
+
+// Why `record` is not a whole episode record ("" when it is).
+std::string episode_record_problem(const nlohmann::json& record);
 
 class EpisodeLog {
  public:
@@ -42,6 +50,8 @@ class EpisodeLog {
 
   // The finished episodes found when opened, by instr_id.
   const std::map<std::string, nlohmann::json>& finished() const { return finished_; }
+  // Records found invalid when opened ("FILE:LINE: why"); moved aside, rerun.
+  const std::vector<std::string>& rejected() const { return rejected_; }
   // Appends one record as a line; durable (fsync'd) when it returns. Thread-safe.
   void append(const nlohmann::json& record);
 
@@ -50,6 +60,7 @@ class EpisodeLog {
   int fd_ = -1;
   std::mutex mutex_;
   std::map<std::string, nlohmann::json> finished_;
+  std::vector<std::string> rejected_;
 };
 
 // config.json of a cell: what the hash covers, plus what tables need.

@@ -1,5 +1,9 @@
 #include "runner/runner.hpp"
 
+#include <unistd.h>
+
+#include <deque>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <mutex>
@@ -7,9 +11,12 @@
 #include <thread>
 
 #include "common/io.hpp"
+#include "mic/training.hpp"
 #include "runner/cell_context.hpp"
+#include "runner/crash_journal.hpp"
 #include "runner/episode_loop.hpp"
 #include "runner/experiment.hpp"
+#include "runner/output_lock.hpp"
 #include "runner/progress.hpp"
 #include "runner/results_store.hpp"
 #include "runner/table.hpp"
@@ -92,46 +99,27 @@ struct CellPlan {
   json config;
 };
 
-// Runs the pending episodes of one cell; returns when done or stopped.
-void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, const RunOptions& opt,
-              PluginRegistry& registry, LanguageModelPool& lms, const fs::path& cache_root, int jobs,
-              Progress& progress, CellOutcome& outcome, std::ostream& log) {
-  const CellConfig& cell = *plan.cell;
-  EpisodeLog episode_log(plan.dir / "episodes.jsonl");
-  std::vector<const Episode*> pending;
-  for (const Episode* e : plan.share) {
-    if (!episode_log.finished().count(e->instr_id)) pending.push_back(e);
+// The cell's model folder when its policy is trainable ("" otherwise); sets
+// outcome.error and returns nullopt when the model cannot be had.
+std::optional<std::string> policy_model_dir(const CellConfig& cell, const Experiment& ex, const RunOptions& opt,
+                                            LanguageModelPool& lms, CellOutcome& outcome) {
+  if (!cell.policy.has(mic::kTrainable)) return std::string();
+  if (!opt.prepare_policy) {
+    outcome.error = "policy " + cell.policy.label() + " is trainable, but this run has no way to find its model";
+    return std::nullopt;
   }
-  outcome.reused = plan.share.size() - pending.size();
-  if (pending.empty()) {
-    outcome.finished = true;
-    return;
+  try {
+    return opt.prepare_policy(cell, ex.data, lms).string();
+  } catch (const std::exception& e) {
+    outcome.error = std::string("preparing its policy's model failed: ") + e.what();
+    return std::nullopt;
   }
-  progress.set_cell(cell.name);
+}
 
-  // Shared per cell: context, perceiver (and lazily the selector and LM);
-  // per worker: the planner chain and the policy.
-  // A trainable policy (capability kTrainable, as configured) gets its cell's
-  // model folder from the hook (trained first when missing and allowed).
-  std::string model_dir;
-  if (cell.policy.has(mic::kTrainable)) {
-    if (!opt.prepare_policy) {
-      outcome.error = "policy " + cell.policy.label() + " is trainable, but this run has no way to find its model";
-      log << "cell " << cell.name << ": cannot start: " << outcome.error << "\n";
-      return;
-    }
-    try {
-      model_dir = opt.prepare_policy(cell, ex.data, lms).string();
-      log << "cell " << cell.name << ": policy model " << model_dir << "\n";
-    } catch (const std::exception& e) {
-      outcome.error = std::string("preparing its policy's model failed: ") + e.what();
-      log << "cell " << cell.name << ": cannot start: " << outcome.error << "\n";
-      return;
-    }
-  }
-  CellContext ctx(cell, world, ex.data, cache_root, lms, registry, model_dir);
-  const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(pending.size())));
-  std::vector<Agent> agents(workers);
+// One agent per worker; false (outcome.error set) when a plugin cannot be made
+// or a trainable policy holds no finished model (it would fail every episode).
+bool make_agents(const CellConfig& cell, CellContext& ctx, std::vector<Agent>& agents, const std::string& model_dir,
+                 CellOutcome& outcome) {
   try {
     std::shared_ptr<const mic::Perceiver> perceiver = ctx.create<mic::Perceiver>(cell.perceiver);
     for (auto& a : agents) {
@@ -143,46 +131,303 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
       a.policy_name = cell.policy.label();
       a.perceiver = perceiver;
       a.perceiver_name = cell.perceiver.label();
+      const mic::Trainable* t = cell.policy.has(mic::kTrainable) ? a.policy->as_trainable() : nullptr;
+      if (t && !t->has_model()) {
+        outcome.error = "policy " + cell.policy.label() + " found no finished model in " + model_dir +
+                        " (train it with `mic train`, or run without --no-train)";
+        return false;
+      }
     }
   } catch (const std::exception& e) {
     outcome.error = e.what();
-    log << "cell " << cell.name << ": cannot start: " << e.what() << "\n";
+    return false;
+  }
+  return true;
+}
+
+// Episodes a crash killed in an earlier run become error records (never rerun).
+void record_journaled_crashes(const CellPlan& plan, EpisodeLog& episode_log, std::ostream& log) {
+  for (const JournaledCrash& c : take_crash_journal(plan.dir)) {
+    if (episode_log.finished().count(c.instr_id)) continue;
+    for (const Episode* e : plan.share) {
+      if (e->instr_id != c.instr_id) continue;
+      episode_log.append(crash_record(*e, c.error));
+      log << "cell " << plan.cell->name << ": episode " << c.instr_id << " " << c.error << "; recorded as its error\n";
+    }
+  }
+}
+
+// What the workers of one cell share while they run its pending episodes.
+struct CellRun {
+  explicit CellRun(const std::vector<const Episode*>& p) : pending(p) {}
+  const std::vector<const Episode*>& pending;
+  std::atomic<size_t> next{0}, failed{0}, ran{0}, unfinished{0};
+  std::atomic<bool> halt{false};  // a fatal or infrastructure error: start no more episodes
+  std::mutex mutex;
+  std::string fatal, infrastructure;
+};
+
+void work_episodes(CellRun& run, Agent& agent, CrashSlot& slot, EpisodeLog& episode_log, const World& world,
+                   int max_actions, const RunOptions& opt, Progress& progress) {
+  while (!(opt.stop && opt.stop->load()) && !run.halt) {
+    const size_t i = run.next++;
+    if (i >= run.pending.size()) return;
+    try {
+      slot.begin(run.pending[i]->instr_id);
+      EpisodeResult r = run_episode(world, *run.pending[i], max_actions, agent);
+      if (r.unfinished()) {
+        // Not a result: a later run retries it. Stop the cell rather than
+        // send every other episode to a dead server.
+        ++run.unfinished;
+        run.halt = true;
+        std::lock_guard<std::mutex> lock(run.mutex);
+        if (run.infrastructure.empty()) run.infrastructure = "episode " + r.instr_id + ": " + r.infrastructure_error;
+      } else {
+        episode_log.append(r.to_json());
+        ++run.ran;
+        if (r.failed()) ++run.failed;
+        progress.tick(r.failed());
+      }
+      slot.end();
+    } catch (const std::exception& e) {
+      run.halt = true;
+      std::lock_guard<std::mutex> lock(run.mutex);
+      if (run.fatal.empty()) run.fatal = std::string("episode ") + run.pending[i]->instr_id + ": " + e.what();
+    }
+  }
+}
+
+// Runs the pending episodes of one cell; returns when done or stopped.
+void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, const RunOptions& opt,
+              PluginRegistry& registry, LanguageModelPool& lms, const fs::path& cache_root, int jobs,
+              Progress& progress, CellOutcome& outcome, std::ostream& log) {
+  const CellConfig& cell = *plan.cell;
+  EpisodeLog episode_log(plan.dir / "episodes.jsonl");
+  for (const auto& r : episode_log.rejected()) log << "warning: " << r << "; the episode runs again\n";
+  record_journaled_crashes(plan, episode_log, log);
+  std::vector<const Episode*> pending;
+  for (const Episode* e : plan.share) {
+    if (!episode_log.finished().count(e->instr_id)) pending.push_back(e);
+  }
+  outcome.reused = plan.share.size() - pending.size();
+  if (pending.empty()) {
+    outcome.finished = true;
     return;
   }
+  progress.set_cell(cell.name);
+  // Shared per cell: context, perceiver (and lazily the selector and LM);
+  // per worker: the planner chain and the policy.
+  const std::optional<std::string> model_dir = policy_model_dir(cell, ex, opt, lms, outcome);
+  if (!model_dir) return;
+  if (!model_dir->empty()) log << "cell " << cell.name << ": policy model " << *model_dir << "\n";
+  CellContext ctx(cell, world, ex.data, cache_root, lms, registry, *model_dir);
+  const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(pending.size())));
+  std::vector<Agent> agents(workers);
+  if (!make_agents(cell, ctx, agents, *model_dir, outcome)) return;
 
-  std::atomic<size_t> next{0};
-  std::atomic<size_t> failed{0}, ran{0};
-  std::mutex error_mutex;
-  std::string fatal;  // an error that stops the cell (the log cannot be written, ...)
-  auto work = [&](Agent& agent) {
-    while (true) {
-      if (opt.stop && opt.stop->load()) return;
-      {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!fatal.empty()) return;
-      }
-      const size_t i = next++;
-      if (i >= pending.size()) return;
-      try {
-        EpisodeResult r = run_episode(world, *pending[i], cell.max_actions, agent);
-        episode_log.append(r.to_json());
-        ++ran;
-        if (r.failed()) ++failed;
-        progress.tick(r.failed());
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (fatal.empty()) fatal = std::string("episode ") + pending[i]->instr_id + ": " + e.what();
-      }
-    }
-  };
+  CellRun run(pending);
+  std::deque<CrashSlot> slots;
+  for (int w = 0; w < workers; ++w) slots.emplace_back(plan.dir, w);
   std::vector<std::thread> threads;
-  for (int w = 1; w < workers; ++w) threads.emplace_back(work, std::ref(agents[w]));
-  work(agents[0]);
+  for (int w = 1; w < workers; ++w)
+    threads.emplace_back([&, w] {
+      work_episodes(run, agents[w], slots[w], episode_log, world, cell.max_actions, opt, progress);
+    });
+  work_episodes(run, agents[0], slots[0], episode_log, world, cell.max_actions, opt, progress);
   for (auto& t : threads) t.join();
-  outcome.ran = ran;
-  outcome.failed = failed;
-  outcome.error = fatal;
-  outcome.finished = fatal.empty() && outcome.reused + outcome.ran == plan.share.size();
+  outcome.ran = run.ran;
+  outcome.failed = run.failed;
+  outcome.unfinished = run.unfinished;
+  outcome.infrastructure = run.infrastructure;
+  outcome.error = run.fatal;
+  outcome.finished = run.fatal.empty() && run.infrastructure.empty() && outcome.reused + outcome.ran == plan.share.size();
+}
+
+// One cell of the run: reused when finished, else run and, when complete, scored.
+CellOutcome run_plan(const CellPlan& plan, bool done, const World& world, const Experiment& ex, const RunOptions& opt,
+                     PluginRegistry& registry, LanguageModelPool& lms, const fs::path& cache_root, int jobs,
+                     Progress& progress, std::ostream& log) {
+  CellOutcome outcome;
+  outcome.name = plan.cell->name;
+  outcome.dir = plan.dir;
+  outcome.episodes = plan.share.size();
+  if (done) {
+    outcome.reused = outcome.episodes;
+    outcome.finished = true;
+    return outcome;
+  }
+  if (opt.stop && opt.stop->load()) return outcome;
+  fs::create_directories(plan.dir);
+  if (!fs::exists(plan.dir / "config.json")) write_atomic(plan.dir / "config.json", plan.config.dump(2) + "\n");
+  try {
+    run_cell(plan, world, ex, opt, registry, lms, cache_root, jobs, progress, outcome, log);
+  } catch (const std::exception& e) {  // e.g. its log cannot be read: the other cells still run
+    outcome.error = e.what();
+    outcome.finished = false;
+  }
+  if (!outcome.error.empty()) log << "cell " << outcome.name << ": cannot run: " << outcome.error << "\n";
+  if (outcome.finished && !opt.shard.active()) {
+    try {
+      auto records = canonical_order(plan.config, read_episode_log(plan.dir / "episodes.jsonl"), plan.dir);
+      finalize_cell(world, plan.config, records, plan.dir);
+    } catch (const std::exception& e) {
+      outcome.error = std::string("scoring failed: ") + e.what();
+      outcome.finished = false;
+    }
+  }
+  return outcome;
+}
+
+}  // namespace
+
+namespace {
+
+fs::path output_folder(const RunOptions& opt, const Experiment& ex) {
+  fs::path out = !opt.out.empty() ? opt.out : fs::path("results") / folder_safe(ex.name);
+  if (opt.out.empty() && opt.shard.active()) {
+    out /= "shard-" + std::to_string(opt.shard.index) + "-of-" + std::to_string(opt.shard.count);
+  }
+  return out;
+}
+
+json shard_json(const Shard& shard) {
+  return shard.active() ? json{{"index", shard.index}, {"count", shard.count}} : json(nullptr);
+}
+
+// The folder must hold this kind of run (same sharding), or nothing yet.
+void check_manifest(const RunOptions& opt, const fs::path& out) {
+  const fs::path manifest_file = out / "experiment.json";
+  if (fs::exists(manifest_file)) {
+    const json old = read_json(manifest_file);
+    if (old.value("shard", json(nullptr)) != shard_json(opt.shard)) {
+      throw std::runtime_error(out.string() + " holds the results of " +
+                               (old["shard"].is_null() ? std::string("an unsharded run")
+                                                       : "shard " + old["shard"]["index"].dump() + "/" +
+                                                             old["shard"]["count"].dump()) +
+                               "; give this run its own --out");
+    }
+  } else if (opt.require_resume) {
+    throw std::runtime_error("--resume: " + out.string() + " holds no run to resume (no experiment.json)");
+  }
+}
+
+std::vector<CellPlan> make_plans(const Experiment& ex, const World& world, const RunOptions& opt, const fs::path& out) {
+  std::vector<CellPlan> plans;
+  size_t item = 0;
+  for (const auto& cell : ex.cells) {
+    CellPlan p;
+    p.cell = &cell;
+    p.episodes = select_episodes(world, ex, cell);
+    for (const Episode* e : p.episodes) {
+      if (opt.shard.owns(item++)) p.share.push_back(e);
+    }
+    p.dir = cell_folder(out, cell);
+    std::vector<std::string> ids;
+    for (const Episode* e : p.episodes) ids.push_back(e->instr_id);
+    p.config = cell_config_json(ex, cell, ids);
+    plans.push_back(std::move(p));
+  }
+  return plans;
+}
+
+void write_manifest(const Experiment& ex, const RunOptions& opt, const fs::path& out, const std::vector<CellPlan>& plans,
+                    std::ostream& log) {
+  json cells = json::array();
+  std::set<std::string> own_folders;
+  for (const auto& p : plans) {
+    json share = json::array();
+    for (const Episode* e : p.share) share.push_back(e->instr_id);
+    cells.push_back({{"name", p.cell->name}, {"hash", p.cell->hash}, {"folder", p.dir.filename().string()},
+                     {"episodes", p.episodes.size()}, {"shard_episodes", share}});
+    own_folders.insert(p.dir.filename().string());
+  }
+  write_atomic(out / "experiment.json", json{{"experiment", ex.name},
+                                             {"file", fs::absolute(ex.file).string()},
+                                             {"shard", shard_json(opt.shard)},
+                                             {"data_root", fs::absolute(ex.data.root).lexically_normal().string()},
+                                             {"cells", cells}}
+                                                .dump(2) + "\n");
+  size_t stale = 0;
+  for (const auto& entry : fs::directory_iterator(out)) {
+    if (entry.is_directory() && fs::exists(entry.path() / "config.json") &&
+        !own_folders.count(entry.path().filename().string())) {
+      ++stale;
+    }
+  }
+  if (stale) log << "note: " << stale << " cell folder(s) in " << out.string()
+                 << " belong to no cell of this experiment (an earlier version of it?); they are kept, not used\n";
+}
+
+// Episodes of a plan's share that its log lacks (invalid records count as missing).
+size_t pending_episodes(const CellPlan& p) {
+  std::vector<std::string> rejected;
+  std::set<std::string> ids;
+  for (const auto& r : read_episode_log(p.dir / "episodes.jsonl", false, &rejected)) ids.insert(r["instr_id"].get<std::string>());
+  size_t n = 0;
+  for (const Episode* e : p.share) n += ids.count(e->instr_id) ? 0 : 1;
+  return n;
+}
+
+// A finished cell's log is not read again, but a torn last line (a kill
+// after the cell was scored, or a copy cut short) is cut off.
+void repair_finished_log(const fs::path& log_file) {
+  if (!fs::exists(log_file) || fs::file_size(log_file) == 0) return;
+  std::ifstream in(log_file, std::ios::binary);
+  in.seekg(-1, std::ios::end);
+  if (in.get() != '\n') read_episode_log(log_file, true);
+}
+
+void dry_run_report(const std::vector<CellPlan>& plans, const RunOptions& opt, std::ostream& log) {
+  for (const auto& p : plans) {
+    const bool finished = !opt.shard.active() && !finished_summary(p.dir).is_null();
+    const size_t logged = p.share.size() - pending_episodes(p);
+    log << "  " << p.cell->name << p.cell->marks() << "  " << p.cell->hash << "  " << p.share.size()
+        << " episode(s)" << (finished ? ", finished" : logged ? ", " + std::to_string(logged) + " logged" : "") << "\n";
+  }
+}
+
+// A finished run in a folder this process cannot write: only the table can be had.
+bool read_only_finished(const std::vector<CellPlan>& plans, const RunOptions& opt, const fs::path& out) {
+  if (opt.shard.active() || !fs::exists(out / "experiment.json") || ::access(out.c_str(), W_OK) == 0) return false;
+  for (const auto& p : plans) {
+    if (finished_summary(p.dir).is_null()) return false;
+  }
+  return true;
+}
+
+// Every language model the cells configure is made once (its parameters and
+// files checked; GPT-2 reads its weights) and its cache file opened.
+void check_language_models(const Experiment& ex, LanguageModelPool& lms) {
+  std::set<std::string> seen;
+  std::string problems;
+  for (const auto& cell : ex.cells) {
+    if (!cell.lm || !seen.insert(cell.lm->to_json().dump()).second) continue;
+    try {
+      lms.get(*cell.lm);
+    } catch (const std::exception& e) {
+      problems += std::string("\n  ") + e.what() + " (cell " + cell.name + ")";
+    }
+  }
+  if (!problems.empty()) throw std::runtime_error("--dry-run: a language model cannot be used:" + problems);
+}
+
+void print_outcomes(const RunResult& result, const LanguageModelPool& lms, std::ostream& log) {
+  size_t unfinished = 0;
+  for (const auto& c : result.cells) {
+    if (!c.error.empty()) log << "cell " << c.name << " FAILED: " << c.error << "\n";
+    if (!c.infrastructure.empty()) {
+      log << "cell " << c.name << " NOT FINISHED: " << c.infrastructure << "\n";
+      unfinished += c.unfinished;
+    }
+    if (c.failed) log << "cell " << c.name << ": " << c.failed << " episode(s) ended in an error (see summary.json)\n";
+  }
+  if (unfinished)
+    log << unfinished << " episode(s) stopped by an infrastructure failure (above) were not kept; fix it and run the "
+           "same command again to run them\n";
+  log << "LM: " << result.lm.inner_requests << " prompt(s) sent to models, " << result.lm.hits
+      << " answered by the cache (" << lms.cache_file().string() << ")\n";
+  if (result.lm.empty)
+    log << "warning: " << result.lm.empty << " empty completion(s) from a model were used but not cached\n";
 }
 
 }  // namespace
@@ -197,143 +442,49 @@ RunResult run_experiment(const RunOptions& opt, PluginRegistry& registry) {
   for (const auto& w : ex.warnings) log << "warning: " << w << "\n";
 
   RunResult result;
-  result.out = !opt.out.empty() ? opt.out : fs::path("results") / folder_safe(ex.name);
-  if (opt.out.empty() && opt.shard.active()) {
-    result.out /= "shard-" + std::to_string(opt.shard.index) + "-of-" + std::to_string(opt.shard.count);
-  }
-  const fs::path manifest_file = result.out / "experiment.json";
-  const json shard_json =
-      opt.shard.active() ? json{{"index", opt.shard.index}, {"count", opt.shard.count}} : json(nullptr);
-  if (fs::exists(manifest_file)) {
-    const json old = read_json(manifest_file);
-    if (old.value("shard", json(nullptr)) != shard_json) {
-      throw std::runtime_error(result.out.string() + " holds the results of " +
-                               (old["shard"].is_null() ? std::string("an unsharded run")
-                                                       : "shard " + old["shard"]["index"].dump() + "/" +
-                                                             old["shard"]["count"].dump()) +
-                               "; give this run its own --out");
-    }
-  } else if (opt.require_resume) {
-    throw std::runtime_error("--resume: " + result.out.string() + " holds no run to resume (no experiment.json)");
-  }
-
+  result.out = output_folder(opt, ex);
+  check_manifest(opt, result.out);
   const auto world = World::load(ex.data, ex.splits());
-  std::vector<CellPlan> plans;
-  size_t item = 0;
-  json manifest_cells = json::array();
-  std::set<std::string> own_folders;
-  for (const auto& cell : ex.cells) {
-    CellPlan p;
-    p.cell = &cell;
-    p.episodes = select_episodes(*world, ex, cell);
-    for (const Episode* e : p.episodes) {
-      if (opt.shard.owns(item++)) p.share.push_back(e);
-    }
-    p.dir = cell_folder(result.out, cell);
-    std::vector<std::string> ids;
-    for (const Episode* e : p.episodes) ids.push_back(e->instr_id);
-    p.config = cell_config_json(ex, cell, ids);
-    json share = json::array();
-    for (const Episode* e : p.share) share.push_back(e->instr_id);
-    manifest_cells.push_back({{"name", cell.name}, {"hash", cell.hash}, {"folder", p.dir.filename().string()},
-                              {"episodes", p.episodes.size()}, {"shard_episodes", share}});
-    own_folders.insert(p.dir.filename().string());
-    plans.push_back(std::move(p));
-  }
-
-  if (opt.dry_run) {
-    for (const auto& p : plans) {
-      const bool finished = !opt.shard.active() && !finished_summary(p.dir).is_null();
-      const size_t logged = read_episode_log(p.dir / "episodes.jsonl").size();
-      log << "  " << p.cell->name << p.cell->marks() << "  " << p.cell->hash << "  " << p.share.size()
-          << " episode(s)" << (finished ? ", finished" : logged ? ", " + std::to_string(logged) + " logged" : "") << "\n";
-    }
-    log << plans.size() << " cell(s) valid; nothing run (--dry-run)\n";
-    return result;
-  }
-  fs::create_directories(result.out);
-  write_atomic(manifest_file, json{{"experiment", ex.name},
-                                   {"file", fs::absolute(ex.file).string()},
-                                   {"shard", shard_json},
-                                   {"data_root", fs::absolute(ex.data.root).lexically_normal().string()},
-                                   {"cells", manifest_cells}}
-                                      .dump(2) + "\n");
-  size_t stale = 0;
-  for (const auto& entry : fs::directory_iterator(result.out)) {
-    if (entry.is_directory() && fs::exists(entry.path() / "config.json") &&
-        !own_folders.count(entry.path().filename().string())) {
-      ++stale;
-    }
-  }
-  if (stale) log << "note: " << stale << " cell folder(s) in " << result.out.string()
-                 << " belong to no cell of this experiment (an earlier version of it?); they are kept, not used\n";
-
+  const std::vector<CellPlan> plans = make_plans(ex, *world, opt, result.out);
   const fs::path cache_root = !opt.cache_root.empty() ? opt.cache_root : default_cache_root();
   const fs::path lm_cache = !opt.lm_cache.empty() ? opt.lm_cache : ex.lm_cache;
   LanguageModelPool lms(registry, ex.data, cache_root, lm_cache);
+  if (opt.dry_run) {
+    dry_run_report(plans, opt, log);
+    check_language_models(ex, lms);
+    log << plans.size() << " cell(s) valid; nothing run (--dry-run)\n";
+    return result;
+  }
+  if (read_only_finished(plans, opt, result.out)) {
+    log << "note: " << result.out.string() << " is read-only and every cell is finished: the table, not written\n";
+    result.table = read_matrix_table(result.out).markdown();
+    return result;
+  }
+  const OutputLock lock(result.out);
+  write_manifest(ex, opt, result.out, plans, log);
+  install_crash_handlers(opt.crash_notify_fd);
   const int jobs = opt.jobs > 0 ? opt.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 
   // Cells finished earlier are not looked at again; count what is left.
   std::vector<bool> done(plans.size(), false);
   size_t total_pending = 0;
   for (size_t i = 0; i < plans.size(); ++i) {
-    if (!opt.shard.active() && !finished_summary(plans[i].dir).is_null()) {
-      done[i] = true;
-      continue;
-    }
-    const auto logged = read_episode_log(plans[i].dir / "episodes.jsonl");
-    std::set<std::string> ids;
-    for (const auto& r : logged) ids.insert(r["instr_id"].get<std::string>());
-    for (const Episode* e : plans[i].share) total_pending += ids.count(e->instr_id) ? 0 : 1;
+    done[i] = !opt.shard.active() && !finished_summary(plans[i].dir).is_null();
+    if (done[i]) repair_finished_log(plans[i].dir / "episodes.jsonl");
+    if (!done[i]) total_pending += pending_episodes(plans[i]);
   }
   log << ex.name << ": " << plans.size() << " cell(s), " << total_pending << " episode(s) to run"
       << (opt.shard.active() ? " (shard " + opt.shard.text() + ")" : "") << ", " << jobs << " job(s), output "
       << result.out.string() << "\n";
-
   {
     Progress progress(total_pending, log, opt.tty ? *opt.tty : stderr_is_tty());
     for (size_t i = 0; i < plans.size(); ++i) {
-      CellOutcome outcome;
-      outcome.name = plans[i].cell->name;
-      outcome.dir = plans[i].dir;
-      outcome.episodes = plans[i].share.size();
-      if (done[i]) {
-        outcome.reused = outcome.episodes;
-        outcome.finished = true;
-        result.cells.push_back(outcome);
-        continue;
-      }
-      if (opt.stop && opt.stop->load()) {
-        result.cells.push_back(outcome);
-        continue;
-      }
-      fs::create_directories(plans[i].dir);
-      if (!fs::exists(plans[i].dir / "config.json")) {
-        write_atomic(plans[i].dir / "config.json", plans[i].config.dump(2) + "\n");
-      }
-      run_cell(plans[i], *world, ex, opt, registry, lms, cache_root, jobs, progress, outcome, log);
-      if (outcome.finished && !opt.shard.active()) {
-        try {
-          auto records = canonical_order(plans[i].config, read_episode_log(plans[i].dir / "episodes.jsonl"),
-                                         plans[i].dir);
-          finalize_cell(*world, plans[i].config, records, plans[i].dir);
-        } catch (const std::exception& e) {
-          outcome.error = std::string("scoring failed: ") + e.what();
-          outcome.finished = false;
-        }
-      }
-      result.cells.push_back(outcome);
+      result.cells.push_back(run_plan(plans[i], done[i], *world, ex, opt, registry, lms, cache_root, jobs, progress, log));
     }
   }
   result.interrupted = opt.stop && opt.stop->load();
   result.lm = lms.stats();
-
-  for (const auto& c : result.cells) {
-    if (!c.error.empty()) log << "cell " << c.name << " FAILED: " << c.error << "\n";
-    if (c.failed) log << "cell " << c.name << ": " << c.failed << " episode(s) ended in an error (see summary.json)\n";
-  }
-  log << "LM: " << result.lm.inner_requests << " prompt(s) sent to models, " << result.lm.hits
-      << " answered by the cache (" << lms.cache_file().string() << ")\n";
+  print_outcomes(result, lms, log);
   bool all_finished = !result.interrupted;
   for (const auto& c : result.cells) all_finished = all_finished && c.finished;
   if (result.interrupted) {

@@ -51,6 +51,7 @@ struct RunOptions {
   std::optional<std::vector<std::filesystem::path>> plugin_search_path;  // default: the registry's
   std::ostream* log = nullptr;       // messages and progress; default std::cerr
   std::optional<bool> tty;           // the progress bar; default: whether stderr is a terminal
+  int crash_notify_fd = -1;  // see install_crash_handlers (crash_journal.hpp); set by a supervising `mic run`
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT): finish the episodes in flight, then return
   // Called before a cell runs whose policy, as configured, has capability
   // kTrainable: returns the folder of the cell's model, given to the policy as
@@ -68,6 +69,8 @@ struct CellOutcome {
   std::size_t reused = 0;    // already in the log
   std::size_t ran = 0;
   std::size_t failed = 0;    // episodes that ended in an error (counted, kept)
+  std::size_t unfinished = 0;  // episodes an infrastructure failure ended: not kept, rerun next time
+  std::string infrastructure;  // the first such failure (then the cell stopped)
   bool finished = false;     // every episode of the share is logged
   std::string error;         // the cell could not run (e.g. a model's weights are missing)
 };

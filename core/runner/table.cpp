@@ -53,7 +53,12 @@ MatrixTable make_matrix_table(const std::string& experiment, const std::vector<s
     r.folder = config.value("folder", "");
     r.episodes = summary.value("episodes", size_t{0});
     r.failed = summary.value("failed_episodes", size_t{0});
-    for (size_t k = 0; k < 6; ++k) r.mean[k] = summary.at("metrics").at(kMetricKeys[k]).get<double>();
+    r.scored = !summary.at("metrics").is_null();
+    for (size_t k = 0; k < 6 && r.scored; ++k) r.mean[k] = summary.at("metrics").at(kMetricKeys[k]).get<double>();
+    if (!r.scored) {  // nothing to average: a row of its own
+      t.rows.push_back(r);
+      continue;
+    }
     const std::string key = group_key(config);
     groups[key].push_back(t.rows.size());
     t.rows.push_back(r);
@@ -88,7 +93,8 @@ std::string MatrixTable::markdown() const {
     std::string label = r.aggregate ? "**" + r.cell + "** (mean ± std, " + std::to_string(r.seeds) + " seeds)" : r.cell;
     if (!r.marks.empty()) label += " " + r.marks;
     s << "| " << label;
-    for (size_t k = 0; k < 6; ++k) s << " | " << fixed(r.mean[k]) << (r.aggregate ? " ± " + fixed(r.std[k]) : "");
+    for (size_t k = 0; k < 6; ++k)
+      s << " | " << (!r.scored ? "n/a" : fixed(r.mean[k]) + (r.aggregate ? " ± " + fixed(r.std[k]) : ""));
     s << " | " << r.episodes << " | " << r.failed << " |\n";
   }
   if (!unfinished.empty()) {
@@ -98,6 +104,10 @@ std::string MatrixTable::markdown() const {
   }
   s << "\nTL in metres; OSR, SR, SPL, RGS, RGSPL in percent (official REVERIE metrics). "
        "(oracle) rows read ground truth, (annotations) rows read object annotations: upper bounds.\n";
+  for (const auto& r : rows) {
+    if (!r.scored) s << "n/a: " << r.cell << " ran on " << r.split << ", which has no ground truth; its submission.json "
+                        "is for the official leaderboard.\n";
+  }
   return s.str();
 }
 
@@ -110,7 +120,7 @@ std::string MatrixTable::csv() const {
   for (const auto& r : rows) {
     s << csv_field(r.cell) << "," << csv_field(r.marks) << "," << csv_field(r.split) << ","
       << (r.aggregate ? "mean" : "") << "," << r.seeds << "," << r.episodes << "," << r.failed;
-    for (size_t k = 0; k < 6; ++k) s << "," << fixed(r.mean[k], 4);
+    for (size_t k = 0; k < 6; ++k) s << "," << (r.scored ? fixed(r.mean[k], 4) : "");
     for (size_t k = 0; k < 6; ++k) s << "," << (r.aggregate ? fixed(r.std[k], 4) : "");
     s << "\n";
   }

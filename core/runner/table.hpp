@@ -21,6 +21,7 @@ struct TableRow {
   std::string split;
   std::string folder;  // the cell's folder (empty for a mean row)
   bool aggregate = false;
+  bool scored = true;  // false: a split without ground truth (test); only its submission exists
   std::size_t seeds = 1;  // cells averaged (aggregate rows)
   std::size_t episodes = 0, failed = 0;
   std::array<double, 6> mean{};  // TL in metres, the rest in percent (as metrics.json)

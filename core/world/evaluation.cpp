@@ -1,6 +1,9 @@
 #include "world/evaluation.hpp"
 
+#include <charconv>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -21,14 +24,28 @@ std::string some_of(const std::vector<std::string>& items, size_t shown = 5) {
   return out;
 }
 
-int parse_pred_obj_id(const json& v, const std::string& file, const std::string& where) {
+// Object ids are parsed exactly: a value that does not fit an int (REVERIE's
+// ids are small) is refused, never truncated into another object's id.
+int parse_pred_obj_id(const json& v, const std::string& file, const std::string& where, const std::string& instr) {
   if (v.is_null()) return -1;
-  if (v.is_number_integer()) return v.get<int>() < 0 ? -1 : v.get<int>();
+  const std::string of = " (instr_id " + instr + ")";
+  if (v.is_number_integer()) {
+    if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(INT_MAX))
+      throw InputError(file, where, v.dump() + " is not an object id" + of + ": object ids are below 2^31");
+    const std::int64_t id = v.get<std::int64_t>();
+    if (id > INT_MAX) throw InputError(file, where, v.dump() + " is not an object id" + of + ": object ids are below 2^31");
+    return id < 0 ? -1 : static_cast<int>(id);
+  }
   if (v.is_string()) {  // some agents write the id as a string; the official comparison is on str()
     const std::string s = v.get<std::string>();
-    if (!s.empty() && s.find_first_not_of("0123456789") == std::string::npos) return std::stoi(s);
+    int id = 0;
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), id);
+    if (!s.empty() && s.find_first_not_of("0123456789") == std::string::npos) {
+      if (ec == std::errc() && end == s.data() + s.size()) return id;
+      throw InputError(file, where, "\"" + s + "\" is not an object id" + of + ": object ids are below 2^31");
+    }
   }
-  throw InputError(file, where, "expected an object id (an integer) or null");
+  throw InputError(file, where, "expected an object id (an integer) or null" + of + ", got " + v.dump().substr(0, 40));
 }
 
 double ratio_or_one(double d, double length) {
@@ -62,24 +79,26 @@ std::vector<SubmissionEntry> read_submission(const std::filesystem::path& file) 
     const auto& id = item->is_object() ? item->find("instr_id") : item->end();
     if (!item->is_object() || id == item->end() || !(id->is_string() || id->is_number_integer()))
       throw InputError(f, where + ".instr_id", "expected an instruction id \"{path_id}_{objId}_{k}\"");
-    e.instr_id = id->is_string() ? id->get<std::string>() : std::to_string(id->get<long long>());
+    e.instr_id = id->is_string() ? id->get<std::string>() : id->dump();
+    const std::string instr = id->is_string() ? id->dump() : id->dump() + ", an integer";
     const auto& traj = require(*item, "trajectory", json::value_t::array, file, where);
     for (size_t k = 0; k < traj.size(); ++k) {
       const std::string at = where + ".trajectory[" + std::to_string(k) + "]";
       const auto& p = traj[k];
-      if (!p.is_array() || p.empty() || !p[0].is_string())
-        throw InputError(f, at, "expected [viewpoint, heading, elevation]");
+      if (!p.is_array() || p.size() != 3 || !p[0].is_string())
+        throw InputError(f, at, "expected [viewpoint, heading, elevation] (instr_id " + instr + "), got " +
+                                    p.dump().substr(0, 80));
       TrajectoryPoint tp;
       tp.viewpoint = p[0].get<std::string>();
-      if (p.size() > 1 && !p[1].is_number()) throw InputError(f, at + "[1]", "expected a heading in radians");
-      if (p.size() > 2 && !p[2].is_number()) throw InputError(f, at + "[2]", "expected an elevation in radians");
-      if (p.size() > 1) tp.heading = p[1].get<double>();
-      if (p.size() > 2) tp.elevation = p[2].get<double>();
+      if (!p[1].is_number()) throw InputError(f, at + "[1]", "expected a heading in radians");
+      if (!p[2].is_number()) throw InputError(f, at + "[2]", "expected an elevation in radians");
+      tp.heading = p[1].get<double>();
+      tp.elevation = p[2].get<double>();
       e.trajectory.push_back(std::move(tp));
     }
     auto pred = item->find("predObjId");
     if (pred == item->end()) throw InputError(f, where + ".predObjId", "missing; expected an object id or null");
-    e.pred_obj_id = parse_pred_obj_id(*pred, f, where + ".predObjId");
+    e.pred_obj_id = parse_pred_obj_id(*pred, f, where + ".predObjId", instr);
     out.push_back(std::move(e));
   }
   return out;

@@ -52,7 +52,7 @@ TEST(Runner, JobsDoNotChangeResults) {
   EXPECT_EQ(sub[11]["instr_id"], "105_16_1");
   // The LM planner wrote W_G and W_S and its prompts were recorded.
   const auto records = mic::core::read_episode_log(one.cells[2].dir / "episodes.jsonl");
-  EXPECT_EQ(records[0]["w"]["goal"].get<std::string>().rfind("Goal: answer ", 0), 0u);
+  EXPECT_EQ(records[0]["w"]["goal"]["object"].get<std::string>().rfind("answer ", 0), 0u) << records[0]["w"].dump();
   EXPECT_FALSE(records[0]["w"]["steps"].empty());
   EXPECT_FALSE(records[0]["prompts"].empty());
   EXPECT_FALSE(records[0]["steps"].empty());

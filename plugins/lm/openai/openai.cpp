@@ -4,12 +4,19 @@
 // exponential backoff, honouring Retry-After; any other failure is an error
 // naming the URL, the HTTP status and the server's own message. A request
 // that outlives timeout_s is reported at once: it would time out again.
+//
+// Every failure is a mic::InfrastructureError (the runner keeps no episode
+// that met one, and a later run retries it), and opens a circuit breaker:
+// for breaker_s seconds every request fails at once with the same reason,
+// instead of sending each prompt of each cell through its retries to a dead
+// server.
 #include <curl/curl.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <mutex>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -77,7 +84,8 @@ class OpenAiLanguageModel : public mic::LanguageModel {
         timeout_s_(p.get_double("timeout_s")),
         retries_(static_cast<int>(p.get_int("retries"))),
         backoff_s_(p.get_double("backoff_s")),
-        parallel_(static_cast<int>(p.get_int("parallel"))) {
+        parallel_(static_cast<int>(p.get_int("parallel"))),
+        breaker_s_(p.get_double("breaker_s")) {
     while (!base_url_.empty() && base_url_.back() == '/') base_url_.pop_back();
     if (base_url_.rfind("http://", 0) != 0 && base_url_.rfind("https://", 0) != 0) {
       throw std::runtime_error("openai: base_url: expected http://... or https://..., got '" + base_url_ + "'");
@@ -85,8 +93,15 @@ class OpenAiLanguageModel : public mic::LanguageModel {
     if (api_ != "completions" && api_ != "chat") {
       throw std::runtime_error("openai: api: expected 'completions' or 'chat', got '" + api_ + "'");
     }
-    if (timeout_s_ <= 0 || retries_ < 0 || backoff_s_ < 0 || parallel_ < 1) {
-      throw std::runtime_error("openai: timeout_s must be > 0, retries and backoff_s >= 0, parallel >= 1");
+    if (!(timeout_s_ > 0) || retries_ < 0 || !(backoff_s_ >= 0) || parallel_ < 1 || !(breaker_s_ >= 0)) {
+      throw std::runtime_error("openai: timeout_s must be > 0, retries, backoff_s and breaker_s >= 0, parallel >= 1 (got " +
+                               std::to_string(timeout_s_) + ", " + std::to_string(retries_) + ", " +
+                               std::to_string(backoff_s_) + ", " + std::to_string(breaker_s_) + ", " +
+                               std::to_string(parallel_) + ")");
+    }
+    const std::string host = base_url_.substr(base_url_.find("://") + 3);
+    if (host.empty() || host[0] == '/' || host[0] == ':') {
+      throw std::runtime_error("openai: base_url: expected http://HOST[:PORT]/..., got '" + base_url_ + "'");
     }
     url_ = base_url_ + (api_ == "chat" ? "/chat/completions" : "/completions");
     // A missing variable is fine: local servers need no key.
@@ -140,7 +155,7 @@ class OpenAiLanguageModel : public mic::LanguageModel {
   HttpReply post(const std::string& payload, CURLcode& code, std::string& curl_error) const {
     HttpReply reply;
     CURL* curl = curl_easy_init();
-    if (!curl) throw std::runtime_error("openai: curl_easy_init failed");
+    if (!curl) throw mic::InfrastructureError("openai: curl_easy_init failed");
     curl_slist* headers = curl_slist_append(nullptr, "Content-Type: application/json");
     if (!api_key_.empty()) headers = curl_slist_append(headers, ("Authorization: Bearer " + api_key_).c_str());
     char err[CURL_ERROR_SIZE] = {};
@@ -163,7 +178,29 @@ class OpenAiLanguageModel : public mic::LanguageModel {
     return reply;
   }
 
-  mic::LmCompletion ask(const mic::LmRequest& r) const {
+  // Fails at once while the breaker is open; opens it on any failure.
+  mic::LmCompletion ask(const mic::LmRequest& r) {
+    {
+      std::lock_guard<std::mutex> lock(breaker_mutex_);
+      const auto now = std::chrono::steady_clock::now();
+      if (now < open_until_) {
+        const double left = std::chrono::duration<double>(open_until_ - now).count();
+        throw mic::InfrastructureError(last_failure_ + " (circuit breaker: no request is sent for another " +
+                                       std::to_string(static_cast<int>(std::ceil(left))) + " s, breaker_s)");
+      }
+    }
+    try {
+      return ask_with_retries(r);
+    } catch (const mic::InfrastructureError& e) {
+      std::lock_guard<std::mutex> lock(breaker_mutex_);
+      last_failure_ = e.what();
+      open_until_ = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                           std::chrono::duration<double>(breaker_s_));
+      throw;
+    }
+  }
+
+  mic::LmCompletion ask_with_retries(const mic::LmRequest& r) const {
     const std::string payload = body_for(r).dump();
     const std::string where = "openai: POST " + url_;
     for (int attempt = 0;; ++attempt) {
@@ -173,7 +210,7 @@ class OpenAiLanguageModel : public mic::LanguageModel {
       bool retry = false;
       std::string failure;
       if (code == CURLE_OPERATION_TIMEDOUT) {
-        throw std::runtime_error(where + ": timed out after " + std::to_string(timeout_s_) +
+        throw mic::InfrastructureError(where + ": timed out after " + std::to_string(timeout_s_) +
                                  " s (timeout_s): " + curl_error);
       } else if (code != CURLE_OK) {
         failure = curl_error;
@@ -183,13 +220,13 @@ class OpenAiLanguageModel : public mic::LanguageModel {
         failure = "HTTP " + std::to_string(reply.status) + ": " + server_message(reply.body);
         retry = true;
       } else if (reply.status != 200) {
-        throw std::runtime_error(where + ": HTTP " + std::to_string(reply.status) + ": " +
+        throw mic::InfrastructureError(where + ": HTTP " + std::to_string(reply.status) + ": " +
                                  server_message(reply.body));
       } else {
         return parse(reply.body, r, where);
       }
       if (!retry || attempt >= retries_) {
-        throw std::runtime_error(where + ": " + failure +
+        throw mic::InfrastructureError(where + ": " + failure +
                                  (retry ? " (gave up after " + std::to_string(attempt + 1) + " attempts)" : ""));
       }
       double wait = backoff_s_ * std::pow(2.0, attempt);
@@ -203,10 +240,10 @@ class OpenAiLanguageModel : public mic::LanguageModel {
     try {
       j = json::parse(body);
     } catch (const std::exception& e) {
-      throw std::runtime_error(where + ": HTTP 200 but the body is not JSON: " + body.substr(0, 200));
+      throw mic::InfrastructureError(where + ": HTTP 200 but the body is not JSON: " + body.substr(0, 200));
     }
     if (!j.contains("choices") || !j["choices"].is_array() || j["choices"].empty()) {
-      throw std::runtime_error(where + ": response: expected a non-empty \"choices\" array, got " +
+      throw mic::InfrastructureError(where + ": response: expected a non-empty \"choices\" array, got " +
                                j.dump().substr(0, 300));
     }
     const json& c = j["choices"][0];
@@ -219,7 +256,7 @@ class OpenAiLanguageModel : public mic::LanguageModel {
       text = &c["text"];
     }
     if (!text || !text->is_string()) {
-      throw std::runtime_error(where + ": response: choices[0]." +
+      throw mic::InfrastructureError(where + ": response: choices[0]." +
                                (api_ == "chat" ? std::string("message.content") : std::string("text")) +
                                ": expected a string, got " + c.dump().substr(0, 300));
     }
@@ -235,6 +272,10 @@ class OpenAiLanguageModel : public mic::LanguageModel {
   int retries_;
   double backoff_s_;
   int parallel_;
+  double breaker_s_;
+  std::mutex breaker_mutex_;
+  std::chrono::steady_clock::time_point open_until_{};
+  std::string last_failure_;
 };
 
 }  // namespace
@@ -248,4 +289,5 @@ MIC_PLUGIN(OpenAiLanguageModel, "openai", "1.0.0",
            mic::param("timeout_s", 120.0, "seconds one request may take"),
            mic::param("retries", 4, "retries on HTTP 429 / 5xx and refused connections"),
            mic::param("backoff_s", 1.0, "first retry delay, doubled each retry (Retry-After wins when longer)"),
-           mic::param("parallel", 4, "requests of a batch in flight at once"));
+           mic::param("parallel", 4, "requests of a batch in flight at once"),
+           mic::param("breaker_s", 30.0, "after a failed request, fail every request at once for this long"));

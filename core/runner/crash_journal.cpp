@@ -1,0 +1,133 @@
+#include "runner/crash_journal.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstring>
+#include <stdexcept>
+
+#include "common/io.hpp"
+#include "runner/episode_loop.hpp"
+
+namespace mic::core {
+namespace fs = std::filesystem;
+
+namespace {
+
+thread_local int t_slot_fd = -1;
+thread_local off_t t_slot_len = 0;
+thread_local const char* t_stage = nullptr;
+int g_notify_fd = -1;
+const int kFatalSignals[] = {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT};
+
+// Async-signal-safe: only write/pwrite and fixed buffers.
+void append_text(char* buf, size_t& n, size_t cap, const char* text) {
+  for (; text && *text && n + 1 < cap; ++text) buf[n++] = *text;
+}
+
+extern "C" void on_fatal_signal(int sig) {
+  if (t_slot_fd >= 0) {
+    char buf[512];
+    size_t n = 0;
+    char num[8];
+    int k = 0;
+    for (int v = sig; v > 0 && k < 7; v /= 10) num[k++] = static_cast<char>('0' + v % 10);
+    append_text(buf, n, sizeof buf, "crash ");
+    while (k > 0 && n + 1 < sizeof buf) buf[n++] = num[--k];
+    append_text(buf, n, sizeof buf, " ");
+    append_text(buf, n, sizeof buf, t_stage ? t_stage : "outside any plugin call");
+    buf[n++] = '\n';
+    if (::pwrite(t_slot_fd, buf, n, t_slot_len) > 0 && g_notify_fd >= 0) {
+      [[maybe_unused]] ssize_t w = ::write(g_notify_fd, "crash\n", 6);
+    }
+  }
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
+std::string signal_name(int sig) {
+  switch (sig) {
+    case SIGSEGV: return "SIGSEGV";
+    case SIGBUS: return "SIGBUS";
+    case SIGFPE: return "SIGFPE";
+    case SIGILL: return "SIGILL";
+    case SIGABRT: return "SIGABRT";
+  }
+  return "signal";
+}
+
+}  // namespace
+
+void install_crash_handlers(int notify_fd) {
+  g_notify_fd = notify_fd;
+  struct sigaction sa {};
+  sa.sa_handler = on_fatal_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  for (int sig : kFatalSignals) sigaction(sig, &sa, nullptr);
+}
+
+void set_crash_stage(const char* stage) { t_stage = stage; }
+
+CrashSlot::CrashSlot(const fs::path& cell_dir, int worker) : file_(cell_dir / (".running-" + std::to_string(worker))) {
+  fd_ = ::open(file_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(file_.string() + ": cannot create the crash journal: " + std::strerror(errno));
+}
+
+CrashSlot::~CrashSlot() {
+  if (t_slot_fd == fd_) t_slot_fd = -1;
+  if (fd_ >= 0) ::close(fd_);
+  std::error_code ec;
+  fs::remove(file_, ec);
+}
+
+void CrashSlot::begin(const std::string& instr_id) {
+  const std::string line = instr_id + "\n";
+  if (::pwrite(fd_, line.data(), line.size(), 0) != static_cast<ssize_t>(line.size()) ||
+      ::ftruncate(fd_, static_cast<off_t>(line.size())) != 0) {
+    throw std::runtime_error(file_.string() + ": cannot write the crash journal: " + std::strerror(errno));
+  }
+  t_slot_fd = fd_;
+  t_slot_len = static_cast<off_t>(line.size());
+}
+
+void CrashSlot::end() {
+  t_slot_fd = -1;
+  t_stage = nullptr;
+  if (::ftruncate(fd_, 0) != 0)
+    throw std::runtime_error(file_.string() + ": cannot clear the crash journal: " + std::strerror(errno));
+}
+
+std::vector<JournaledCrash> take_crash_journal(const fs::path& cell_dir) {
+  std::vector<JournaledCrash> out;
+  if (!fs::is_directory(cell_dir)) return out;
+  for (const auto& entry : fs::directory_iterator(cell_dir)) {
+    if (entry.path().filename().string().rfind(".running-", 0) != 0) continue;
+    const std::string text = read_text(entry.path());
+    const size_t nl = text.find('\n');
+    const size_t crash = text.find("crash ", nl == std::string::npos ? text.size() : nl);
+    if (nl != std::string::npos && crash != std::string::npos) {
+      const std::string line = text.substr(crash + 6, text.find('\n', crash) - crash - 6);
+      const size_t space = line.find(' ');
+      const int sig = std::atoi(line.substr(0, space).c_str());
+      const std::string stage = space == std::string::npos ? "?" : line.substr(space + 1);
+      out.push_back({text.substr(0, nl), "crashed: signal " + std::to_string(sig) + " (" + signal_name(sig) +
+                                             ") in " + stage + " (a native crash: the episode is not rerun)"});
+    }
+    fs::remove(entry.path());
+  }
+  return out;
+}
+
+nlohmann::json crash_record(const Episode& episode, const std::string& error) {
+  EpisodeResult r;
+  r.instr_id = episode.instr_id;
+  r.trajectory = {{episode.path.front(), episode.heading, 0.0}};
+  r.end_reason = "error";
+  r.error = error;
+  r.w.high_level = episode.instruction;
+  return r.to_json();
+}
+
+}  // namespace mic::core
