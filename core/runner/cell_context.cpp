@@ -104,6 +104,7 @@ LmCacheStats LanguageModelPool::stats() const {
     total.inner_requests += s.inner_requests;
     total.hits += s.hits;
     total.shared += s.shared;
+    total.empty += s.empty;
   }
   return total;
 }

@@ -1,7 +1,8 @@
 # The runner's tests. They run on a fixture world the tests write and on
 # fixture plugins (fixtures/), built into this folder, not the real plugin
 # folder, so that `mic plugins` never lists them.
-mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp LIBS mic_runner)
+mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp LIBS mic_runner)
+target_include_directories(test_runner PRIVATE ${PROJECT_SOURCE_DIR}/tests/lm)  # fake_openai_server.hpp
 mic_test(test_configs test_configs.cpp LIBS mic_runner)
 
 set(MIC_PLUGIN_OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/fixture_plugins)
@@ -12,7 +13,7 @@ foreach(f ${fixtures})
   add_dependencies(test_runner mic_test_fixture_${f})
 endforeach()
 target_compile_definitions(test_runner PRIVATE MIC_RUNNER_FIXTURE_PLUGINS="${MIC_PLUGIN_OUTPUT_DIR}")
-add_dependencies(test_runner mic mic_planner_hli mic_policy_oracle mic_perceiver_annotations mic_perceiver_none)
+add_dependencies(test_runner mic mic_planner_hli mic_policy_oracle mic_perceiver_annotations mic_perceiver_none mic_lm_openai)
 
 # Every ready experiment in configs/ must expand and validate against the
 # real plugins.

@@ -4,7 +4,11 @@
 // (timings, cache hits).
 #pragma once
 
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cstdio>
+#include <vector>
 
 #include <filesystem>
 #include <fstream>
@@ -28,6 +32,33 @@ inline std::filesystem::path scratch(const std::string& name) {
   write_fixture_world(dir / "data");
   return dir;
 }
+
+// Runs `mic ARGS...` with stdout/stderr to `log`; returns the child's pid.
+inline pid_t spawn(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    std::string cli = MIC_TEST_CLI;
+    argv.push_back(cli.data());
+    std::vector<std::string> copy = args;
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    FILE* f = std::freopen(log.c_str(), "w", stdout);
+    (void)f;
+    ::dup2(::fileno(stdout), 2);
+    ::execv(cli.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+inline int wait_for(pid_t pid) {
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+inline int mic(const std::vector<std::string>& args, const std::filesystem::path& log) { return wait_for(spawn(args, log)); }
 
 inline void write_file(const std::filesystem::path& file, const std::string& text) { std::ofstream(file) << text; }
 

@@ -15,32 +15,9 @@
 namespace {
 namespace fs = std::filesystem;
 
-// Runs `mic ARGS...` with stdout/stderr to `log`; returns the child's pid.
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    std::string cli = MIC_TEST_CLI;
-    argv.push_back(cli.data());
-    std::vector<std::string> copy = args;
-    for (auto& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    FILE* f = std::freopen(log.c_str(), "w", stdout);
-    (void)f;
-    ::dup2(::fileno(stdout), 2);
-    ::execv(cli.c_str(), argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-int wait_for(pid_t pid) {
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-int mic(const std::vector<std::string>& args, const fs::path& log) { return wait_for(spawn(args, log)); }
+using mic::testing::mic;
+using mic::testing::spawn;
+using mic::testing::wait_for;
 
 size_t lines_in(const fs::path& file) {
   if (!fs::exists(file)) return 0;

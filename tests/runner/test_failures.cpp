@@ -1,0 +1,283 @@
+// Failures never become results (issue 14): an infrastructure failure (LM
+// server down, cache unusable, a trainable policy without its model) leaves
+// its episodes unfinished and retried; a second run on a folder is refused;
+// a native crash is recorded as its episode's error and the rest runs;
+// damaged records are moved aside and rerun; a test split writes its
+// submission. Each test failed on the code before the fix (see the report).
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <sstream>
+
+#include "fake_openai_server.hpp"
+#include "runner/experiment.hpp"
+#include "runner/output_lock.hpp"
+#include "runner/runner.hpp"
+#include "runner_test_support.hpp"
+
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Run {
+  mic::core::RunResult result;
+  std::string log;
+};
+
+Run run(const fs::path& dir, const std::string& body, const std::string& out, int jobs = 2, bool dry_run = false,
+        decltype(mic::core::RunOptions::prepare_policy) prepare = {}) {
+  const fs::path file = dir / "exp.yaml";
+  std::string header = mic::testing::fixture_header(dir);
+  if (body.rfind("split: ", 0) == 0) header.erase(header.find("split: val_seen"));  // the body sets it
+  mic::testing::write_file(file, header + body);
+  mic::core::RunOptions o;
+  o.experiment = file;
+  o.out = dir / out;
+  o.jobs = jobs;
+  o.dry_run = dry_run;
+  o.cache_root = dir / "cache";
+  o.plugin_search_path = std::vector<fs::path>{MIC_TEST_PLUGIN_DIR};
+  o.tty = false;
+  o.prepare_policy = std::move(prepare);
+  std::ostringstream log;
+  o.log = &log;
+  mic::core::PluginRegistry registry;
+  Run r{mic::core::run_experiment(o, registry), ""};
+  r.log = log.str();
+  return r;
+}
+
+std::string lm_with_fail_file(const fs::path& dir) {
+  return "{name: test-counting, params: {count_file: " + (dir / "lm_calls.txt").string() +
+         ", fail_file: " + (dir / "fail.txt").string() + "}}";
+}
+
+// Two cells: hli alone (no LM) and hli + the LM planner.
+std::string lm_matrix(const std::string& lm) {
+  return "defaults: {perceiver: test-rooms, policy: test-walker, lm: " + lm + "}\n"
+         "matrix:\n  planner: [[hli], [hli, test-lm-planner]]\n";
+}
+
+size_t logged(const fs::path& cell_dir) { return mic::core::read_episode_log(cell_dir / "episodes.jsonl").size(); }
+
+TEST(Failures, InfrastructureFailureLeavesEpisodesUnfinishedAndTheNextRunRetriesThem) {
+  auto dir = mic::testing::scratch("infra");
+  mic::testing::write_file(dir / "fail.txt", "infrastructure\n");
+  const std::string exp = lm_matrix(lm_with_fail_file(dir));
+  auto down = run(dir, exp, "out");
+  ASSERT_EQ(down.result.cells.size(), 2u);
+  EXPECT_TRUE(down.result.cells[0].finished) << "the cell without an LM runs";
+  const auto& lm_cell = down.result.cells[1];
+  EXPECT_FALSE(lm_cell.finished);
+  EXPECT_GE(lm_cell.unfinished, 1u);
+  EXPECT_LE(lm_cell.unfinished, 2u) << "the cell stops at the first failure (one per worker at most)";
+  EXPECT_NE(lm_cell.infrastructure.find("the server is down"), std::string::npos) << lm_cell.infrastructure;
+  EXPECT_EQ(logged(lm_cell.dir), 0u) << "no failed episode is kept as a result";
+  EXPECT_FALSE(fs::exists(lm_cell.dir / "summary.json"));
+  EXPECT_EQ(down.result.exit_code(), 1);
+  EXPECT_NE(down.log.find("NOT FINISHED"), std::string::npos) << down.log;
+  EXPECT_NE(down.log.find("run the same command again"), std::string::npos) << down.log;
+
+  mic::testing::write_file(dir / "fail.txt", "\n");  // the server is back
+  auto back = run(dir, exp, "out");
+  EXPECT_EQ(back.result.exit_code(), 0) << back.log;
+  EXPECT_EQ(back.result.cells[1].ran, 12u);
+  EXPECT_EQ(back.result.cells[1].failed, 0u);
+}
+
+TEST(Failures, AnLmLogicErrorStaysACountedEpisodeError) {
+  auto dir = mic::testing::scratch("lm_logic");
+  mic::testing::write_file(dir / "fail.txt", "logic\n");
+  auto r = run(dir, lm_matrix(lm_with_fail_file(dir)), "out");
+  EXPECT_TRUE(r.result.cells[1].finished);
+  EXPECT_EQ(r.result.cells[1].failed, 12u);
+  EXPECT_EQ(r.result.exit_code(), 0);
+}
+
+TEST(Failures, OpenAiServerDownThenBackAgainstALocalServer) {
+  auto dir = mic::testing::scratch("openai_down");
+  mic::testing::FakeOpenAiServer server;
+  server.down = true;
+  const std::string lm = "{name: openai, params: {base_url: '" + server.base_url() + "', retries: 1, backoff_s: 0.01}}";
+  auto down = run(dir, lm_matrix(lm), "out");
+  EXPECT_FALSE(down.result.cells[1].finished);
+  EXPECT_EQ(logged(down.result.cells[1].dir), 0u);
+  EXPECT_NE(down.result.cells[1].infrastructure.find("HTTP 500"), std::string::npos) << down.result.cells[1].infrastructure;
+  EXPECT_LE(server.requests(), 4u) << "two workers, two attempts each, then the cell stops";
+  EXPECT_EQ(down.result.exit_code(), 1);
+
+  server.down = false;
+  auto back = run(dir, lm_matrix(lm), "out");
+  EXPECT_EQ(back.result.exit_code(), 0) << back.log;
+  EXPECT_EQ(back.result.cells[1].ran, 12u);
+  EXPECT_EQ(back.result.cells[1].failed, 0u);
+}
+
+TEST(Failures, EmptyCompletionsAreWarnedAboutAndNotCached) {
+  auto dir = mic::testing::scratch("empty");
+  mic::testing::write_file(dir / "fail.txt", "empty\n");
+  const std::string exp = lm_matrix(lm_with_fail_file(dir));
+  auto broken = run(dir, exp, "out1");
+  EXPECT_GT(broken.result.lm.empty, 0u);
+  EXPECT_NE(broken.log.find("empty completion(s)"), std::string::npos) << broken.log;
+  const size_t calls = mic::testing::lm_calls(dir);
+
+  mic::testing::write_file(dir / "fail.txt", "\n");  // fixed: a new run must ask again
+  auto fixed = run(dir, exp, "out2");
+  EXPECT_GT(mic::testing::lm_calls(dir), calls) << "the prompts were asked again";
+  for (const auto& rec : mic::core::read_episode_log(fixed.result.cells[1].dir / "episodes.jsonl")) {
+    for (const auto& p : rec["prompts"]) EXPECT_NE(p["completion"], "") << rec["instr_id"] << ": replayed from the cache";
+  }
+}
+
+TEST(Failures, ATrainablePolicyWithoutAFinishedModelDoesNotRun) {
+  auto dir = mic::testing::scratch("no_model");
+  fs::create_directories(dir / "empty_model");
+  auto prepare = [&](const mic::core::CellConfig&, const mic::core::DataPaths&, mic::core::LanguageModelPool&) {
+    return dir / "empty_model";  // as --no-train hands over a folder without a model
+  };
+  auto r = run(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n", "out",
+               1, false, prepare);
+  ASSERT_EQ(r.result.cells.size(), 1u);
+  EXPECT_FALSE(r.result.cells[0].finished);
+  EXPECT_NE(r.result.cells[0].error.find("found no finished model"), std::string::npos) << r.result.cells[0].error;
+  EXPECT_EQ(logged(r.result.cells[0].dir), 0u);
+  EXPECT_EQ(r.result.exit_code(), 1);
+}
+
+const std::string kPlain = "defaults: {perceiver: test-rooms, policy: test-walker}\n";
+
+TEST(Failures, ASecondRunOnTheFolderIsRefusedNamingTheHolderAndAStaleLockIsNot) {
+  auto dir = mic::testing::scratch("lock");
+  {
+    mic::core::OutputLock held(dir / "out");
+    try {
+      run(dir, kPlain, "out");
+      FAIL() << "a second run on a locked folder started";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("is in use by mic run pid " + std::to_string(::getpid())), std::string::npos)
+          << e.what();
+    }
+  }
+  // A run killed while holding the lock leaves the file, not the lock.
+  const pid_t child = ::fork();
+  if (child == 0) {
+    mic::core::OutputLock held(dir / "out");
+    ::raise(SIGKILL);
+  }
+  EXPECT_EQ(mic::testing::wait_for(child), 128 + SIGKILL);
+  EXPECT_TRUE(fs::exists(dir / "out" / ".lock"));
+  EXPECT_EQ(run(dir, kPlain, "out").result.exit_code(), 0);
+}
+
+TEST(Failures, ANativeCrashIsTheEpisodesErrorTheRestRunsAndARerunDoesNotLoop) {
+  auto dir = mic::testing::scratch("crash");
+  const fs::path exp = dir / "exp.yaml";
+  mic::testing::write_file(exp, mic::testing::fixture_header(dir) + kPlain +
+                                    "matrix:\n  policy.params.crash_on: ['102_12_1', '']\n"
+                                    "include:\n  - {name: aborts, policy: {name: test-walker, params: "
+                                    "{crash_on: '104_', crash_signal: 6}}}\n");
+  const fs::path out = dir / "out";
+  const std::vector<std::string> args = {"run", exp.string(), "--jobs", "2", "--out", out.string(),
+                                         "--cache-dir", (dir / "cache").string()};
+  EXPECT_EQ(mic::testing::mic(args, dir / "first.log"), 0) << mic::core::read_text(dir / "first.log");
+  const std::string first = mic::core::read_text(dir / "first.log");
+  EXPECT_NE(first.find("a plugin crashed (signal 11"), std::string::npos) << first;
+  std::map<std::string, std::string> errors;
+  for (const auto& e : fs::directory_iterator(out)) {
+    if (!e.is_directory()) continue;
+    EXPECT_EQ(logged(e.path()), 12u) << e.path();
+    for (const auto& rec : mic::core::read_episode_log(e.path() / "episodes.jsonl"))
+      if (!rec["error"].get<std::string>().empty()) errors[rec["instr_id"]] = rec["error"];
+  }
+  ASSERT_EQ(errors.size(), 3u);
+  EXPECT_NE(errors["102_12_1"].find("signal 11 (SIGSEGV) in policy test-walker"), std::string::npos)
+      << errors["102_12_1"];
+  EXPECT_NE(errors["104_14_0"].find("SIGABRT"), std::string::npos) << errors["104_14_0"];
+  EXPECT_TRUE(fs::exists(out / "table.md")) << "every cell finished";
+  EXPECT_EQ(mic::testing::mic(args, dir / "again.log"), 0);
+  EXPECT_NE(mic::core::read_text(dir / "again.log").find("0 episode(s) to run"), std::string::npos);
+}
+
+TEST(Failures, ABareRecordIsReportedWithFileAndLineMovedAsideAndRerun) {
+  auto dir = mic::testing::scratch("bare");
+  auto first = run(dir, kPlain, "out");
+  ASSERT_EQ(first.result.exit_code(), 0);
+  const fs::path cell = first.result.cells[0].dir;
+  std::string text = mic::core::read_text(cell / "episodes.jsonl");
+  size_t second = text.find('\n') + 1, third = text.find('\n', second) + 1;
+  const std::string id = json::parse(text.substr(second, third - second))["instr_id"];
+  text.replace(second, third - second, json{{"instr_id", id}}.dump() + "\n");
+  mic::testing::write_file(cell / "episodes.jsonl", text);
+  for (const char* f : {"submission.json", "metrics.json", "summary.json"}) fs::remove(cell / f);
+
+  auto again = run(dir, kPlain, "out");
+  EXPECT_EQ(again.result.exit_code(), 0) << again.log;
+  EXPECT_EQ(again.result.cells[0].ran, 1u);
+  EXPECT_NE(again.log.find("episodes.jsonl:2: episode " + id), std::string::npos) << again.log;
+  EXPECT_EQ(logged(cell), 12u);
+  EXPECT_NE(mic::core::read_text(cell / "episodes.rejected.jsonl").find(id), std::string::npos);
+}
+
+TEST(Failures, DryRunChecksTheLanguageModelsParameters) {
+  auto dir = mic::testing::scratch("dry_lm");
+  for (const std::string params : {"{base_url: 'ftp://x'}", "{base_url: '5'}", "{timeout_s: -1}"}) {
+    try {
+      run(dir, lm_matrix("{name: openai, params: " + params + "}"), "out", 1, true);
+      ADD_FAILURE() << "--dry-run accepted openai " << params;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("lm openai"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Failures, ATestSplitWritesTheSubmissionAndSaysItCannotBeScored) {
+  auto dir = mic::testing::scratch("test_split");
+  json episodes = mic::core::read_json(dir / "data" / "reverie" / "REVERIE_val_seen.json");
+  for (auto& e : episodes) {
+    e.erase("objId");
+    e["path"] = json::array({e["path"][0]});
+  }
+  mic::testing::write_file(dir / "data" / "reverie" / "REVERIE_test.json", episodes.dump());
+  auto r = run(dir, "split: test\n" + kPlain, "out");
+  EXPECT_EQ(r.result.exit_code(), 0) << r.log;
+  EXPECT_EQ(mic::core::read_json(r.result.cells[0].dir / "submission.json").size(), 12u);
+  EXPECT_TRUE(mic::core::read_json(r.result.cells[0].dir / "summary.json")["metrics"].is_null());
+  EXPECT_NE(r.result.table.find("no ground truth"), std::string::npos) << r.result.table;
+}
+
+TEST(Failures, ATornLastLineOfAFinishedCellIsCutOff) {
+  auto dir = mic::testing::scratch("torn_finished");
+  auto first = run(dir, kPlain, "out");
+  const fs::path log = first.result.cells[0].dir / "episodes.jsonl";
+  std::ofstream(log, std::ios::app) << "{\"instr_id\": \"10";
+  run(dir, kPlain, "out");
+  const std::string text = mic::core::read_text(log);
+  EXPECT_EQ(text.back(), '\n');
+  EXPECT_EQ(logged(first.result.cells[0].dir), 12u);
+}
+
+TEST(Failures, AReadOnlyFinishedFolderStillGivesItsTable) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root writes into read-only folders";
+  auto dir = mic::testing::scratch("read_only");
+  ASSERT_EQ(run(dir, kPlain, "out").result.exit_code(), 0);
+  ::chmod((dir / "out").c_str(), 0555);
+  auto again = run(dir, kPlain, "out");
+  ::chmod((dir / "out").c_str(), 0755);
+  EXPECT_EQ(again.result.exit_code(), 0);
+  EXPECT_NE(again.result.table.find("| Cell |"), std::string::npos);
+}
+
+TEST(Failures, AnExcludeThatRemovesEveryCellIsAnErrorNamingTheEntries) {
+  auto dir = mic::testing::scratch("exclude_all");
+  try {
+    run(dir, kPlain + "matrix:\n  seed: [0, 1]\nexclude:\n  - {seed: 0}\n  - {seed: 1}\n", "out", 1, true);
+    FAIL() << "an experiment without cells validated";
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("exclude removes every cell"), std::string::npos) << what;
+    EXPECT_NE(what.find("exp.yaml:"), std::string::npos) << what;
+  }
+}
+
+}  // namespace
