@@ -1,8 +1,10 @@
 # mic_plugin(<source> [TORCH] [LIBS <lib>...])
 #
 # Builds the plugin in the current folder plugins/<kind>/<name>/ as the
-# shared library mic_<kind>_<name>. TORCH links libtorch. Installed with mic,
-# so that out-of-tree plugins use the same function (find_package(mic)).
+# shared library mic_<kind>_<name>. TORCH links libtorch. LIBS names helper
+# libraries as mic::text, mic::tokenizers, ... (the same names in tree and
+# installed). Installed with mic, so that out-of-tree plugins use the same
+# function (find_package(mic)).
 #
 # After every link, mic-manifest writes mic_<kind>_<name>.mic.json beside the
 # library (its descriptor as data: mic reads it instead of loading the

@@ -7,10 +7,11 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "runner/episode_loop.hpp"
 
 namespace mic::core {
+using base::read_text;
 namespace fs = std::filesystem;
 
 namespace {

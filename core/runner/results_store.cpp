@@ -10,10 +10,15 @@
 
 #include "runner/episode_loop.hpp"
 
-#include "common/io.hpp"
+#include "mic/base/io.hpp"
 #include "world/evaluation.hpp"
 
 namespace mic::core {
+
+using base::InputError;
+using base::read_json;
+using base::read_text;
+using base::write_atomic;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

@@ -10,7 +10,8 @@
 #include <set>
 #include <thread>
 
-#include "common/io.hpp"
+#include "mic/base/evenly_spaced.hpp"
+#include "mic/base/io.hpp"
 #include "mic/training.hpp"
 #include "runner/cell_context.hpp"
 #include "runner/crash_journal.hpp"
@@ -22,6 +23,9 @@
 #include "runner/table.hpp"
 
 namespace mic::core {
+
+using base::read_json;
+using base::write_atomic;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -65,8 +69,7 @@ std::vector<const Episode*> select_episodes(const World& world, const Experiment
     case EpisodeSelection::Kind::Spread: {
       // N evenly spaced over the file: every house of the split is sampled,
       // where the first N would be a few houses only.
-      const size_t n = std::min(sel.count, all.size());
-      for (size_t i = 0; i < n; ++i) out.push_back(&all[i * all.size() / n]);
+      for (size_t i : base::evenly_spaced(all.size(), sel.count)) out.push_back(&all[i]);
       break;
     }
     case EpisodeSelection::Kind::Ids: {

@@ -1,6 +1,6 @@
-# Policies: the support helpers, and random, oracle and explorer loaded
+# Policies: the navigation helpers, and random, oracle and explorer loaded
 # through the registry and run in the real Environment.
-mic_test(test_policy_helpers test_policy_helpers.cpp LIBS mic_plugin_support)
+mic_test(test_policy_helpers test_policy_helpers.cpp LIBS mic::navigation mic::reverie)
 # A probe policy that reports what its context granted, built beside the
 # test (never into the real plugin folder).
 add_library(fixture_policy_names_probe MODULE fixtures/names_probe.cpp)

@@ -180,8 +180,8 @@ TEST(Failures, ANativeCrashIsTheEpisodesErrorTheRestRunsAndARerunDoesNotLoop) {
   const fs::path out = dir / "out";
   const std::vector<std::string> args = {"run", exp.string(), "--jobs", "2", "--out", out.string(),
                                          "--cache-dir", (dir / "cache").string()};
-  EXPECT_EQ(mic::testing::mic(args, dir / "first.log"), 0) << mic::core::read_text(dir / "first.log");
-  const std::string first = mic::core::read_text(dir / "first.log");
+  EXPECT_EQ(mic::testing::mic(args, dir / "first.log"), 0) << mic::base::read_text(dir / "first.log");
+  const std::string first = mic::base::read_text(dir / "first.log");
   EXPECT_NE(first.find("a plugin crashed (signal 11"), std::string::npos) << first;
   std::map<std::string, std::string> errors;
   for (const auto& e : fs::directory_iterator(out)) {
@@ -196,7 +196,7 @@ TEST(Failures, ANativeCrashIsTheEpisodesErrorTheRestRunsAndARerunDoesNotLoop) {
   EXPECT_NE(errors["104_14_0"].find("SIGABRT"), std::string::npos) << errors["104_14_0"];
   EXPECT_TRUE(fs::exists(out / "table.md")) << "every cell finished";
   EXPECT_EQ(mic::testing::mic(args, dir / "again.log"), 0);
-  EXPECT_NE(mic::core::read_text(dir / "again.log").find("0 episode(s) to run"), std::string::npos);
+  EXPECT_NE(mic::base::read_text(dir / "again.log").find("0 episode(s) to run"), std::string::npos);
 }
 
 TEST(Failures, ABareRecordIsReportedWithFileAndLineMovedAsideAndRerun) {
@@ -204,7 +204,7 @@ TEST(Failures, ABareRecordIsReportedWithFileAndLineMovedAsideAndRerun) {
   auto first = run(dir, kPlain, "out");
   ASSERT_EQ(first.result.exit_code(), 0);
   const fs::path cell = first.result.cells[0].dir;
-  std::string text = mic::core::read_text(cell / "episodes.jsonl");
+  std::string text = mic::base::read_text(cell / "episodes.jsonl");
   size_t second = text.find('\n') + 1, third = text.find('\n', second) + 1;
   const std::string id = json::parse(text.substr(second, third - second))["instr_id"];
   text.replace(second, third - second, json{{"instr_id", id}}.dump() + "\n");
@@ -216,7 +216,7 @@ TEST(Failures, ABareRecordIsReportedWithFileAndLineMovedAsideAndRerun) {
   EXPECT_EQ(again.result.cells[0].ran, 1u);
   EXPECT_NE(again.log.find("episodes.jsonl:2: episode " + id), std::string::npos) << again.log;
   EXPECT_EQ(logged(cell), 12u);
-  EXPECT_NE(mic::core::read_text(cell / "episodes.rejected.jsonl").find(id), std::string::npos);
+  EXPECT_NE(mic::base::read_text(cell / "episodes.rejected.jsonl").find(id), std::string::npos);
 }
 
 TEST(Failures, DryRunChecksTheLanguageModelsParameters) {
@@ -233,7 +233,7 @@ TEST(Failures, DryRunChecksTheLanguageModelsParameters) {
 
 TEST(Failures, ATestSplitWritesTheSubmissionAndSaysItCannotBeScored) {
   auto dir = mic::testing::scratch("test_split");
-  json episodes = mic::core::read_json(dir / "data" / "reverie" / "REVERIE_val_seen.json");
+  json episodes = mic::base::read_json(dir / "data" / "reverie" / "REVERIE_val_seen.json");
   for (auto& e : episodes) {
     e.erase("objId");
     e["path"] = json::array({e["path"][0]});
@@ -241,8 +241,8 @@ TEST(Failures, ATestSplitWritesTheSubmissionAndSaysItCannotBeScored) {
   mic::testing::write_file(dir / "data" / "reverie" / "REVERIE_test.json", episodes.dump());
   auto r = run(dir, "split: test\n" + kPlain, "out");
   EXPECT_EQ(r.result.exit_code(), 0) << r.log;
-  EXPECT_EQ(mic::core::read_json(r.result.cells[0].dir / "submission.json").size(), 12u);
-  EXPECT_TRUE(mic::core::read_json(r.result.cells[0].dir / "summary.json")["metrics"].is_null());
+  EXPECT_EQ(mic::base::read_json(r.result.cells[0].dir / "submission.json").size(), 12u);
+  EXPECT_TRUE(mic::base::read_json(r.result.cells[0].dir / "summary.json")["metrics"].is_null());
   EXPECT_NE(r.result.table.find("no ground truth"), std::string::npos) << r.result.table;
 }
 
@@ -252,7 +252,7 @@ TEST(Failures, ATornLastLineOfAFinishedCellIsCutOff) {
   const fs::path log = first.result.cells[0].dir / "episodes.jsonl";
   std::ofstream(log, std::ios::app) << "{\"instr_id\": \"10";
   run(dir, kPlain, "out");
-  const std::string text = mic::core::read_text(log);
+  const std::string text = mic::base::read_text(log);
   EXPECT_EQ(text.back(), '\n');
   EXPECT_EQ(logged(first.result.cells[0].dir), 12u);
 }

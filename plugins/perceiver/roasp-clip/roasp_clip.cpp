@@ -1,7 +1,7 @@
 // roasp-clip: the ROASP computation itself (paper, Sec. 3.3), for users who
 // have CLIP features. Inputs, all under the data root:
 // - features: the 36 view features of each viewpoint, a CLIP-ViL TSV or a
-//   folder of {scan}_{viewpoint}.npy (see mic_support/view_features.hpp);
+//   folder of {scan}_{viewpoint}.npy (see mic/reverie/view_features.hpp);
 // - room_embeddings / object_embeddings: .npy [C x D] text embeddings of
 //   "a photo of a {class}", one row per class, with the class-name lists
 //   room_classes / object_classes beside them (same order, one per row).
@@ -18,11 +18,11 @@
 
 #include <Eigen/Dense>
 
+#include "mic/base/io.hpp"
 #include "mic/mic.hpp"
-#include "mic_support/codebook.hpp"
-#include "mic_support/files.hpp"
-#include "mic_support/ranking.hpp"
-#include "mic_support/view_features.hpp"
+#include "mic/reverie/codebook.hpp"
+#include "mic/reverie/ranking.hpp"
+#include "mic/reverie/view_features.hpp"
 
 namespace {
 
@@ -38,7 +38,7 @@ struct Codebook {
     c.names = mic_support::read_class_names(names_file);
     c.text = mic_support::read_npy_float(npy);
     if (static_cast<std::size_t>(c.text.rows()) != c.names.size())
-      throw mic_support::FileError(npy, "shape", std::to_string(c.text.rows()) + " rows, but " + names_file +
+      throw mic::base::InputError(npy, "shape", std::to_string(c.text.rows()) + " rows, but " + names_file +
                                                      " names " + std::to_string(c.names.size()) + " classes");
     c.text.rowwise().normalize();
     return c;

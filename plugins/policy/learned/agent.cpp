@@ -3,7 +3,8 @@
 #include <filesystem>
 
 #include "batch.hpp"
-#include "mic_support/files.hpp"
+#include "mic/base/io.hpp"
+#include "mic/base/hash.hpp"
 
 namespace mic_learned {
 
@@ -75,24 +76,24 @@ Agent load_agent(const std::string& folder, const torch::Device& device) {
   const std::string config_file = (fs::path(folder) / "config.json").string();
   const std::string vocab_file = (fs::path(folder) / "vocab.txt").string();
   const std::string best_file = (fs::path(folder) / "best.pt").string();
-  const nlohmann::json config = mic_support::read_json_file(config_file);
-  if (!config.contains("model")) throw mic_support::FileError(config_file, "model", "missing; expected an object");
+  const nlohmann::json config = mic::base::read_json(config_file);
+  if (!config.contains("model")) throw mic::base::InputError(config_file, "model", "missing; expected an object");
   Agent a;
   a.config = ModelConfig::from_json(config.at("model"), config_file);
-  a.vocab = Vocabulary::parse(mic_support::read_file(vocab_file), a.config.oov_buckets);
+  a.vocab = Vocabulary::parse(mic::base::read_text(vocab_file), a.config.oov_buckets);
   if (a.vocab.size() != a.config.vocab_size)
-    throw mic_support::FileError(vocab_file, "", "holds " + std::to_string(a.vocab.size()) + " ids, the model expects " +
+    throw mic::base::InputError(vocab_file, "", "holds " + std::to_string(a.vocab.size()) + " ids, the model expects " +
                                                      std::to_string(a.config.vocab_size));
   a.device = device;
   a.net = PolicyNet(a.config);
   if (!fs::is_regular_file(best_file))
-    throw mic_support::FileError(best_file, "", "missing (not a finished checkpoint folder of `mic train`?)");
+    throw mic::base::InputError(best_file, "", "missing (not a finished checkpoint folder of `mic train`?)");
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(best_file, device);
     a.net->load(archive);
   } catch (const c10::Error& e) {
-    throw mic_support::FileError(best_file, "", std::string("not a model of this architecture: ") + e.what_without_backtrace());
+    throw mic::base::InputError(best_file, "", std::string("not a model of this architecture: ") + e.what_without_backtrace());
   }
   a.net->to(device);
   a.net->eval();

@@ -5,7 +5,7 @@
 #include <limits>
 #include <sstream>
 
-#include "mic_support/text.hpp"
+#include "mic/text/text.hpp"
 
 namespace mic_learned {
 
