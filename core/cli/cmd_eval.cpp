@@ -20,7 +20,9 @@ int run_eval(const std::vector<std::string>& args) {
       "with the official REVERIE metrics: TL (metres), OSR, SR, SPL, RGS, RGSPL (percent).\n"
       "As in the official script, consecutive trajectory viewpoints need not be adjacent:\n"
       "each hop counts its shortest-path distance. Ids not in the split are ignored with a\n"
-      "warning; missing or duplicate ids, unknown viewpoints and a wrong start are errors.\n\n"
+      "warning; missing or duplicate ids, unknown viewpoints and a wrong start are errors.\n"
+      "predObjId is an integer below 2^31 (or null), read exactly: anything else is an error\n"
+      "naming the instr_id; each trajectory point is [viewpoint, heading, elevation].\n\n"
       "options");
   opts.add_options()("help,h", "this text")
       ("data", po::value(&data), "data root (default: $MIC_DATA, else ../shared/data beside the source checkout)")

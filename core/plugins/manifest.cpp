@@ -14,6 +14,10 @@
 namespace mic::core {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+using base::InputError;
+using base::read_json;
+using base::write_atomic;
+using base::require;
 
 namespace {
 

@@ -136,8 +136,21 @@ struct RawCell {
 
 class Parser {
  public:
-  Parser(std::string file, fs::path base, PluginRegistry& registry)
-      : file_(std::move(file)), base_(std::move(base)), registry_(registry) {}
+  Parser(std::string file, fs::path base, PluginRegistry& registry, const YAML::Node& root)
+      : file_(std::move(file)), base_(std::move(base)), registry_(registry) {
+    scratch_.push_back(root);  // merges the document's memory into scratch_'s, once
+  }
+
+  // A new map node in the document's memory. yaml-cpp merges the whole
+  // memory of a document into any node that is given one of its nodes (a
+  // copy of every node pointer); a node made here already shares it, so a
+  // cell's parameters cost what they hold, not the file's size: expanding
+  // 10,000 cells is linear, not quadratic. Marks are kept (no clones).
+  // (A sequence: yaml-cpp looks map keys up linearly.)
+  YAML::Node scratch_map() const {
+    scratch_.push_back(YAML::Node(YAML::NodeType::Map));
+    return scratch_[scratch_.size() - 1];
+  }
 
   [[noreturn]] void fail(const YAML::Mark& mark, const std::string& message) const {
     throw ConfigError(file_, mark, message);
@@ -221,7 +234,7 @@ class Parser {
     }
     // The file's parameters, then the axis overrides; every node keeps its
     // mark, so validate_params points at the line that set a bad value.
-    YAML::Node merged(YAML::NodeType::Map);
+    YAML::Node merged = scratch_map();
     if (params_node.IsMap()) {
       for (auto it = params_node.begin(); it != params_node.end(); ++it) {
         const std::string key = scalar(it->first, what + ".params key");
@@ -273,6 +286,7 @@ class Parser {
   std::string file_;
   fs::path base_;
   PluginRegistry& registry_;
+  mutable YAML::Node scratch_{YAML::NodeType::Sequence};  // see scratch_map()
 };
 
 // Does an exclude value match a cell value? Plugin specs match by name when
@@ -335,7 +349,7 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
   } catch (const YAML::Exception& e) {
     throw ConfigError(file, e.mark, e.msg);
   }
-  Parser p(file, base_dir, registry);
+  Parser p(file, base_dir, registry, root);
   if (!root.IsMap()) p.fail(root, "an experiment file is a YAML map (name, split, defaults, matrix, ...)");
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string key = p.scalar(it->first, "top-level key");
@@ -373,7 +387,11 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
 
   if (YAML::Node pp = root["plugin_path"]) {
     if (!pp.IsSequence()) p.fail(pp, "plugin_path: expected a list of folders");
-    for (const auto& n : pp) ex.plugin_path.push_back(p.path(n, "plugin_path entry"));
+    for (const auto& n : pp) {
+      ex.plugin_path.push_back(p.path(n, "plugin_path entry"));
+      if (!fs::is_directory(ex.plugin_path.back()))
+        p.fail(n, "plugin_path: " + ex.plugin_path.back().string() + " is not a folder (relative paths are from this file)");
+    }
   }
   if (YAML::Node lc = root["lm_cache"]) ex.lm_cache = p.path(lc, "lm_cache");
   std::vector<fs::path> search = options.plugin_search_path ? *options.plugin_search_path
@@ -412,7 +430,7 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
     } catch (const YAML::Exception& e) {
       throw ConfigError("--lm", e.mark, e.msg);
     }
-    Parser lp("--lm", base_dir, registry);
+    Parser lp("--lm", base_dir, registry, lm);
     if (!lm.IsNull()) lp.choose(mic::PluginKind::LanguageModel, lm, "lm", {});
     defaults.erase(std::remove_if(defaults.begin(), defaults.end(), [](const Entry& e) { return e.axis == "lm"; }),
                    defaults.end());

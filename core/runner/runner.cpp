@@ -314,13 +314,20 @@ void check_manifest(const RunOptions& opt, const fs::path& out) {
   }
 }
 
-std::vector<CellPlan> make_plans(const Experiment& ex, const World& world, const RunOptions& opt, const fs::path& out) {
+std::vector<CellPlan> make_plans(const Experiment& ex, const World& world, const RunOptions& opt, const fs::path& out,
+                                 std::ostream& log) {
   std::vector<CellPlan> plans;
+  std::set<std::string> clamped;
   size_t item = 0;
   for (const auto& cell : ex.cells) {
     CellPlan p;
     p.cell = &cell;
     p.episodes = select_episodes(world, ex, cell);
+    if (cell.episodes.kind == EpisodeSelection::Kind::Spread && cell.episodes.count > p.episodes.size() &&
+        clamped.insert(cell.split).second) {
+      log << "warning: " << ex.file.string() << ": episodes: " << cell.episodes.count << ", but split " << cell.split
+          << " has " << p.episodes.size() << ": all of them run\n";
+    }
     for (const Episode* e : p.episodes) {
       if (opt.shard.owns(item++)) p.share.push_back(e);
     }
@@ -448,7 +455,7 @@ RunResult run_experiment(const RunOptions& opt, PluginRegistry& registry) {
   result.out = output_folder(opt, ex);
   check_manifest(opt, result.out);
   const auto world = World::load(ex.data, ex.splits());
-  const std::vector<CellPlan> plans = make_plans(ex, *world, opt, result.out);
+  const std::vector<CellPlan> plans = make_plans(ex, *world, opt, result.out, log);
   const fs::path cache_root = !opt.cache_root.empty() ? opt.cache_root : default_cache_root();
   const fs::path lm_cache = !opt.lm_cache.empty() ? opt.lm_cache : ex.lm_cache;
   LanguageModelPool lms(registry, ex.data, cache_root, lm_cache);

@@ -12,6 +12,8 @@
 #include <mutex>
 #include <thread>
 
+#include <sqlite3.h>
+
 #include "lm/cached_language_model.hpp"
 #include "mic/base/sha256.hpp"
 
@@ -33,7 +35,7 @@ class CountingModel : public mic::LanguageModel {
     if (delay.count() > 0) std::this_thread::sleep_for(delay);
     if (fail) throw std::runtime_error("backend down");
     std::vector<mic::LmCompletion> out;
-    for (const auto& r : batch) out.push_back({r.prompt + "!", "stop", false});
+    for (const auto& r : batch) out.push_back({empty ? std::string(" \n") : r.prompt + "!", "stop", false});
     return out;
   }
   std::atomic<int> calls{0};
@@ -41,6 +43,7 @@ class CountingModel : public mic::LanguageModel {
   std::vector<std::size_t> batch_sizes;
   std::chrono::milliseconds delay{0};
   bool fail = false;
+  bool empty = false;  // answer blanks, as a broken server does
 };
 
 fs::path fresh_dir(const std::string& name) {
@@ -260,4 +263,47 @@ TEST(LmCache, TwoProcessesShareOneFile) {
   for (int i = 0; i < 60; ++i) all.push_back(req("prompt " + std::to_string(i)));
   for (const auto& c : after.complete(all)) EXPECT_TRUE(c.cached);
   EXPECT_EQ(inner->calls, 0);
+}
+
+// A blank answer is returned but never stored: once the server is fixed the
+// prompt is asked again (issue 14).
+TEST(LmCache, EmptyCompletionsAreNotCached) {
+  const fs::path file = fresh_dir("empty") / "lm.sqlite";
+  auto inner = std::make_shared<CountingModel>();
+  inner->empty = true;
+  CachedLanguageModel lm(inner, "counting", file);
+  EXPECT_EQ(lm.complete({req("a")})[0].text, " \n");
+  EXPECT_EQ(lm.stats().empty, 1u);
+  inner->empty = false;
+  const auto again = lm.complete({req("a")});
+  EXPECT_EQ(again[0].text, "a!");
+  EXPECT_FALSE(again[0].cached);
+  EXPECT_EQ(inner->calls, 2);
+}
+
+void sql(const fs::path& file, const char* statement) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, statement, nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(db);
+  sqlite3_close(db);
+}
+
+TEST(LmCache, AValidDatabaseOfAnotherShapeIsRefusedNamingItsColumns) {
+  const fs::path file = fresh_dir("schema") / "lm.sqlite";
+  sql(file, "CREATE TABLE completions (key TEXT PRIMARY KEY, answer TEXT)");
+  try {
+    CachedLanguageModel lm(std::make_shared<CountingModel>(), "counting", file);
+    FAIL() << "a cache of another shape was opened";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("(key answer)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+  }
+}
+
+TEST(LmCache, ACacheThatFailsInUseIsAnInfrastructureError) {
+  const fs::path file = fresh_dir("in_use") / "lm.sqlite";
+  auto inner = std::make_shared<CountingModel>();
+  CachedLanguageModel lm(inner, "counting", file);
+  sql(file, "DROP TABLE completions");
+  EXPECT_THROW(lm.complete({req("a")}), mic::InfrastructureError);
 }

@@ -151,3 +151,51 @@ TEST(OpenAi, BadParametersAndRefusedConnections) {
     EXPECT_NE(std::string(e.what()).find("2 attempts"), std::string::npos) << e.what();
   }
 }
+
+// Every failure is a mic::InfrastructureError, so that the runner retries the
+// episode later instead of keeping it as a result (issue 14).
+TEST(OpenAi, EveryFailureIsAnInfrastructureError) {
+  FakeOpenAiServer server;
+  mic::testing::TestContext ctx;
+  for (const char* prompt : {"BAD", "FAIL500", "NOTJSON", "HANG"}) {
+    auto lm = load(ctx, "{base_url: '" + server.base_url() + "', retries: 0, timeout_s: 0.3}");
+    EXPECT_THROW(lm->complete({req(prompt)}), mic::InfrastructureError) << prompt;
+  }
+  int port = 0;
+  ::close(loopback_socket(port));
+  auto closed = load(ctx, "{base_url: 'http://127.0.0.1:" + std::to_string(port) + "/v1', retries: 0}");
+  EXPECT_THROW(closed->complete({req("x")}), mic::InfrastructureError);
+}
+
+TEST(OpenAi, TheCircuitBreakerStopsHammeringADeadServer) {
+  FakeOpenAiServer server;
+  server.down = true;
+  mic::testing::TestContext ctx;
+  auto lm = load(ctx, "{base_url: '" + server.base_url() + "', retries: 1, backoff_s: 0.01, breaker_s: 30}");
+  EXPECT_THROW(lm->complete({req("a")}), mic::InfrastructureError);
+  const size_t sent = server.requests();
+  EXPECT_EQ(sent, 2u);
+  for (int i = 0; i < 9; ++i) {
+    try {
+      lm->complete({req("prompt " + std::to_string(i))});
+      FAIL() << "the breaker let a request through";
+    } catch (const mic::InfrastructureError& e) {
+      EXPECT_NE(std::string(e.what()).find("circuit breaker"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("HTTP 500"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(server.requests(), sent) << "nothing was sent while the breaker was open";
+  // breaker_s: 0 asks every time.
+  auto eager = load(ctx, "{base_url: '" + server.base_url() + "', retries: 0, breaker_s: 0}");
+  EXPECT_THROW(eager->complete({req("a")}), mic::InfrastructureError);
+  EXPECT_THROW(eager->complete({req("b")}), mic::InfrastructureError);
+  EXPECT_EQ(server.requests(), sent + 2);
+}
+
+TEST(OpenAi, BadParametersAreRefusedWhenTheModelIsMade) {
+  mic::testing::TestContext ctx;
+  for (const char* params : {"{base_url: 5}", "{base_url: 'ftp://x'}", "{base_url: 'http://'}", "{timeout_s: -1}",
+                             "{timeout_s: 0}", "{breaker_s: -1}", "{parallel: 0}"}) {
+    EXPECT_THROW(load(ctx, params), std::runtime_error) << params;
+  }
+}

@@ -28,7 +28,10 @@ Run run(const fs::path& dir, const std::string& body, const std::string& out, in
         decltype(mic::core::RunOptions::prepare_policy) prepare = {}) {
   const fs::path file = dir / "exp.yaml";
   std::string header = mic::testing::fixture_header(dir);
-  if (body.rfind("split: ", 0) == 0) header.erase(header.find("split: val_seen"));  // the body sets it
+  for (const std::string key : {"split: ", "plugin_path: "}) {  // the body sets it: drop the header's line
+    const size_t at = header.find("\n" + key);
+    if (body.rfind(key, 0) == 0 && at != std::string::npos) header.erase(at + 1, header.find('\n', at + 1) - at);
+  }
   mic::testing::write_file(file, header + body);
   mic::core::RunOptions o;
   o.experiment = file;
@@ -280,4 +283,18 @@ TEST(Failures, AnExcludeThatRemovesEveryCellIsAnErrorNamingTheEntries) {
   }
 }
 
+}  // namespace
+
+namespace {
+TEST(Failures, TooManyEpisodesIsSaidAndAMissingPluginPathIsAnError) {
+  auto dir = mic::testing::scratch("small_ones");
+  auto r = run(dir, "episodes: 100000\n" + kPlain, "out", 1, true);
+  EXPECT_NE(r.log.find("episodes: 100000, but split val_seen has 12: all of them run"), std::string::npos) << r.log;
+  try {
+    run(dir, std::string("plugin_path: [") + MIC_RUNNER_FIXTURE_PLUGINS + ", no_such_folder]\n" + kPlain, "out", 1, true);
+    FAIL() << "a plugin_path that does not exist was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_folder is not a folder"), std::string::npos) << e.what();
+  }
+}
 }  // namespace

@@ -465,3 +465,28 @@ TEST(WorldEvaluation, SubmissionFilesRoundTripAndErrors) {
   write_file(f, "not json");
   EXPECT_NE(error_of([&] { read_submission(f); }).find("not valid JSON"), std::string::npos);
 }
+
+// Object ids are parsed exactly or refused naming the instr_id; a trajectory
+// point is [viewpoint, heading, elevation], nothing shorter (issue 14).
+TEST(WorldEvaluation, PredObjIdIsExactOrRefusedNamingTheInstruction) {
+  TinyDataRoot data;
+  fs::path f = data.root / "sub.json";
+  auto with_pred = [&](const std::string& id, const std::string& pred) {
+    write_file(f, R"([{"instr_id": )" + id + R"(, "trajectory": [["A", 0, 0]], "predObjId": )" + pred + "}]");
+    return error_of([&] { read_submission(f); });
+  };
+  std::string msg = with_pred("\"1_7_0\"", "4294967362");  // 2^32 + 66 must not score as object 66
+  EXPECT_NE(msg.find("$[0].predObjId"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("4294967362"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("instr_id \"1_7_0\""), std::string::npos) << msg;
+  msg = with_pred("\"1_7_0\"", "\"99999999999999999999999\"");
+  EXPECT_NE(msg.find("instr_id \"1_7_0\""), std::string::npos) << msg;
+  EXPECT_EQ(msg.find("stoi"), std::string::npos) << msg;
+  msg = with_pred("17", "\"x\"");
+  EXPECT_NE(msg.find("instr_id 17, an integer"), std::string::npos) << msg;
+  EXPECT_EQ(with_pred("\"1_7_0\"", "2147483647"), "");
+
+  write_file(f, R"([{"instr_id": "1_7_0", "trajectory": [["A"]], "predObjId": 1}])");
+  msg = error_of([&] { read_submission(f); });
+  EXPECT_NE(msg.find("$[0].trajectory[0]: expected [viewpoint, heading, elevation]"), std::string::npos) << msg;
+}

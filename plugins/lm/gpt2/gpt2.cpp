@@ -85,10 +85,13 @@ class Gpt2LanguageModel : public mic::LanguageModel {
  public:
   Gpt2LanguageModel(const mic::Params& p, mic::PluginContext& ctx)
       : model_dir_(ctx.data_path(p.get_string("model_dir"))), max_batch_(static_cast<int>(p.get_int("max_batch"))) {
-    if (!fs::exists(fs::path(model_dir_) / "config.json") || !fs::exists(fs::path(model_dir_) / "model.safetensors")) {
-      throw std::runtime_error("gpt2: model_dir " + model_dir_ +
-                               " must hold a Hugging Face GPT-2 checkpoint: config.json and model.safetensors "
-                               "(see the README, 'GPT-2 weights')");
+    std::string missing;
+    for (const char* f : {"config.json", "model.safetensors"}) {
+      if (!fs::exists(fs::path(model_dir_) / f)) missing += (missing.empty() ? "" : ", ") + (fs::path(model_dir_) / f).string();
+    }
+    if (!missing.empty()) {
+      throw std::runtime_error("gpt2: model_dir " + model_dir_ + " must hold a Hugging Face GPT-2 checkpoint (config.json "
+                               "and model.safetensors); missing: " + missing + " (see the README, 'GPT-2 weights')");
     }
     if (max_batch_ < 1) throw std::runtime_error("gpt2: max_batch must be >= 1");
     mic_gpt2::set_cpu_threads(static_cast<int>(p.get_int("threads")));
