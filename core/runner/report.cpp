@@ -81,7 +81,8 @@ std::string table_html(const MatrixTable& t) {
     s << "<tr" << (r.aggregate ? " class='agg'" : "") << "><td>" << esc(r.cell)
       << (r.aggregate ? " <small>mean ± std, " + std::to_string(r.seeds) + " seeds</small>" : "")
       << (r.marks.empty() ? "" : " <span class='mark'>" + esc(r.marks) + "</span>") << "</td>";
-    for (size_t k = 0; k < 6; ++k) s << "<td>" << num(r.mean[k]) << (r.aggregate ? " ± " + num(r.std[k]) : "") << "</td>";
+    for (size_t k = 0; k < 6; ++k)
+      s << "<td>" << (!r.scored ? std::string("n/a") : num(r.mean[k]) + (r.aggregate ? " ± " + num(r.std[k]) : "")) << "</td>";
     s << "<td>" << r.episodes << "</td><td>" << r.failed << "</td></tr>\n";
   }
   s << "</tbody></table>\n";

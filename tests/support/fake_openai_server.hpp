@@ -1,6 +1,6 @@
 // A fake OpenAI-compatible server on 127.0.0.1 (a port the kernel picks),
 // run on a thread by the test that creates it and stopped by its
-// destructor; every loop is bounded. Used by tests/lm and tests/runner.
+// destructor; every loop is bounded. Used by the openai and runner tests.
 //
 // Prompts steer it: HANG (answers after 3 s), BAD (400), FAIL500 (500),
 // RATE (429 while rate_limited_left > 0), EMPTY (a "" completion), NOTJSON

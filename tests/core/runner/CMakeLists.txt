@@ -2,7 +2,6 @@
 # fixture plugins (fixtures/), built into this folder, not the real plugin
 # folder, so that `mic plugins` never lists them.
 mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp LIBS mic_runner)
-target_include_directories(test_runner PRIVATE ${PROJECT_SOURCE_DIR}/tests/lm)  # fake_openai_server.hpp
 mic_test(test_configs test_configs.cpp LIBS mic_runner)
 
 set(MIC_PLUGIN_OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/fixture_plugins)
