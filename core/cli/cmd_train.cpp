@@ -79,7 +79,9 @@ int run_train(const std::vector<std::string>& args) {
   for (const auto* cell : cells) {
     if (!trained.insert(mic::core::training_hash(*cell, heldout)).second) continue;
     try {
-      results.emplace_back(cell->name, mic::core::train_cell(*cell, ex.data, world, registry, lms, o));
+      // Rows carry what the cell reads, as `mic run`'s tables do.
+      const std::string label = cell->marks().empty() ? cell->name : cell->name + " " + cell->marks();
+      results.emplace_back(label, mic::core::train_cell(*cell, ex.data, world, registry, lms, o));
     } catch (const mic::core::NotTrainableError& e) {
       if (!only_cell.empty()) throw;
       std::cerr << "mic train: skipping: " << e.what() << "\n";
