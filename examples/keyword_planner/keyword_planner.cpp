@@ -17,8 +17,6 @@
 
 namespace {
 
-}
-
 // "towels" and "boxes" name a towel and a box.
 bool same_word(const std::string& said, const std::string& known) {
   if (said == known) return true;

@@ -50,13 +50,14 @@ TEST(CliPlugins, JsonListsFixturesWithTheirSchemaAndRefusals) {
   EXPECT_EQ(good->at("params").at(4).at("default"), nlohmann::json({"kitchen", "hallway"}));
   const auto* policy = find_plugin(json.at("plugins"), "policy", "fixture_policy");
   ASSERT_NE(policy, nullptr);
-  EXPECT_EQ(policy->at("flags"), nlohmann::json({"oracle"}));
+  EXPECT_EQ(policy->at("capabilities"),
+            nlohmann::json::array({{{"capabilities", {"reads_oracle"}}, {"when", nullptr}}}));
 
   ASSERT_EQ(json.at("refused").size(), 4u);
   bool saw_abi = false;
   for (const auto& r : json.at("refused")) {
-    saw_abi = saw_abi || (r.at("file") == (kFixtures / "refused" / "mic_planner_fixture_future.so").string() &&
-                          r.at("reason").get<std::string>().find("built against plugin ABI 999") != std::string::npos);
+    saw_abi = saw_abi || (r.at("file") == (kFixtures / "refused" / "mic_planner_fixture_v1.so").string() &&
+                          r.at("reason").get<std::string>().find("built against plugin ABI 1") != std::string::npos);
   }
   EXPECT_TRUE(saw_abi) << json.at("refused").dump(2);
   EXPECT_THAT(run.err, HasSubstr("warning: refused " + (kFixtures / "refused" / "libnot_a_plugin.so").string() +
@@ -96,12 +97,12 @@ TEST(CliPlugins, HumanListingShowsParametersDefaultsAndFlags) {
   const CliRun run = run_mic("plugins --path '" + (kFixtures / "good").string() + "'");
   ASSERT_EQ(run.status, 0) << run.err;
   EXPECT_THAT(run.out, HasSubstr("planner:\n"));
-  EXPECT_THAT(run.out, HasSubstr("  fixture_good 2.3.4  test fixture: writes its parameters into W_G\n"));
+  EXPECT_THAT(run.out, HasSubstr("  fixture_good 2.3.4  test fixture: sets W_G's object and records its parameters\n"));
   EXPECT_THAT(run.out, HasSubstr("    target (string, required): the target object\n"));
   EXPECT_THAT(run.out, HasSubstr("    weight (double, default 0.5): a double\n"));
   EXPECT_THAT(run.out, HasSubstr("    rooms (string list, default [\"kitchen\", \"hallway\"]): a string list\n"));
   EXPECT_THAT(run.out, HasSubstr("\npolicy:\n"));
-  EXPECT_THAT(run.out, HasSubstr("\n  fixture_policy 1.0.0 [oracle]  test fixture: stops at once\n"));
+  EXPECT_THAT(run.out, HasSubstr("\n  fixture_policy 1.0.0 [reads_oracle]  test fixture: stops at once\n"));
 }
 
 TEST(CliPlugins, DuplicateIsAWarningAndTheFirstStays) {

@@ -94,12 +94,12 @@ TEST(PluginRegistry, ObjectsKeepTheirLibraryLoaded) {
 
 TEST(PluginRegistry, RefusesAWrongAbiVersion) {
   PluginRegistry registry;
-  EXPECT_EQ(refusal(registry, "mic_planner_fixture_future.so"),
-            "built against plugin ABI 999, this mic loads ABI " + std::to_string(MIC_PLUGIN_ABI_VERSION) +
+  EXPECT_EQ(refusal(registry, "mic_planner_fixture_v1.so"),
+            "built against plugin ABI 1, this mic loads ABI " + std::to_string(MIC_PLUGIN_ABI_VERSION) +
                 ": rebuild the plugin");
   EXPECT_TRUE(registry.plugins().empty());
   ASSERT_EQ(registry.refused().size(), 1u);
-  EXPECT_EQ(registry.refused()[0].file, kFixtures / "refused" / "mic_planner_fixture_future.so");
+  EXPECT_EQ(registry.refused()[0].file, kFixtures / "refused" / "mic_planner_fixture_v1.so");
 }
 
 TEST(PluginRegistry, RefusesALibraryWithoutDescriptor) {
@@ -179,9 +179,9 @@ TEST(PluginRegistry, FindUnknownListsKnownNamesAndRelatedRefusals) {
   const std::string missing = error_of([&] { registry.find(mic::PluginKind::Planner, "gosp"); });
   EXPECT_THAT(missing, HasSubstr("no planner plugin 'gosp'; known planner plugins: fixture_good"));
   EXPECT_THAT(missing, HasSubstr("(searched: " + (kFixtures / "good").string()));
-  const std::string refused = error_of([&] { registry.find(mic::PluginKind::Planner, "fixture_future"); });
-  EXPECT_THAT(refused, HasSubstr("refused: " + (kFixtures / "refused" / "mic_planner_fixture_future.so").string() +
-                                 ": built against plugin ABI 999"));
+  const std::string refused = error_of([&] { registry.find(mic::PluginKind::Planner, "fixture_v1"); });
+  EXPECT_THAT(refused, HasSubstr("refused: " + (kFixtures / "refused" / "mic_planner_fixture_v1.so").string() +
+                                 ": built against plugin ABI 1"));
   EXPECT_THAT(error_of([&] { registry.find(mic::PluginKind::LanguageModel, "gpt2"); }),
               HasSubstr("no lm plugins were found"));
 }
@@ -232,9 +232,9 @@ TEST(PluginLoader, ValidatesParametersAndExplainsWhatIsMissing) {
   EXPECT_THAT(error_of([&] { mic::testing::load_plugin<mic::Policy>("fixture_good", "", ctx, dir); }),
               HasSubstr("'fixture_good' is a planner plugin"));
   EXPECT_THAT(error_of([&] {
-                mic::testing::load_plugin<mic::Planner>("fixture_future", "", ctx, kFixtures / "refused");
+                mic::testing::load_plugin<mic::Planner>("fixture_v1", "", ctx, kFixtures / "refused");
               }),
-              HasSubstr("refused: " + (kFixtures / "refused" / "mic_planner_fixture_future.so").string()));
+              HasSubstr("refused: " + (kFixtures / "refused" / "mic_planner_fixture_v1.so").string()));
 }
 
 TEST(PluginRegistry, FoundPluginsStayValidWhenMoreAreLoaded) {
