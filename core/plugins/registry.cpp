@@ -9,6 +9,8 @@
 #include <exception>
 #include <system_error>
 
+#include <dlfcn.h>
+
 #include <boost/dll/shared_library.hpp>
 
 #include "plugins/manifest.hpp"
@@ -105,10 +107,14 @@ Opened open_library(const fs::path& file) {
     return std::move(out);
   };
   out.library = std::make_shared<boost::dll::shared_library>();
-  try {
-    out.library->load(file, boost::dll::load_mode::default_mode);
-  } catch (const std::exception& e) {
-    return fail(std::string("cannot load: ") + e.what());
+  // The error-code overload, so that the loader's own reason (a missing
+  // dependency, an undefined symbol, not an ELF file) is what the user reads:
+  // Boost's exception ends in its error code's text, "Bad file descriptor".
+  boost::dll::fs::error_code ec;
+  out.library->load(file, boost::dll::load_mode::default_mode, ec);
+  if (ec) {
+    const char* reason = ::dlerror();  // per thread; Boost did not read it on this path
+    return fail(std::string("cannot load: ") + (reason ? reason : ec.message()));
   }
   auto& library = *out.library;
   if (!library.has(mic::kAbiSymbol)) {

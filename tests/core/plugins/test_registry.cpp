@@ -127,12 +127,12 @@ TEST(PluginRegistry, RefusesAFileThatDoesNotLoad) {
   const fs::path dir = fs::temp_directory_path() / ("mic_test_registry_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path file = dir / "mic_planner_garbage.so";
-  { std::ofstream(file) << "not an ELF file\n"; }
+  { std::ofstream(file) << std::string(128, 'x'); }  // longer than an ELF header
   PluginRegistry registry;
   const std::string reason = registry.add_library(file);
   fs::remove_all(dir);
-  EXPECT_EQ(reason.rfind(file.string() + ": cannot load: ", 0), 0u) << reason;
-  EXPECT_THAT(reason, HasSubstr("dlerror"));
+  // The loader's own reason, not Boost's error code text ("Bad file descriptor").
+  EXPECT_EQ(reason, file.string() + ": cannot load: " + file.string() + ": invalid ELF header");
 }
 
 TEST(PluginRegistry, RefusesADuplicateNamingBothFiles) {

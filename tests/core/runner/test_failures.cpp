@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <cstdlib>
+#include <iostream>
 #include <sstream>
 
 #include "fake_openai_server.hpp"
@@ -261,14 +263,25 @@ TEST(Failures, ATornLastLineOfAFinishedCellIsCutOff) {
 }
 
 TEST(Failures, AReadOnlyFinishedFolderStillGivesItsTable) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root writes into read-only folders";
   auto dir = mic::testing::scratch("read_only");
   ASSERT_EQ(run(dir, kPlain, "out").result.exit_code(), 0);
   ::chmod((dir / "out").c_str(), 0555);
-  auto again = run(dir, kPlain, "out");
+  // Root writes into a 0555 folder, and CI runs as root: the rerun is made in
+  // a child that gives up root (as `nobody`), so the folder is read-only to it
+  // as it is to a user. What the rerun itself writes (exp.yaml) stays writable.
+  ::chmod(dir.c_str(), 0777);
+  ::chmod((dir / "exp.yaml").c_str(), 0666);
+  EXPECT_EXIT(
+      {
+        if (::geteuid() == 0 && (::setgid(65534) != 0 || ::setuid(65534) != 0)) std::_Exit(3);
+        if (::access((dir / "out").c_str(), W_OK) == 0) std::_Exit(4);  // not read-only after all
+        auto again = run(dir, kPlain, "out");
+        std::cerr << again.log;
+        const bool table = again.result.table.find("| Cell |") != std::string::npos;
+        std::_Exit(again.result.exit_code() == 0 && table ? 0 : 5);
+      },
+      ::testing::ExitedWithCode(0), "is read-only and every cell is finished: the table, not written");
   ::chmod((dir / "out").c_str(), 0755);
-  EXPECT_EQ(again.result.exit_code(), 0);
-  EXPECT_NE(again.result.table.find("| Cell |"), std::string::npos);
 }
 
 TEST(Failures, AnExcludeThatRemovesEveryCellIsAnErrorNamingTheEntries) {
