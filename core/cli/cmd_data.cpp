@@ -12,6 +12,7 @@
 
 #include "cli/command.hpp"
 #include "mic/base/io.hpp"
+#include "mic/features/duet_hdf5.hpp"
 #include "world/parallel.hpp"
 #include "world/world.hpp"
 
@@ -82,12 +83,12 @@ std::string npy_shape(const fs::path& file) {
   return "shape (" + m[1].str() + ")";
 }
 
-void check_data(const DataPaths& paths) {
-  Report r;
-  std::printf("data root: %s\n", paths.root.string().c_str());
+using Splits = std::map<std::string, std::vector<Episode>>;
+using Graphs = std::map<std::string, std::unique_ptr<NavGraph>>;
 
-  // Episodes: val_unseen is optional (held out in some copies).
-  std::map<std::string, std::vector<Episode>> splits;
+// Episodes: val_unseen is optional (held out in some copies).
+Splits check_episodes(Report& r, const DataPaths& paths) {
+  Splits splits;
   for (const std::string split : {"train", "val_seen", "val_unseen", "test"}) {
     r.check("episodes " + split, paths.episodes(split), split != "val_unseen", [&] {
       auto eps = load_episodes(paths.episodes(split));
@@ -99,9 +100,13 @@ void check_data(const DataPaths& paths) {
     });
   }
 
-  // Navigation graphs of every scan in scans.txt, and of every episode's scan.
+  return splits;
+}
+
+// Navigation graphs of every scan in scans.txt, and of every episode's scan.
+Graphs check_graphs(Report& r, const DataPaths& paths, const Splits& splits) {
   const fs::path conn = paths.get("connectivity");
-  std::map<std::string, std::unique_ptr<NavGraph>> graphs;
+  Graphs graphs;
   r.check("connectivity", conn / "scans.txt", true, [&]() -> std::string {
     std::set<std::string> names;
     std::istringstream in(read_text(conn / "scans.txt"));
@@ -138,7 +143,11 @@ void check_data(const DataPaths& paths) {
            (bad ? " (" + std::to_string(bad) + " failed)" : "");
   });
 
-  // Object annotations: the published folder and/or DUET's merged file.
+  return graphs;
+}
+
+// Object annotations: the published folder and/or DUET's merged file.
+void check_objects(Report& r, const DataPaths& paths, const Splits& splits) {
   const fs::path bbox_dir = paths.get("bbox_dir"), bbox_merged = paths.get("bbox_merged");
   const bool have_merged = fs::exists(bbox_merged);
   auto describe = [&](const ObjectIndex& objects) {
@@ -155,7 +164,10 @@ void check_data(const DataPaths& paths) {
   r.check("objects (BBox/)", bbox_dir, !have_merged, [&] { return describe(ObjectIndex::load_dir(bbox_dir)); });
   r.check("objects (BBoxes.json)", bbox_merged, false, [&] { return describe(ObjectIndex::load_merged(bbox_merged)); });
 
-  // MiC's ROASP predictions, keyed "{scan}_{viewpoint}", checked against the graphs.
+}
+
+// MiC's ROASP predictions, keyed "{scan}_{viewpoint}", checked against the graphs.
+void check_roasp(Report& r, const DataPaths& paths, const Graphs& graphs) {
   size_t graph_viewpoints = 0;
   for (const auto& [_, g] : graphs) graph_viewpoints += g->size();
   for (const std::string key : {"roasp_room", "roasp_objects"}) {
@@ -172,6 +184,10 @@ void check_data(const DataPaths& paths) {
              " graph viewpoints)";
     });
   }
+}
+
+// The single files: codebook, demonstrations, R2R, GloVe, GPT-2 BPE.
+void check_files(Report& r, const DataPaths& paths) {
   r.check("codebook", paths.get("codebook"), true,
           [&] { return count_of(json_size(paths.get("codebook"), json::value_t::object), "labels"); });
   r.check("demonstrations", paths.get("demonstrations"), true,
@@ -189,21 +205,103 @@ void check_data(const DataPaths& paths) {
   r.check("gpt2_tokenizer merges", gpt2 / "vocab.bpe", true,
           [&] { return count_of(line_count(gpt2 / "vocab.bpe"), "lines"); });
 
+}
+
+// DUET's feature files, when given (--view-features, --object-features).
+struct FeatureFiles {
+  std::string views, objects;
+  int image_feat_size = 768;
+};
+
+// "N of M graph viewpoints" for keys "{scan}_{viewpoint}".
+std::string graph_coverage(const std::vector<std::string>& keys, const Graphs& graphs) {
+  size_t covered = 0, total = 0;
+  for (const auto& [_, g] : graphs) total += g->size();
+  for (const auto& k : keys) {
+    const auto cut = k.find('_');
+    const auto g = cut == std::string::npos ? graphs.end() : graphs.find(k.substr(0, cut));
+    covered += g != graphs.end() && g->second->contains(k.substr(cut + 1));
+  }
+  return std::to_string(covered) + " of " + std::to_string(total) + " graph viewpoints";
+}
+
+void check_view_features(Report& r, const FeatureFiles& f, const Graphs& graphs) {
+  r.check("view features", f.views, true, [&] {
+    const mic::features::ViewFeatureStore store(f.views, f.image_feat_size);
+    size_t wrong = 0;
+    std::string example;
+    long long columns = 0;
+    for (const auto& key : store.keys()) {
+      const auto [rows, cols] = store.shape(key);
+      columns = cols;
+      if (rows == 36 && cols >= f.image_feat_size) continue;
+      if (!wrong++) example = key + " is (" + std::to_string(rows) + ", " + std::to_string(cols) + ")";
+    }
+    if (wrong)
+      throw InputError(f.views, example.substr(0, example.find(' ')),
+                       count_of(wrong, "keys are not (36, >= image_feat_size ") + std::to_string(f.image_feat_size) +
+                           "), e.g. " + example);
+    return count_of(store.keys().size(), "keys (") + graph_coverage(store.keys(), graphs) + "), 36 x " +
+           std::to_string(columns) + " (the first " + std::to_string(f.image_feat_size) + " used)";
+  });
+}
+
+void check_object_features(Report& r, const DataPaths& paths, const FeatureFiles& f, const Graphs& graphs) {
+  r.check("object features", f.objects, true, [&] {
+    const mic::features::ObjectFeatureStore store(f.objects, 16);
+    const ObjectIndex objects = fs::exists(paths.get("bbox_merged")) ? ObjectIndex::load_merged(paths.get("bbox_merged"))
+                                                                     : ObjectIndex::load_dir(paths.get("bbox_dir"));
+    size_t count = 0, unknown = 0;
+    std::string example;
+    for (const auto& key : store.keys()) {
+      const auto cut = key.find('_');
+      if (cut == std::string::npos) throw InputError(f.objects, key, "expected a key {scan}_{viewpoint}");
+      const std::string scan = key.substr(0, cut), viewpoint = key.substr(cut + 1);
+      for (int id : store.get(scan, viewpoint)->obj_ids) {
+        ++count;
+        if (objects.is_visible(scan, viewpoint, id)) continue;
+        if (!unknown++) example = key + " object " + std::to_string(id);
+      }
+    }
+    if (unknown)
+      throw InputError(f.objects, example.substr(0, example.find(' ')),
+                       count_of(unknown, "object ids are not visible objects of their viewpoint in the BBox annotations, e.g. ") + example);
+    return count_of(store.keys().size(), "keys (") + graph_coverage(store.keys(), graphs) + "), " +
+           count_of(count, "objects, each visible there in the BBox annotations");
+  });
+}
+
+void check_data(const DataPaths& paths, const FeatureFiles& features) {
+  Report r;
+  std::printf("data root: %s\n", paths.root.string().c_str());
+  const Splits splits = check_episodes(r, paths);
+  const Graphs graphs = check_graphs(r, paths, splits);
+  check_objects(r, paths, splits);
+  check_roasp(r, paths, graphs);
+  check_files(r, paths);
+  if (!features.views.empty()) check_view_features(r, features, graphs);
+  if (!features.objects.empty()) check_object_features(r, paths, features, graphs);
   std::printf("\n%d missing, %d error(s)\n", r.missing, r.errors);
   if (r.missing || r.errors) throw std::runtime_error("the data root is incomplete (see above; scripts/fetch_data.sh DIR fetches it)");
 }
 
 int run_data(const std::vector<std::string>& args) {
   std::string data, config;
+  FeatureFiles features;
   po::options_description opts(
-      "mic data check [--data ROOT] [--config FILE]\n\n"
+      "mic data check [--data ROOT] [--config FILE] [--view-features FILE] [--object-features FILE]\n\n"
       "Says what a data root holds (episodes per split, scans, viewpoints with object\n"
       "annotations, ROASP predictions, demonstrations, FGR2R, GloVe, GPT-2 tokenizer) and\n"
       "what is missing; every file is parsed. Exits non-zero when anything required is\n"
-      "missing or malformed.\n\noptions");
+      "missing or malformed. With DUET's feature files (HDF5), also what they cover:\n"
+      "keys of graph viewpoints, shapes, and object ids not in the BBox annotations.\n\noptions");
   opts.add_options()("help,h", "this text")
       ("data", po::value(&data), "data root (default: $MIC_DATA, else ../shared/data beside the source checkout)")
-      ("config", po::value(&config), "YAML file whose `data:` section overrides data paths");
+      ("config", po::value(&config), "YAML file whose `data:` section overrides data paths")
+      ("view-features", po::value(&features.views), "DUET's view features, e.g. pth_vit_base_patch16_224_imagenet.hdf5")
+      ("image-feat-size", po::value(&features.image_feat_size)->default_value(768), "columns of a view feature used")
+      ("object-features", po::value(&features.objects),
+       "DUET's object features, e.g. obj.avg.top3.min80_vit_base_patch16_224_imagenet.hdf5");
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << opts << "\n";
     return args.empty() ? 2 : 0;
@@ -214,7 +312,7 @@ int run_data(const std::vector<std::string>& args) {
   }
   po::variables_map vm;
   if (!mic::cli::parse_options(std::vector<std::string>(args.begin() + 1, args.end()), opts, vm)) return 0;
-  check_data(DataPaths::from_cli(data, config));
+  check_data(DataPaths::from_cli(data, config), features);
   return 0;
 }
 }  // namespace

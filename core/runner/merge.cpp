@@ -21,10 +21,16 @@ std::string some(const std::vector<std::string>& v) {
   for (size_t i = 0; i < v.size() && i < 3; ++i) out += (i ? ", " : "") + v[i];
   return out + (v.size() > 3 ? ", ..." : "");
 }
-}  // namespace
 
-MatrixTable merge_shards(const MergeOptions& opt) {
-  if (opt.shards.empty()) throw std::runtime_error("mic merge: no shard folders given");
+std::vector<std::string> cell_hashes(const json& manifest) {
+  std::vector<std::string> h;
+  for (const auto& c : manifest.at("cells")) h.push_back(c.at("hash").get<std::string>());
+  return h;
+}
+
+// The shards' manifests, checked to be the K/N slices of one experiment,
+// each given once and none missing; `by_index` maps K to its folder.
+std::vector<json> read_shard_manifests(const MergeOptions& opt, std::map<int, fs::path>& by_index) {
   std::vector<json> manifests;
   for (const auto& dir : opt.shards) {
     json m = read_json(dir / "experiment.json");
@@ -35,12 +41,6 @@ MatrixTable merge_shards(const MergeOptions& opt) {
   }
   const json& first = manifests.front();
   const int count = first["shard"]["count"].get<int>();
-  auto cell_hashes = [](const json& m) {
-    std::vector<std::string> h;
-    for (const auto& c : m.at("cells")) h.push_back(c.at("hash").get<std::string>());
-    return h;
-  };
-  std::map<int, fs::path> by_index;
   for (size_t i = 0; i < manifests.size(); ++i) {
     const json& m = manifests[i];
     if (m["experiment"] != first["experiment"] || m["shard"]["count"].get<int>() != count ||
@@ -59,66 +59,86 @@ MatrixTable merge_shards(const MergeOptions& opt) {
     if (!by_index.count(k)) missing_shards.push_back(std::to_string(k) + "/" + std::to_string(count));
   }
   if (!missing_shards.empty()) throw std::runtime_error("missing shard(s) " + some(missing_shards));
+  return manifests;
+}
 
-  // Gather each cell's episodes from every shard and check them.
-  struct Cell {
-    json config;
-    std::string folder;
-    std::vector<json> records;
-  };
-  std::vector<Cell> cells;
-  for (size_t c = 0; c < first["cells"].size(); ++c) {
-    Cell cell;
-    cell.folder = first["cells"][c]["folder"].get<std::string>();
-    std::map<std::string, fs::path> seen;
-    for (size_t s = 0; s < manifests.size(); ++s) {
-      const json& mc = manifests[s]["cells"][c];
-      const fs::path dir = opt.shards[s] / mc["folder"].get<std::string>();
-      if (cell.config.is_null() && fs::exists(dir / "config.json")) cell.config = read_json(dir / "config.json");
-      const std::set<std::string> slice(mc["shard_episodes"].begin(), mc["shard_episodes"].end());
-      std::vector<std::string> foreign, dupes;
-      for (auto& r : read_episode_log(dir / "episodes.jsonl")) {
-        const std::string id = r["instr_id"].get<std::string>();
-        if (!slice.count(id)) foreign.push_back(id);
-        auto [it, fresh] = seen.emplace(id, dir);
-        if (!fresh) dupes.push_back(id + " (also in " + it->second.string() + ")");
-        cell.records.push_back(std::move(r));
-      }
-      if (!foreign.empty()) {
-        throw std::runtime_error(dir.string() + ": " + std::to_string(foreign.size()) +
-                                 " episode(s) outside this shard's slice: " + some(foreign));
-      }
-      if (!dupes.empty()) {
-        throw std::runtime_error(dir.string() + ": " + std::to_string(dupes.size()) + " duplicate episode(s): " + some(dupes));
-      }
+struct MergedCell {
+  json config;
+  std::string folder;
+  std::vector<json> records;
+};
+
+// Cell `c`'s episodes from every shard: each inside its shard's slice, none
+// twice, none missing; in the order an unsharded run logs them.
+MergedCell gather_cell(const MergeOptions& opt, const std::vector<json>& manifests, size_t c) {
+  const json& first = manifests.front();
+  MergedCell cell;
+  cell.folder = first["cells"][c]["folder"].get<std::string>();
+  std::map<std::string, fs::path> seen;
+  for (size_t s = 0; s < manifests.size(); ++s) {
+    const json& mc = manifests[s]["cells"][c];
+    const fs::path dir = opt.shards[s] / mc["folder"].get<std::string>();
+    if (cell.config.is_null() && fs::exists(dir / "config.json")) cell.config = read_json(dir / "config.json");
+    const std::set<std::string> slice(mc["shard_episodes"].begin(), mc["shard_episodes"].end());
+    std::vector<std::string> foreign, dupes;
+    for (auto& r : read_episode_log(dir / "episodes.jsonl")) {
+      const std::string id = r["instr_id"].get<std::string>();
+      if (!slice.count(id)) foreign.push_back(id);
+      auto [it, fresh] = seen.emplace(id, dir);
+      if (!fresh) dupes.push_back(id + " (also in " + it->second.string() + ")");
+      cell.records.push_back(std::move(r));
     }
-    if (cell.config.is_null()) {
-      throw std::runtime_error("cell " + first["cells"][c]["name"].get<std::string>() + ": no shard has its config.json");
+    if (!foreign.empty()) {
+      throw std::runtime_error(dir.string() + ": " + std::to_string(foreign.size()) +
+                               " episode(s) outside this shard's slice: " + some(foreign));
     }
-    std::vector<std::string> missing;
-    for (const auto& id : cell.config.at("episode_ids")) {
-      if (!seen.count(id.get<std::string>())) missing.push_back(id.get<std::string>());
+    if (!dupes.empty()) {
+      throw std::runtime_error(dir.string() + ": " + std::to_string(dupes.size()) + " duplicate episode(s): " + some(dupes));
     }
-    if (!missing.empty()) {
-      throw std::runtime_error("cell " + cell.config["name"].get<std::string>() + ": " + std::to_string(missing.size()) +
-                               " episode(s) in no shard (is every shard finished?): " + some(missing));
-    }
-    cell.records = canonical_order(cell.config, std::move(cell.records), opt.shards[0]);
-    cells.push_back(std::move(cell));
   }
+  if (cell.config.is_null()) {
+    throw std::runtime_error("cell " + first["cells"][c]["name"].get<std::string>() + ": no shard has its config.json");
+  }
+  std::vector<std::string> missing;
+  for (const auto& id : cell.config.at("episode_ids")) {
+    if (!seen.count(id.get<std::string>())) missing.push_back(id.get<std::string>());
+  }
+  if (!missing.empty()) {
+    throw std::runtime_error("cell " + cell.config["name"].get<std::string>() + ": " + std::to_string(missing.size()) +
+                             " episode(s) in no shard (is every shard finished?): " + some(missing));
+  }
+  cell.records = canonical_order(cell.config, std::move(cell.records), opt.shards[0]);
+  return cell;
+}
 
-  // Score and write as an unsharded run.
-  // The data the shards ran on: --data, else the root they recorded, else the default.
+// The data the shards ran on: --data, else the root they recorded, else the
+// default; with the cells' file overrides. `splits` gets the cells' splits.
+DataPaths shard_data(const MergeOptions& opt, const json& first, const std::vector<MergedCell>& cells,
+                     std::vector<std::string>& splits) {
   const std::string recorded = first.value("data_root", "");
   DataPaths data = DataPaths::under(!opt.data_root.empty() || recorded.empty() || !fs::is_directory(recorded)
                                         ? DataPaths::default_root(opt.data_root)
                                         : fs::path(recorded));
-  std::vector<std::string> splits;
   for (const auto& cell : cells) {
     for (const auto& [k, v] : cell.config["config"]["data"].items()) data.files[k] = v.get<std::string>();
     const std::string split = cell.config["config"]["split"].get<std::string>();
     if (std::find(splits.begin(), splits.end(), split) == splits.end()) splits.push_back(split);
   }
+  return data;
+}
+}  // namespace
+
+MatrixTable merge_shards(const MergeOptions& opt) {
+  if (opt.shards.empty()) throw std::runtime_error("mic merge: no shard folders given");
+  std::map<int, fs::path> by_index;
+  const std::vector<json> manifests = read_shard_manifests(opt, by_index);
+  const json& first = manifests.front();
+  std::vector<MergedCell> cells;
+  for (size_t c = 0; c < first["cells"].size(); ++c) cells.push_back(gather_cell(opt, manifests, c));
+
+  // Score and write as an unsharded run.
+  std::vector<std::string> splits;
+  const DataPaths data = shard_data(opt, first, cells, splits);
   if (fs::exists(opt.out / "experiment.json")) {
     const json old = read_json(opt.out / "experiment.json");
     if (old.value("experiment", "") != first["experiment"] || cell_hashes(old) != cell_hashes(first)) {

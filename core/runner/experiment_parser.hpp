@@ -1,0 +1,270 @@
+// The experiment file's parser, internal to core/runner: YAML nodes with
+// their marks -> axis assignments and validated plugin choices. Every error
+// names file:line:column (ConfigError). experiment.cpp builds cells with it.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "runner/yaml_json.hpp"
+
+#include "runner/experiment.hpp"
+
+namespace mic::core::experiment_file {
+
+inline const std::vector<std::string> kTopKeys = {"name",        "description", "data",     "split",    "splits",
+                                                  "episodes",    "max_actions", "plugin_path", "lm_cache", "defaults",
+                                                  "matrix",      "exclude",     "include"};
+inline const std::vector<std::string> kPluginAxes = {"planner", "perceiver", "demo_selector", "policy", "lm"};
+inline const std::vector<std::string> kValueAxes = {"split", "seed", "max_actions"};
+
+inline bool contains(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+inline std::string joined(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+inline mic::PluginKind kind_of_axis(const std::string& axis) { return parse_plugin_kind(axis); }
+
+// "policy.params.max_steps" -> {"policy", "max_steps"}.
+inline std::optional<std::pair<std::string, std::string>> param_axis(const std::string& axis) {
+  const std::string mid = ".params.";
+  auto pos = axis.find(mid);
+  if (pos == std::string::npos) return std::nullopt;
+  std::string kind = axis.substr(0, pos), key = axis.substr(pos + mid.size());
+  if (!contains(kPluginAxes, kind) || key.empty()) return std::nullopt;
+  return std::make_pair(kind, key);
+}
+
+// One axis value of a cell, with where it was written.
+struct Entry {
+  std::string axis;
+  YAML::Node value;
+  YAML::Mark key_mark;
+};
+using Assignment = std::vector<Entry>;
+
+struct RawCell {
+  Assignment values;
+  std::vector<std::string> name_axes;  // whose labels make the name
+  std::string explicit_name;
+};
+
+class Parser {
+ public:
+  Parser(std::string file, std::filesystem::path base, PluginRegistry& registry, const YAML::Node& root)
+      : file_(std::move(file)), base_(std::move(base)), registry_(registry) {
+    scratch_.push_back(root);  // merges the document's memory into scratch_'s, once
+  }
+
+  // A new map node in the document's memory. yaml-cpp merges the whole
+  // memory of a document into any node that is given one of its nodes (a
+  // copy of every node pointer); a node made here already shares it, so a
+  // cell's parameters cost what they hold, not the file's size: expanding
+  // 10,000 cells is linear, not quadratic. Marks are kept (no clones).
+  // (A sequence: yaml-cpp looks map keys up linearly.)
+  YAML::Node scratch_map() const {
+    scratch_.push_back(YAML::Node(YAML::NodeType::Map));
+    return scratch_[scratch_.size() - 1];
+  }
+
+  [[noreturn]] void fail(const YAML::Mark& mark, const std::string& message) const {
+    throw ConfigError(file_, mark, message);
+  }
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& message) const { fail(node.Mark(), message); }
+
+  std::string scalar(const YAML::Node& node, const std::string& what) const {
+    if (!node.IsScalar()) fail(node, what + ": expected a string");
+    return node.Scalar();
+  }
+  std::int64_t integer(const YAML::Node& node, const std::string& what, std::int64_t min) const {
+    std::int64_t v = 0;
+    if (!node.IsScalar() || node.Tag() == "!" || !YAML::convert<std::int64_t>::decode(node, v)) {
+      fail(node, what + ": expected an integer, got '" + (node.IsScalar() ? node.Scalar() : "a collection") + "'");
+    }
+    if (v < min) fail(node, what + ": expected at least " + std::to_string(min) + ", got " + std::to_string(v));
+    return v;
+  }
+  std::filesystem::path path(const YAML::Node& node, const std::string& what) const {
+    std::filesystem::path p = scalar(node, what);
+    return p.is_absolute() ? p : (base_ / p).lexically_normal();
+  }
+
+  void check_axis(const std::string& axis, const YAML::Mark& mark, const std::string& where) const {
+    if (contains(kPluginAxes, axis) || contains(kValueAxes, axis) || param_axis(axis)) return;
+    fail(mark, where + ": unknown axis '" + axis + "' (known: " + joined(kPluginAxes) + ", " + joined(kValueAxes) +
+                   ", or KIND.params.NAME such as policy.params.max_steps)");
+  }
+
+  Assignment assignment(const YAML::Node& map, const std::string& where, bool allow_name,
+                        std::string* name = nullptr) const {
+    if (!map.IsMap()) fail(map, where + ": expected a map of axis: value");
+    Assignment out;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      const std::string key = scalar(it->first, where + " key");
+      if (allow_name && key == "name") {
+        *name = scalar(it->second, where + ".name");
+        continue;
+      }
+      check_axis(key, it->first.Mark(), where);
+      out.push_back({key, it->second, it->first.Mark()});
+    }
+    return out;
+  }
+
+  // A plugin spec: NAME or {name: NAME, params: {...}}.
+  std::pair<YAML::Node, YAML::Node> spec_parts(const YAML::Node& node, const std::string& what) const {
+    if (node.IsScalar()) return {node, YAML::Node()};
+    if (!node.IsMap()) fail(node, what + ": expected a plugin name or {name: ..., params: {...}}");
+    YAML::Node name, params;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      const std::string key = scalar(it->first, what + " key");
+      if (key == "name") {
+        name = it->second;
+      } else if (key == "params") {
+        params = it->second;
+      } else {
+        fail(it->first, what + ": unknown key '" + key + "' (a plugin is {name: ..., params: {...}})");
+      }
+    }
+    if (!name.IsDefined()) fail(node, what + ": missing 'name'");
+    return {name, params};
+  }
+
+  PluginChoice choose(mic::PluginKind kind, const YAML::Node& node, const std::string& what,
+                      const std::map<std::string, Entry>& overrides) const {
+    auto [name_node, params_node] = spec_parts(node, what);
+    PluginChoice c;
+    c.name = scalar(name_node, what + ".name");
+    c.info = registry_.try_find(kind, c.name);
+    if (!c.info) {
+      try {
+        registry_.find(kind, c.name);
+      } catch (const std::exception& e) {
+        fail(name_node, e.what());
+      }
+      fail(name_node, std::string("unknown ") + mic::to_string(kind) + " plugin '" + c.name + "'");
+    }
+    if (params_node.IsDefined() && !params_node.IsNull() && !params_node.IsMap()) {
+      fail(params_node, what + ".params: expected a map of parameter: value");
+    }
+    // The file's parameters, then the axis overrides; every node keeps its
+    // mark, so validate_params points at the line that set a bad value.
+    YAML::Node merged = scratch_map();
+    if (params_node.IsMap()) {
+      for (auto it = params_node.begin(); it != params_node.end(); ++it) {
+        const std::string key = scalar(it->first, what + ".params key");
+        if (overrides.count(key)) continue;
+        merged.force_insert(it->first, it->second);
+        c.given_params.push_back(key);
+      }
+    }
+    for (const auto& [key, entry] : overrides) {
+      merged[key] = entry.value;
+      c.given_params.push_back(key);
+    }
+    try {
+      c.params = validate_params(c.info->descriptor, merged, file_, node.Mark());
+    } catch (const ParamError&) {
+      throw;
+    } catch (const std::exception& e) {
+      fail(node, e.what());
+    }
+    return c;
+  }
+
+  // Parameter-axis overrides for one plugin: KIND.params.KEY entries whose key
+  // the plugin declares.
+  std::map<std::string, Entry> overrides_for(const std::string& kind, const mic::PluginDescriptor* d,
+                                             const std::map<std::string, Entry>& param_entries,
+                                             std::set<std::string>* used) const {
+    std::map<std::string, Entry> out;
+    for (const auto& [axis, e] : param_entries) {
+      auto pa = param_axis(axis);
+      if (pa->first != kind) continue;
+      bool declared = false;
+      if (d) {
+        for (const auto& p : d->params) declared = declared || p.name == pa->second;
+      }
+      if (declared) {
+        out[pa->second] = e;
+        used->insert(axis);
+      }
+    }
+    return out;
+  }
+
+  const std::string& file() const { return file_; }
+  const std::filesystem::path& base() const { return base_; }
+  PluginRegistry& registry() const { return registry_; }
+
+ private:
+  std::string file_;
+  std::filesystem::path base_;
+  PluginRegistry& registry_;
+  mutable YAML::Node scratch_{YAML::NodeType::Sequence};  // see scratch_map()
+};
+
+// Does an exclude value match a cell value? Plugin specs match by name when
+// the exclude gives no parameters, and maps match when every key given
+// matches (so {name: sodp} excludes every sodp, whatever its parameters).
+inline bool subset_match(const nlohmann::json& pattern, const nlohmann::json& value) {
+  if (pattern.is_object() && value.is_object()) {
+    for (const auto& [k, v] : pattern.items()) {
+      if (!value.contains(k) || !subset_match(v, value.at(k))) return false;
+    }
+    return true;
+  }
+  if (pattern.is_array() && value.is_array()) {
+    if (pattern.size() != value.size()) return false;
+    for (size_t i = 0; i < pattern.size(); ++i) {
+      if (!subset_match(pattern[i], value[i])) return false;
+    }
+    return true;
+  }
+  return pattern == value;
+}
+
+// An axis value in comparable form: plugin specs as {"name", "params"},
+// planner chains as lists of those.
+inline nlohmann::json normalized(const Parser& p, const std::string& axis, const YAML::Node& node) {
+  auto spec = [&](const YAML::Node& n) -> nlohmann::json {
+    if (n.IsNull()) return nullptr;
+    auto [name, params] = p.spec_parts(n, axis);
+    nlohmann::json out = {{"name", p.scalar(name, axis + ".name")}};
+    if (params.IsMap()) out["params"] = yaml_to_json(params);
+    return out;
+  };
+  if (axis == "planner") {
+    nlohmann::json chain = nlohmann::json::array();
+    if (node.IsSequence()) {
+      for (const auto& n : node) chain.push_back(spec(n));
+    } else {
+      chain.push_back(spec(node));
+    }
+    return chain;
+  }
+  if (contains(kPluginAxes, axis)) return spec(node);
+  return yaml_to_json(node);
+}
+
+inline const Entry* find_entry(const Assignment& a, const std::string& axis) {
+  for (const auto& e : a) {
+    if (e.axis == axis) return &e;
+  }
+  return nullptr;
+}
+
+}  // namespace mic::core::experiment_file
