@@ -27,6 +27,10 @@ find_package(SQLite3 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(CURL REQUIRED)
+# DUET's feature files (libs/features): Debian's serial HDF5, through its
+# pkg-config file (FindHDF5 would need the C language enabled).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET GLOBAL hdf5)
 if(MIC_WITH_TORCH)
   find_package(Torch REQUIRED)
 endif()

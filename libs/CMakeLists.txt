@@ -4,7 +4,7 @@
 # include/mic/<name>/ (installed beside the interfaces' include/mic/).
 # Plugins link them in (PIC, hidden visibility), so each plugin stays one
 # self-contained library. Dependencies run one way:
-#   base <- text <- tokenizers, formats <- reverie;  base <- navigation
+#   base <- text <- tokenizers, formats <- reverie;  base <- navigation;  base <- features
 #
 # mic_library(<name> DEPS <libs...>): the library in the current folder.
 function(mic_library name)
@@ -28,4 +28,5 @@ add_subdirectory(text)
 add_subdirectory(tokenizers)
 add_subdirectory(formats)
 add_subdirectory(navigation)
+add_subdirectory(features)
 add_subdirectory(reverie)

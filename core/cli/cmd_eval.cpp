@@ -7,6 +7,7 @@
 
 #include "cli/command.hpp"
 #include "mic/base/io.hpp"
+#include "world/duet_format.hpp"
 #include "world/evaluation.hpp"
 
 namespace po = boost::program_options;
@@ -22,7 +23,10 @@ int run_eval(const std::vector<std::string>& args) {
       "each hop counts its shortest-path distance. Ids not in the split are ignored with a\n"
       "warning; missing or duplicate ids, unknown viewpoints and a wrong start are errors.\n"
       "predObjId is an integer below 2^31 (or null), read exactly: anything else is an error\n"
-      "naming the instr_id; each trajectory point is [viewpoint, heading, elevation].\n\n"
+      "naming the instr_id; each trajectory point is [viewpoint, heading, elevation].\n"
+      "DUET's prediction files ([{\"instr_id\", \"trajectory\": [[viewpoint, ...] per step],\n"
+      "\"pred_objid\"}], as its --detailed_output writes them) are read too; which format\n"
+      "was read is said on stderr (`mic convert` writes the leaderboard format).\n\n"
       "options");
   opts.add_options()("help,h", "this text")
       ("data", po::value(&data), "data root (default: $MIC_DATA, else ../shared/data beside the source checkout)")
@@ -30,6 +34,8 @@ int run_eval(const std::vector<std::string>& args) {
       ("split", po::value(&split)->default_value("val_seen"), "split to score against (train, val_seen, ...)")
       ("submission", po::value(&submission), "the submission JSON file")
       ("json", "print one JSON object {TL, OSR, SR, SPL, RGS, RGSPL} at full precision")
+      ("duet-metrics", "also DUET's own definitions (its SPL and RGSPL use the annotated path's length): "
+                       "a second line, or with --json the object {\"official\": {...}, \"duet\": {...}}")
       ("per-episode", po::value(&per_episode), "write per-episode scores (JSON) to this file");
   po::positional_options_description positional;
   positional.add("submission", 1);
@@ -41,20 +47,34 @@ int run_eval(const std::vector<std::string>& args) {
   }
 
   using namespace mic::core;
-  const auto entries = read_submission(submission);  // before loading the world: fail fast on bad JSON
+  // Read before the world is loaded: bad JSON fails fast.
+  const Predictions predictions = read_predictions(submission);
+  std::cerr << "mic eval: " << submission << ": "
+            << (predictions.format == PredictionFormat::Duet
+                    ? "DUET prediction format (pred_objid, a list of viewpoints per step)"
+                    : "leaderboard format (predObjId, [viewpoint, heading, elevation] points)")
+            << ", " << predictions.entries.size() << " entries\n";
   const auto paths = DataPaths::from_cli(data, config);
   const auto world = World::load(paths, {split});
-  const EvaluationReport report = evaluate(*world, split, entries);
+  const EvaluationReport report = evaluate(*world, split, predictions.entries);
   for (const auto& w : report.warnings) std::cerr << "mic eval: warning: " << w << "\n";
   if (!per_episode.empty()) mic::base::write_atomic(per_episode, per_episode_to_json(report.per_episode).dump(1) + "\n");
 
   const Metrics& m = report.metrics;
+  const bool duet = vm.count("duet-metrics") != 0;
+  const nlohmann::json duet_scores = duet ? duet_metrics(*world, split, report) : nlohmann::json();
   if (vm.count("json")) {
-    std::cout << m.to_json().dump() << "\n";
+    std::cout << (duet ? nlohmann::json{{"official", m.to_json()}, {"duet", duet_scores}} : m.to_json()).dump() << "\n";
     return 0;
   }
   std::printf("%s: %zu episodes\nTL %.2f  OSR %.2f  SR %.2f  SPL %.2f  RGS %.2f  RGSPL %.2f\n", split.c_str(), m.episodes,
               m.tl, 100 * m.osr, 100 * m.sr, 100 * m.spl, 100 * m.rgs, 100 * m.rgspl);
+  if (duet) {
+    std::printf("DUET's definitions: lengths %.2f  oracle_sr %.2f  sr %.2f  spl %.2f  rgs %.2f  rgspl %.2f\n",
+                duet_scores["lengths"].get<double>(), duet_scores["oracle_sr"].get<double>(),
+                duet_scores["sr"].get<double>(), duet_scores["spl"].get<double>(), duet_scores["rgs"].get<double>(),
+                duet_scores["rgspl"].get<double>());
+  }
   return 0;
 }
 }  // namespace

@@ -29,9 +29,11 @@ std::string some_of(const std::vector<std::string>& items, size_t shown = 5) {
   return out;
 }
 
+}  // namespace
+
 // Object ids are parsed exactly: a value that does not fit an int (REVERIE's
 // ids are small) is refused, never truncated into another object's id.
-int parse_pred_obj_id(const json& v, const std::string& file, const std::string& where, const std::string& instr) {
+int submission_object_id(const json& v, const std::string& file, const std::string& where, const std::string& instr) {
   if (v.is_null()) return -1;
   const std::string of = " (instr_id " + instr + ")";
   if (v.is_number_integer()) {
@@ -53,6 +55,7 @@ int parse_pred_obj_id(const json& v, const std::string& file, const std::string&
   throw InputError(file, where, "expected an object id (an integer) or null" + of + ", got " + v.dump().substr(0, 40));
 }
 
+namespace {
 double ratio_or_one(double d, double length) {
   // d / max(TL, d); the official script would divide by zero when both are 0.
   const double denom = std::max(length, d);
@@ -64,48 +67,61 @@ json Metrics::to_json() const {
   return base::percent_metrics_json(mic::NavMetrics{tl, osr, sr, spl, rgs, rgspl, episodes});
 }
 
-std::vector<SubmissionEntry> read_submission(const std::filesystem::path& file) {
-  const json doc = read_json(file);
-  const std::string f = file.string();
+std::vector<std::pair<std::string, const json*>> submission_items(const json& doc, const std::string& file) {
   // The official script takes a list, or a dict whose values are entries.
   std::vector<std::pair<std::string, const json*>> items;
   if (doc.is_array()) {
-    for (size_t i = 0; i < doc.size(); ++i) items.emplace_back("[" + std::to_string(i) + "]", &doc[i]);
+    for (size_t i = 0; i < doc.size(); ++i) items.emplace_back("$[" + std::to_string(i) + "]", &doc[i]);
   } else if (doc.is_object()) {
-    for (const auto& [k, v] : doc.items()) items.emplace_back("." + k, &v);
+    for (const auto& [k, v] : doc.items()) items.emplace_back("$." + k, &v);
   } else {
-    throw InputError(f, "$", "expected a list of {instr_id, trajectory, predObjId}");
+    throw InputError(file, "$", "expected a list of {instr_id, trajectory, predObjId}");
   }
+  return items;
+}
+
+std::string submission_instr_id(const json& item, const std::string& file, const std::string& where) {
+  const auto& id = item.is_object() ? item.find("instr_id") : item.end();
+  if (!item.is_object() || id == item.end() || !(id->is_string() || id->is_number_integer()))
+    throw InputError(file, where + ".instr_id", "expected an instruction id \"{path_id}_{objId}_{k}\"");
+  return id->is_string() ? id->get<std::string>() : id->dump();
+}
+
+std::string shown_instr_id(const json& item) {
+  const json& id = item.at("instr_id");
+  return id.is_string() ? id.dump() : id.dump() + ", an integer";
+}
+
+SubmissionEntry leaderboard_entry(const json& item, const std::string& f, const std::string& where) {
+  SubmissionEntry e;
+  e.instr_id = submission_instr_id(item, f, where);
+  const std::string instr = shown_instr_id(item);
+  const auto& traj = require(item, "trajectory", json::value_t::array, f, where);
+  for (size_t k = 0; k < traj.size(); ++k) {
+    const std::string at = where + ".trajectory[" + std::to_string(k) + "]";
+    const auto& p = traj[k];
+    if (!p.is_array() || p.size() != 3 || !p[0].is_string())
+      throw InputError(f, at, "expected [viewpoint, heading, elevation] (instr_id " + instr + "), got " +
+                                  p.dump().substr(0, 80));
+    TrajectoryPoint tp;
+    tp.viewpoint = p[0].get<std::string>();
+    if (!p[1].is_number()) throw InputError(f, at + "[1]", "expected a heading in radians");
+    if (!p[2].is_number()) throw InputError(f, at + "[2]", "expected an elevation in radians");
+    tp.heading = p[1].get<double>();
+    tp.elevation = p[2].get<double>();
+    e.trajectory.push_back(std::move(tp));
+  }
+  auto pred = item.find("predObjId");
+  if (pred == item.end()) throw InputError(f, where + ".predObjId", "missing; expected an object id or null");
+  e.pred_obj_id = submission_object_id(*pred, f, where + ".predObjId", instr);
+  return e;
+}
+
+std::vector<SubmissionEntry> read_submission(const std::filesystem::path& file) {
+  const json doc = read_json(file);
   std::vector<SubmissionEntry> out;
-  out.reserve(items.size());
-  for (const auto& [suffix, item] : items) {
-    const std::string where = "$" + suffix;
-    SubmissionEntry e;
-    const auto& id = item->is_object() ? item->find("instr_id") : item->end();
-    if (!item->is_object() || id == item->end() || !(id->is_string() || id->is_number_integer()))
-      throw InputError(f, where + ".instr_id", "expected an instruction id \"{path_id}_{objId}_{k}\"");
-    e.instr_id = id->is_string() ? id->get<std::string>() : id->dump();
-    const std::string instr = id->is_string() ? id->dump() : id->dump() + ", an integer";
-    const auto& traj = require(*item, "trajectory", json::value_t::array, file, where);
-    for (size_t k = 0; k < traj.size(); ++k) {
-      const std::string at = where + ".trajectory[" + std::to_string(k) + "]";
-      const auto& p = traj[k];
-      if (!p.is_array() || p.size() != 3 || !p[0].is_string())
-        throw InputError(f, at, "expected [viewpoint, heading, elevation] (instr_id " + instr + "), got " +
-                                    p.dump().substr(0, 80));
-      TrajectoryPoint tp;
-      tp.viewpoint = p[0].get<std::string>();
-      if (!p[1].is_number()) throw InputError(f, at + "[1]", "expected a heading in radians");
-      if (!p[2].is_number()) throw InputError(f, at + "[2]", "expected an elevation in radians");
-      tp.heading = p[1].get<double>();
-      tp.elevation = p[2].get<double>();
-      e.trajectory.push_back(std::move(tp));
-    }
-    auto pred = item->find("predObjId");
-    if (pred == item->end()) throw InputError(f, where + ".predObjId", "missing; expected an object id or null");
-    e.pred_obj_id = parse_pred_obj_id(*pred, f, where + ".predObjId", instr);
-    out.push_back(std::move(e));
-  }
+  for (const auto& [where, item] : submission_items(doc, file.string()))
+    out.push_back(leaderboard_entry(*item, file.string(), where));
   return out;
 }
 

@@ -47,6 +47,17 @@ struct EpisodeScore {
 // as the official script also takes, a dict whose values are entries.
 // predObjId must be present; null means no object predicted (-1).
 std::vector<SubmissionEntry> read_submission(const std::filesystem::path& file);
+// The pieces of reading a submission, for other formats (world/duet_format):
+// its entries with their JSON paths ("$[3]"); an entry's instr_id; an object
+// id (an integer below 2^31, or a string of one; null -> -1) read exactly;
+// a leaderboard entry. `file` and `where` name them in errors.
+std::vector<std::pair<std::string, const nlohmann::json*>> submission_items(const nlohmann::json& doc,
+                                                                            const std::string& file);
+std::string submission_instr_id(const nlohmann::json& item, const std::string& file, const std::string& where);
+std::string shown_instr_id(const nlohmann::json& item);  // "\"a_1\"" or "7, an integer", for messages
+int submission_object_id(const nlohmann::json& v, const std::string& file, const std::string& where,
+                         const std::string& instr);
+SubmissionEntry leaderboard_entry(const nlohmann::json& item, const std::string& file, const std::string& where);
 nlohmann::json submission_to_json(const std::vector<SubmissionEntry>& entries);  // predObjId -1 -> null
 // [{instr_id, trajectory_length, success, oracle_success, rgs, spl, rgspl}]
 nlohmann::json per_episode_to_json(const std::vector<EpisodeScore>& scores);
