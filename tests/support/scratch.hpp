@@ -1,6 +1,7 @@
-// A per-process scratch folder for the perception tests: ctest may run tests
-// (and other build folders' copies of them) at once, so each process writes
-// under its own folder, removed when the test program ends.
+// A per-process scratch folder: ctest runs each test in its own process and
+// may run tests (and other build folders' copies of them) at once, so each
+// process writes under its own folder in the system's temporary folder
+// (never the source or build tree), removed when the test program ends.
 #pragma once
 
 #include <unistd.h>
@@ -12,7 +13,7 @@
 
 namespace mic::testing {
 
-inline std::filesystem::path perception_scratch() {
+inline std::filesystem::path process_scratch() {
   struct Cleanup : ::testing::Environment {
     explicit Cleanup(std::filesystem::path d) : dir(std::move(d)) {}
     void TearDown() override {
@@ -22,7 +23,7 @@ inline std::filesystem::path perception_scratch() {
     std::filesystem::path dir;
   };
   static const std::filesystem::path dir = [] {
-    auto d = std::filesystem::temp_directory_path() / ("mic_test_perception_" + std::to_string(::getpid()));
+    auto d = std::filesystem::temp_directory_path() / ("mic_test_" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
     ::testing::AddGlobalTestEnvironment(new Cleanup(d));  // gtest owns it
     return d;

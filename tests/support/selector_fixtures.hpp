@@ -16,7 +16,7 @@
 namespace mic::testing {
 
 inline std::filesystem::path selector_scratch(const std::string& name) {
-  return perception_scratch() / name;
+  return process_scratch() / name;
 }
 
 // A MiC-format pool file of the given step lists; returns its path.

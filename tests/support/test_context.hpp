@@ -1,4 +1,5 @@
-// A PluginContext for tests: a data root, a cache folder, a seed, an action
+// A PluginContext for tests: a data root, a cache folder (default: this
+// process's scratch folder), a seed, an action
 // limit and, when a test sets them, a language model, a demonstration
 // selector, an oracle and the object annotations.
 //
@@ -23,6 +24,7 @@
 #include <string>
 
 #include "mic/mic.hpp"
+#include "scratch.hpp"
 
 namespace mic::testing {
 
@@ -47,7 +49,7 @@ class MapAnnotations : public mic::Annotations {
 class TestContext : public mic::PluginContext {
  public:
   explicit TestContext(std::filesystem::path data_root = MIC_TEST_DATA,
-                       std::filesystem::path cache = std::filesystem::temp_directory_path() / "mic_test_cache")
+                       std::filesystem::path cache = process_scratch() / "cache")
       : data_root_(std::move(data_root)), cache_(std::move(cache)) {}
 
   std::string data_path(const std::string& path) const override {

@@ -18,10 +18,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "error_of.hpp"
 #include "mic/base/io.hpp"
 #include "plugins/manifest.hpp"
 #include "plugins/registry.hpp"
 #include "run_command.hpp"
+#include "scratch.hpp"
 #include "runner/experiment.hpp"
 
 namespace fs = std::filesystem;
@@ -29,6 +31,7 @@ using json = nlohmann::json;
 using mic::core::PluginRegistry;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
+using mic::testing::error_of;
 
 namespace {
 const fs::path kFixtures = MIC_FIXTURE_DIR;
@@ -38,7 +41,7 @@ const std::string kStem = "mic_planner_fixture_manifest";
 class BareContext : public mic::PluginContext {
  public:
   std::string data_path(const std::string& path) const override { return path; }
-  std::string cache_dir() const override { return fs::temp_directory_path().string(); }
+  std::string cache_dir() const override { return mic::testing::process_scratch().string(); }
   std::uint64_t seed() const override { return 0; }
   int max_actions() const override { return 15; }
   std::string model_dir() const override { return ""; }
@@ -53,15 +56,6 @@ bool is_mapped(const fs::path& file) {
   void* handle = ::dlopen(file.c_str(), RTLD_NOW | RTLD_NOLOAD);
   if (handle) ::dlclose(handle);
   return handle != nullptr;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 // Each test copies the fixture into its own folder: a fresh file (another

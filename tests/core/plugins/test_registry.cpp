@@ -9,12 +9,14 @@
 #include <unistd.h>
 #include <filesystem>
 
+#include "error_of.hpp"
 #include "plugin_loader.hpp"
 #include "test_context.hpp"
 
 namespace fs = std::filesystem;
 using mic::core::PluginRegistry;
 using ::testing::HasSubstr;
+using mic::testing::error_of;
 
 namespace {
 const fs::path kFixtures = MIC_FIXTURE_DIR;
@@ -35,14 +37,6 @@ std::string refusal(PluginRegistry& registry, const std::string& filename) {
   return reason.rfind(prefix, 0) == 0 ? reason.substr(prefix.size()) : reason;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 }  // namespace
 
 TEST(PluginRegistry, LoadsTheGoodFixtureWithItsDescriptor) {

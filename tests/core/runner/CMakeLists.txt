@@ -1,7 +1,8 @@
 # The runner's tests. They run on a fixture world the tests write and on
 # fixture plugins (fixtures/), built into this folder, not the real plugin
 # folder, so that `mic plugins` never lists them.
-mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp LIBS mic_runner)
+mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp test_report.cpp LIBS mic_runner)
+mic_test(test_table test_table.cpp LIBS mic_runner)
 mic_test(test_configs test_configs.cpp LIBS mic_runner)
 
 set(MIC_PLUGIN_OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/fixture_plugins)
@@ -20,3 +21,11 @@ target_compile_definitions(test_configs PRIVATE MIC_CONFIGS_DIR="${PROJECT_SOURC
 # Every shipped config is validated against every in-tree plugin.
 get_property(in_tree_targets GLOBAL PROPERTY MIC_IN_TREE_PLUGINS)
 add_dependencies(test_configs ${in_tree_targets})
+
+# Integration: the main job's config end to end on a few real val_seen
+# episodes per cell, scored against the world tests' reference scorer.
+mic_test(test_config_runs test_config_runs.cpp LIBS mic_runner)
+target_include_directories(test_config_runs PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/world)
+target_compile_definitions(test_config_runs PRIVATE MIC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
+add_dependencies(test_config_runs mic_planner_hli mic_planner_gosp_prior mic_planner_sodp_retrieval
+                 mic_perceiver_roasp_clip_labels mic_demo_selector_tfidf mic_policy_explorer)

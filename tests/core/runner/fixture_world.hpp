@@ -1,6 +1,7 @@
 // A tiny REVERIE world written as the real files (World::load reads a data
 // root): one scan of 8 viewpoints on a 4x2 grid, 2 m apart, one object
-// visible at each viewpoint, and 6 paths x 2 instructions in val_seen.
+// visible at each viewpoint, and 6 paths x 2 instructions in val_seen (and,
+// with `with_train`, 5 other paths x 2 instructions in train, for `mic train`).
 #pragma once
 
 #include <filesystem>
@@ -14,7 +15,7 @@ namespace mic::testing {
 
 inline std::string fixture_viewpoint(int i) { return "fxvp" + std::to_string(i); }
 
-inline void write_fixture_world(const std::filesystem::path& root) {
+inline void write_fixture_world(const std::filesystem::path& root, bool with_train = false) {
   namespace fs = std::filesystem;
   using nlohmann::json;
   const std::string scan = "fixscan";
@@ -47,21 +48,25 @@ inline void write_fixture_world(const std::filesystem::path& root) {
     while (r != row(to)) p.push_back(fixture_viewpoint(4 * (r += r < row(to) ? 1 : -1) + c));
     return p;
   };
-  const std::vector<std::pair<int, int>> pairs = {{0, 3}, {0, 7}, {5, 2}, {6, 0}, {3, 4}, {1, 6}};
-  json episodes = json::array();
-  for (size_t k = 0; k < pairs.size(); ++k) {
-    const auto [from, to] = pairs[k];
-    const int obj = 10 + to;
-    episodes.push_back({{"id", std::to_string(100 + k) + "_" + std::to_string(obj)},
-                        {"path_id", 100 + k},
-                        {"scan", scan},
-                        {"path", path(from, to)},
-                        {"objId", obj},
-                        {"heading", 0.5 * k},
-                        {"instructions", {"Go to thing " + std::to_string(to) + " and touch it",
-                                          "Find the thing number " + std::to_string(to)}}});
-  }
-  std::ofstream(root / "reverie" / "REVERIE_val_seen.json") << episodes.dump();
+  auto write_split = [&](const std::string& split, int first_path_id, const std::vector<std::pair<int, int>>& pairs) {
+    json episodes = json::array();
+    for (size_t k = 0; k < pairs.size(); ++k) {
+      const auto [from, to] = pairs[k];
+      const int obj = 10 + to;
+      const int path_id = first_path_id + static_cast<int>(k);
+      episodes.push_back({{"id", std::to_string(path_id) + "_" + std::to_string(obj)},
+                          {"path_id", path_id},
+                          {"scan", scan},
+                          {"path", path(from, to)},
+                          {"objId", obj},
+                          {"heading", 0.5 * k},
+                          {"instructions", {"Go to thing " + std::to_string(to) + " and touch it",
+                                            "Find the thing number " + std::to_string(to)}}});
+    }
+    std::ofstream(root / "reverie" / ("REVERIE_" + split + ".json")) << episodes.dump();
+  };
+  write_split("val_seen", 100, {{0, 3}, {0, 7}, {5, 2}, {6, 0}, {3, 4}, {1, 6}});
+  if (with_train) write_split("train", 200, {{0, 5}, {7, 1}, {2, 4}, {4, 3}, {6, 1}});
 }
 
 }  // namespace mic::testing

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <ostream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -21,15 +22,17 @@
 #include "fixture_world.hpp"
 #include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
+#include "runner/runner.hpp"
 
 namespace mic::testing {
 
-// A fresh folder for one test, with the fixture world under data/.
-inline std::filesystem::path scratch(const std::string& name) {
+// A fresh folder for one test, with the fixture world under data/ (and its
+// train split when `with_train`).
+inline std::filesystem::path scratch(const std::string& name, bool with_train = false) {
   auto dir = std::filesystem::temp_directory_path() / ("mic_runner_" + std::to_string(::getpid()) + "_" + name);
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  write_fixture_world(dir / "data");
+  write_fixture_world(dir / "data", with_train);
   return dir;
 }
 
@@ -68,6 +71,25 @@ inline std::string fixture_header(const std::filesystem::path& dir, const std::s
   return "name: " + name + "\n" + "data: {root: " + (dir / "data").string() + "}\n" +
          "plugin_path: [" + MIC_RUNNER_FIXTURE_PLUGINS + "]\n" + "lm_cache: " + (dir / "lm_cache.sqlite").string() +
          "\nsplit: val_seen\n";
+}
+
+using PreparePolicy = decltype(mic::core::RunOptions::prepare_policy);
+
+// The options of an in-process run of `file` into `dir`/`out`: the plugins'
+// cache under `dir`, the built plugins, no terminal, the progress log to `log`.
+inline mic::core::RunOptions fixture_run_options(const std::filesystem::path& dir, const std::filesystem::path& file,
+                                                 const std::string& out, int jobs, std::ostream& log,
+                                                 PreparePolicy prepare = {}) {
+  mic::core::RunOptions o;
+  o.experiment = file;
+  o.out = dir / out;
+  o.jobs = jobs;
+  o.cache_root = dir / "cache";
+  o.plugin_search_path = std::vector<std::filesystem::path>{MIC_TEST_PLUGIN_DIR};
+  o.tty = false;
+  o.prepare_policy = std::move(prepare);
+  o.log = &log;
+  return o;
 }
 
 inline std::string counting_lm(const std::filesystem::path& dir) {

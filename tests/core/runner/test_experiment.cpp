@@ -2,6 +2,7 @@
 // FILE:LINE:COLUMN.
 #include <gtest/gtest.h>
 
+#include "error_of.hpp"
 #include "runner/experiment.hpp"
 #include "runner_test_support.hpp"
 
@@ -23,12 +24,7 @@ std::unique_ptr<Parsed> parse(const std::filesystem::path& dir, const std::strin
 }
 
 std::string error_of(const std::filesystem::path& dir, const std::string& body) {
-  try {
-    parse(dir, body);
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return mic::testing::error_of([&] { parse(dir, body); });
 }
 
 TEST(Experiment, MatrixExpandsWithExcludeIncludeAndReadableNames) {

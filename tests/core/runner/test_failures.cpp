@@ -25,7 +25,7 @@ struct Run {
 };
 
 Run run(const fs::path& dir, const std::string& body, const std::string& out, int jobs = 2, bool dry_run = false,
-        decltype(mic::core::RunOptions::prepare_policy) prepare = {}) {
+        mic::testing::PreparePolicy prepare = {}) {
   const fs::path file = dir / "exp.yaml";
   std::string header = mic::testing::fixture_header(dir);
   for (const std::string key : {"split: ", "plugin_path: "}) {  // the body sets it: drop the header's line
@@ -33,17 +33,9 @@ Run run(const fs::path& dir, const std::string& body, const std::string& out, in
     if (body.rfind(key, 0) == 0 && at != std::string::npos) header.erase(at + 1, header.find('\n', at + 1) - at);
   }
   mic::testing::write_file(file, header + body);
-  mic::core::RunOptions o;
-  o.experiment = file;
-  o.out = dir / out;
-  o.jobs = jobs;
-  o.dry_run = dry_run;
-  o.cache_root = dir / "cache";
-  o.plugin_search_path = std::vector<fs::path>{MIC_TEST_PLUGIN_DIR};
-  o.tty = false;
-  o.prepare_policy = std::move(prepare);
   std::ostringstream log;
-  o.log = &log;
+  mic::core::RunOptions o = mic::testing::fixture_run_options(dir, file, out, jobs, log, std::move(prepare));
+  o.dry_run = dry_run;
   mic::core::PluginRegistry registry;
   Run r{mic::core::run_experiment(o, registry), ""};
   r.log = log.str();

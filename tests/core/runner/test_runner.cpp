@@ -12,22 +12,13 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 mic::core::RunResult run(const fs::path& dir, const std::string& body, const std::string& out, int jobs,
-                         decltype(mic::core::RunOptions::prepare_policy) prepare = {}) {
+                         mic::testing::PreparePolicy prepare = {}) {
   const fs::path file = dir / "exp.yaml";
   mic::testing::write_file(file, mic::testing::fixture_header(dir) + body);
-  mic::core::RunOptions o;
-  o.experiment = file;
-  o.out = dir / out;
-  o.jobs = jobs;
-  o.cache_root = dir / "cache";
-  o.plugin_search_path = std::vector<fs::path>{MIC_TEST_PLUGIN_DIR};
-  o.tty = false;
-  o.prepare_policy = std::move(prepare);
   std::ostringstream log;
-  o.log = &log;
   mic::core::PluginRegistry registry;
-  auto r = mic::core::run_experiment(o, registry);
-  return r;
+  return mic::core::run_experiment(mic::testing::fixture_run_options(dir, file, out, jobs, log, std::move(prepare)),
+                                   registry);
 }
 
 const std::string kMatrix =

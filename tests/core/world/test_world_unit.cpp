@@ -8,6 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "error_of.hpp"
 #include "mic/base/io.hpp"
 #include "world/evaluation.hpp"
 #include "world_fixtures.hpp"
@@ -23,16 +24,7 @@ std::shared_ptr<const World> tiny_world(const TinyDataRoot& data) {
   return World::load(DataPaths::under(data.root), {"val_seen"});
 }
 
-// The error `f` throws, or "" when it does not throw.
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using mic::testing::error_of;
 
 SubmissionEntry entry(const std::string& id, std::vector<std::string> vps, int pred) {
   SubmissionEntry e{id, {}, pred};

@@ -2,7 +2,11 @@
 // paths, evenly spaced items, the percent metrics JSON.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <algorithm>
 #include <filesystem>
@@ -28,18 +32,51 @@ TEST(CommonIo, MissingFileNamesIt) {
 }
 
 TEST(CommonIo, AtomicWriteThenRead) {
-  fs::path p = fs::temp_directory_path() / "mic_io_test" / "a.json";
+  fs::path p = fs::temp_directory_path() / ("mic_io_test_" + std::to_string(::getpid())) / "a.json";
   mic::base::write_atomic(p, "{\"a\": [1, 2]}");
   auto j = mic::base::read_json(p);
   EXPECT_EQ(j["a"][1], 2);
   EXPECT_THROW(mic::base::require(j, "b", nlohmann::json::value_t::array, p, "$"), mic::base::InputError);
   try {
     mic::base::require(j, "a", nlohmann::json::value_t::string, p, "$");
+    FAIL() << "an array was accepted as a string";
   } catch (const mic::base::InputError& e) {
     EXPECT_EQ(e.field(), "$.a");
     EXPECT_NE(std::string(e.what()).find("expected a string, found an array"), std::string::npos);
   }
   fs::remove_all(p.parent_path());
+}
+
+// A write that fails midway (here: the file size limit, as a full disk
+// would) leaves the old content whole and no temporary behind. The write
+// runs in a child process so that the limit and SIGXFSZ stay there.
+TEST(CommonIo, AFailedAtomicWriteKeepsTheOldContentAndLeavesNoTemporary) {
+  const fs::path dir = fs::temp_directory_path() / ("mic_io_fail_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const fs::path p = dir / "results.json";
+  const std::string old_content = "{\"kept\": true}";
+  mic::base::write_atomic(p, old_content);
+  const pid_t child = ::fork();
+  if (child == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);  // write() then fails with EFBIG instead of killing
+    const rlimit limit{4096, 4096};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    try {
+      mic::base::write_atomic(p, std::string(64 * 1024, 'x'));
+    } catch (const std::runtime_error& e) {
+      ::_exit(std::string(e.what()).find("write failed") != std::string::npos ? 0 : 2);
+    }
+    ::_exit(1);  // the write "succeeded"
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: the oversized write did not throw; 2: the error does not say 'write failed'";
+  EXPECT_EQ(mic::base::read_text(p), old_content) << "the failed write damaged the old file";
+  std::vector<std::string> left;
+  for (const auto& entry : fs::directory_iterator(dir)) left.push_back(entry.path().filename().string());
+  EXPECT_EQ(left, std::vector<std::string>{"results.json"}) << "a temporary was left behind";
+  fs::remove_all(dir);
 }
 
 TEST(CommonIo, ErrorWithoutFieldReadsFileThenMessage) {

@@ -2,11 +2,15 @@
 // reader (on files this test writes byte by byte), the Python-literal reader,
 // the codebook and room classes, the demonstration pools (on small files and
 // on the real MiC and FGR2R files), the ranking's tie rule and WordPiece.
+#include <algorithm>
+#include <cctype>
 #include <cstring>
+#include <set>
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "mic/base/io.hpp"
 #include "mic/formats/npy.hpp"
@@ -24,7 +28,7 @@ using mic::base::read_text;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  return mic::testing::perception_scratch() / name;
+  return mic::testing::process_scratch() / name;
 }
 
 // A .npy written the way numpy does, independently of write_npy.
@@ -135,10 +139,30 @@ TEST(Npy, RefusesWrongDtypeTruncationAndNonNpy) {
 }
 
 TEST(Npy, ReadsTheGloveMatrixOfTheRelease) {
-  const MatrixRD glove = read_npy_double(std::string(MIC_TEST_DATA) + "/glove/train_glove.npy");
+  const std::string file = std::string(MIC_TEST_DATA) + "/glove/train_glove.npy";
+  const MatrixRD glove = read_npy_double(file);
   ASSERT_EQ(glove.rows(), 1144);
   ASSERT_EQ(glove.cols(), 300);
-  // Values as numpy prints them (np.load(...)[4, :3], [1143, 299]).
+  // Every value against the file's bytes, read here without the reader: a
+  // version 1.0 header (length at bytes 8-9) declaring little-endian float64
+  // in C order, then the row-major data.
+  const std::string bytes = read_text(file);
+  const std::size_t header_len = static_cast<unsigned char>(bytes[8]) | static_cast<unsigned char>(bytes[9]) << 8;
+  const std::string header = bytes.substr(10, header_len);
+  ASSERT_NE(header.find("'descr': '<f8'"), std::string::npos) << header;
+  ASSERT_NE(header.find("'fortran_order': False"), std::string::npos) << header;
+  ASSERT_NE(header.find("'shape': (1144, 300)"), std::string::npos) << header;
+  ASSERT_EQ(bytes.size(), 10 + header_len + 1144 * 300 * sizeof(double));
+  std::size_t differ = 0;
+  for (Eigen::Index r = 0; r < glove.rows(); ++r)
+    for (Eigen::Index c = 0; c < glove.cols(); ++c) {
+      double v;
+      std::memcpy(&v, bytes.data() + 10 + header_len + 8 * (r * 300 + c), sizeof v);
+      differ += v != glove(r, c);
+    }
+  EXPECT_EQ(differ, 0u);
+  // Spot values, as Python's struct.unpack('<d', ...) reads them from the
+  // data block (GloVe's 5-digit text values): rows 4 and 1143.
   EXPECT_DOUBLE_EQ(glove(4, 0), 0.27204);
   EXPECT_DOUBLE_EQ(glove(4, 2), -0.1884);
   EXPECT_DOUBLE_EQ(glove(1143, 299), -0.16929);
@@ -170,8 +194,29 @@ TEST(Codebook, RoomClassesAndObjectNamesOfTheRelease) {
   EXPECT_NE(std::find(rooms.begin(), rooms.end(), "laundryroom"), rooms.end());
 
   const auto book = ObjectCodebook::load(root + "/" + kObjectCodebookFile);
-  EXPECT_EQ(book.label_count(), 1322u);  // 1,325 labels; "window##frame" and two more normalise onto others
-  EXPECT_EQ(book.class_names().size(), 1272u);
+  // Counted here from the file: its labels (1,325 keys) as the codebook
+  // normalises them (lower case, runs of '#', '_' and spaces as one space;
+  // "window##frame" and two more fall onto others: 1,322), and its distinct
+  // clean names in file order (1,272).
+  const nlohmann::ordered_json raw = nlohmann::ordered_json::parse(read_text(root + "/" + kObjectCodebookFile));
+  std::set<std::string> labels;
+  std::vector<std::string> names;
+  for (const auto& [label, clean] : raw.items()) {
+    std::string normal;
+    for (char c : label) {
+      const bool gap = c == '#' || c == '_' || c == ' ';
+      if (gap && !normal.empty() && normal.back() != ' ') normal += ' ';
+      if (!gap) normal += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    }
+    if (!normal.empty() && normal.back() == ' ') normal.pop_back();
+    labels.insert(normal);
+    if (std::find(names.begin(), names.end(), clean.get<std::string>()) == names.end()) names.push_back(clean);
+  }
+  EXPECT_EQ(raw.size(), 1325u);
+  EXPECT_EQ(book.label_count(), labels.size());
+  EXPECT_EQ(labels.size(), 1322u);
+  EXPECT_EQ(book.class_names(), names);
+  EXPECT_EQ(names.size(), 1272u);
   EXPECT_EQ(book.class_names().front(), "picture");  // the file's order
   EXPECT_EQ(book.clean("kitchen#cabinet"), "kitchen cabinet");
   EXPECT_EQ(book.clean("Kitchen Cabinet"), "kitchen cabinet");
@@ -220,14 +265,41 @@ TEST(DemoPool, MicSetDeduplicatesAndKeysOnSteps) {
 TEST(DemoPool, RealPoolsAsPublished) {
   const std::string root = MIC_TEST_DATA;
   const DemoPool mic = load_mic_pool(root + "/" + kMicPoolFile, kMicPoolFile);
-  EXPECT_EQ(mic.entries_read, 10466u);
-  EXPECT_EQ(mic.demos.size(), 4227u);
+  // Counted here from the file: a list of 10,466 step texts, 4,227 distinct.
+  const nlohmann::json mic_raw = mic::base::read_json(root + "/" + kMicPoolFile);
+  const std::set<std::string> distinct(mic_raw.begin(), mic_raw.end());
+  EXPECT_EQ(mic.entries_read, mic_raw.size());
+  EXPECT_EQ(mic_raw.size(), 10466u);
+  EXPECT_EQ(mic.demos.size(), distinct.size());
+  EXPECT_EQ(distinct.size(), 4227u);
   EXPECT_EQ(mic.demos[0].steps.front(), "Step 1: exit the bedroom");
 
   const DemoPool fg = load_fgr2r_pool(root + "/" + kFgr2rPoolFile, kFgr2rPoolFile);
-  EXPECT_EQ(fg.entries_read, 1021u);
-  EXPECT_EQ(fg.skipped, 1u);  // path 757: four instructions, three sub-instruction lists
-  EXPECT_EQ(fg.demos.size(), 1020u);
+  // Counted here from the file: 340 episodes, 1,021 instructions; path 757
+  // has four instructions but three sub-instruction lists (1 skipped); the
+  // other 1,020 are distinct.
+  const nlohmann::json raw = mic::base::read_json(root + "/" + kFgr2rPoolFile);
+  std::size_t instructions = 0, unpaired = 0;
+  std::set<std::string> keys;
+  std::vector<std::string> short_paths;
+  for (const auto& ep : raw) {
+    const std::size_t n = ep.at("instructions").size();
+    const std::size_t subs = parse_python_literal(ep.at("new_instructions").get<std::string>(), "test").size();
+    instructions += n;
+    if (subs < n) unpaired += n - subs, short_paths.push_back(ep.at("path_id").get<std::string>());
+    for (std::size_t k = 0; k < std::min(n, subs); ++k) {
+      std::string key = ep.at("instructions")[k].get<std::string>();
+      key.erase(key.find_last_not_of(" \t\r\n") + 1);
+      key.erase(0, key.find_first_not_of(" \t\r\n"));
+      keys.insert(key);
+    }
+  }
+  EXPECT_EQ(fg.entries_read, instructions);
+  EXPECT_EQ(instructions, 1021u);
+  EXPECT_EQ(fg.skipped, unpaired);
+  EXPECT_EQ(short_paths, std::vector<std::string>{"757"});
+  EXPECT_EQ(fg.demos.size(), keys.size());
+  EXPECT_EQ(keys.size(), 1020u);
   const auto& first = fg.demos[0];
   EXPECT_EQ(first.key, "Exit the bedroom, cross the room to the left and stop near the room divider on the left,.");
   EXPECT_EQ(first.steps, (std::vector<std::string>{"Step 1: exit the bedroom", "Step 2: cross the room to the left",

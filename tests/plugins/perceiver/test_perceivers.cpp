@@ -32,7 +32,7 @@ mic::Observation at(const std::string& scan, const std::string& viewpoint) {
 }
 
 fs::path scratch_dir(const std::string& name) {
-  fs::path dir = mic::testing::perception_scratch() / name;
+  fs::path dir = mic::testing::process_scratch() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -314,7 +314,7 @@ TEST(ExplorerPolicy, MeaningOfTheObjectsTowardAFrontierGuidesTheSearch) {
 struct CoreContext {
   TinyHouse house;
   mic::core::DataPaths data = mic::core::DataPaths::under(MIC_TEST_DATA);
-  std::filesystem::path cache = std::filesystem::temp_directory_path() / "mic_test_cache";
+  std::filesystem::path cache = mic::testing::process_scratch() / "cache";
   mic::core::LanguageModelPool lms{mic::testing::test_registry(), data, cache, cache / "unused-lm-cache.sqlite"};
   mic::core::CellConfig cell = [] {
     mic::core::CellConfig c;
@@ -417,18 +417,35 @@ TEST(ExplorerPolicy, GroundsAsConfiguredWhenTheCoreMakesIt) {
 
 // ---- explorer on val_seen, with annotation perception ----------------
 
-TEST(ExplorerPolicy, ValidActionsOnValSeenAndSometimesRight) {
-  mic::testing::TestContext ctx;
-  auto policy = explorer(ctx);
-  int success = 0, stops = 0, n = 0;
+// Successes (the target visible where the policy stopped, REVERIE's SR) of
+// `policy` on the 40 sample episodes, with annotation perception.
+int successes(mic::Policy& policy, int* stops = nullptr) {
+  int success = 0;
   for (const Episode* e : sample_episodes(40)) {
-    const auto run = run_annotated(*e, *policy);
-    ++n;
-    stops += run.end_reason == "stop";
+    const auto run = run_annotated(*e, policy);
+    if (stops) *stops += run.end_reason == "stop";
     success += val_seen().objects().is_visible(e->scan, run.viewpoints.back(), e->obj_id);
   }
-  EXPECT_EQ(stops, n) << "the explorer stops before the action limit";
-  EXPECT_GT(success, n / 10) << "with annotated names the explorer should find some targets";
+  return success;
+}
+
+// The explorer against a seeded random walk on the same 40 episodes: it must
+// beat the best of three walks by a margin a policy that ignores W cannot
+// reach (on these episodes the walks find 0 to 2 targets, the explorer 9).
+TEST(ExplorerPolicy, ValidActionsOnValSeenAndFarBetterThanARandomWalk) {
+  mic::testing::TestContext ctx;
+  auto policy = explorer(ctx);
+  int stops = 0;
+  const int explorer_success = successes(*policy, &stops);
+  EXPECT_EQ(stops, 40) << "the explorer stops before the action limit";
+  int best_random = 0;
+  for (std::uint64_t seed : {0, 1, 2}) {
+    mic::testing::TestContext random_ctx;
+    random_ctx.seed_ = seed;
+    auto walk = mic::testing::load_plugin<mic::Policy>("random", "", random_ctx);
+    best_random = std::max(best_random, successes(*walk));
+  }
+  EXPECT_GE(explorer_success, best_random + 5) << "explorer " << explorer_success << ", best random walk " << best_random;
 }
 
 }  // namespace

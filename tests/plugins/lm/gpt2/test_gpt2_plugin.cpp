@@ -59,12 +59,16 @@ TEST(Gpt2Plugin, GreedyIsDeterministicAndBatchesEqualSinglePrompts) {
     EXPECT_FALSE(single[0].cached);
   }
   EXPECT_FALSE(batch[0].text.empty());
-  // max_new_tokens bounds the tokens generated (a "length" finish).
+  // max_new_tokens bounds the tokens generated: with no stop string, this
+  // prompt's 5 tokens end on the limit (a "length" finish), and they are the
+  // start of what a larger limit generates from the same prompt.
   mic_support::Gpt2Tokenizer tok(std::string(MIC_TEST_DATA) + "/tokenizers/gpt2/encoder.json",
                                  std::string(MIC_TEST_DATA) + "/tokenizers/gpt2/vocab.bpe");
-  if (batch[2].finish_reason == "length") {
-    EXPECT_LE(tok.encode(batch[2].text).size(), 6u);
-  }
+  EXPECT_EQ(batch[2].finish_reason, "length") << batch[2].text;
+  EXPECT_LE(tok.encode(batch[2].text).size(), 5u) << batch[2].text;
+  const auto longer = lm->complete({req(prompts[2].prompt, 12)})[0];
+  EXPECT_EQ(longer.text.rfind(batch[2].text, 0), 0u) << longer.text << " | " << batch[2].text;
+  EXPECT_GT(longer.text.size(), batch[2].text.size()) << "12 tokens said no more than 5";
   auto none = lm->complete({req("anything", 0)});
   EXPECT_EQ(none[0].text, "");
   EXPECT_EQ(none[0].finish_reason, "length");

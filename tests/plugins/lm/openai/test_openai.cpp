@@ -61,6 +61,7 @@ TEST(OpenAi, CompletionsAndChatEndpoints) {
   EXPECT_EQ(first.path, "/v1/completions");
   EXPECT_EQ(first.body["model"], "tiny");
   EXPECT_EQ(first.body["max_tokens"], 12);
+  EXPECT_EQ(first.body["temperature"], 0.5);
   EXPECT_EQ(first.body["top_k"], 40);
   EXPECT_EQ(first.body["seed"], 7);
   EXPECT_EQ(first.body["stop"], json::array({"\n"}));
@@ -74,6 +75,7 @@ TEST(OpenAi, CompletionsAndChatEndpoints) {
   EXPECT_EQ(server.seen().back().headers.find("Authorization"), std::string::npos);
   EXPECT_FALSE(server.seen().back().body.contains("model"));
   EXPECT_FALSE(server.seen().back().body.contains("seed"));  // greedy: no seed, no top_k
+  EXPECT_EQ(server.seen().back().body["temperature"], 0.0) << "greedy is temperature 0 on the wire";
 }
 
 TEST(OpenAi, RateLimitIsRetried) {

@@ -73,9 +73,9 @@ std::string argmax(const std::map<std::string, int>& counts) {
 }
 
 struct GospPriorTest : ::testing::Test {
-  // Kept in the build tree, so that the first test process computes the
-  // prior and the others read it, as the runner's workers do.
-  static fs::path cache() { return fs::path(MIC_TEST_BINARY_DIR) / "test_cache" / "planners"; }
+  // This process's own folder (tests may run at once; the build tree may be
+  // read-only): each test process computes the prior once.
+  static fs::path cache() { return mic::testing::process_scratch() / "planners"; }
 
   TestContext ctx{MIC_TEST_DATA, cache()};
   std::vector<mic::PromptRecord> prompts;

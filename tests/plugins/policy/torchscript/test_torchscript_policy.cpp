@@ -20,7 +20,7 @@ std::string save_module(const std::string& name, const std::string& body, torch:
   torch::jit::Module m(name);
   m.register_parameter("weight", std::move(weight), false);
   m.define("def forward(self, instr_ids, instr_mask, cand_feats, cand_mask, hist, obj_feats, obj_mask):\n" + body);
-  const fs::path file = fs::temp_directory_path() / ("mic_test_" + name + ".pt");
+  const fs::path file = mic::testing::process_scratch() / (name + ".pt");
   m.save(file.string());
   return file.string();
 }
@@ -179,7 +179,7 @@ TEST(TorchScriptPolicy, WrongOutputsAreClearErrors) {
 
 TEST(TorchScriptPolicy, MissingOrBrokenModelNamesTheFile) {
   mic::testing::TestContext ctx;
-  const fs::path junk = fs::temp_directory_path() / "mic_test_not_a_module.pt";
+  const fs::path junk = mic::testing::process_scratch() / "not_a_module.pt";
   { std::ofstream(junk) << "not a zip"; }
   for (const std::string& file : {std::string("/nonexistent/policy.pt"), junk.string()}) {
     try {

@@ -1,0 +1,206 @@
+// core/training through the real path: `mic train` and `mic run`'s model
+// preparer as users run them (child processes), on the fixture world with a
+// train split and the trainable fixture policy (test-walker: training writes
+// steps.txt = trained_steps into its model folder; a folder holding it is a
+// finished model, whose steps replace the configured ones). Seconds in all.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "mic/base/io.hpp"
+#include "run_command.hpp"
+#include "runner/experiment.hpp"
+#include "runner_test_support.hpp"
+#include "training/train_cell.hpp"
+
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using mic::testing::mic;
+using mic::testing::write_file;
+
+// Configured: 3 moves; a trained model: 1 move. Which one acted tells
+// whether the model folder was loaded.
+constexpr int kTrainedSteps = 1;
+const std::string kTrainable = "{name: test-walker, params: {trainable: true, steps: 3, trained_steps: 1}}";
+
+std::string text(const fs::path& f) { return fs::exists(f) ? mic::base::read_text(f) : "(no file " + f.string() + ")"; }
+
+fs::path write_experiment(const fs::path& dir, const std::string& body, const std::string& name = "exp.yaml") {
+  const fs::path file = dir / name;
+  write_file(file, mic::testing::fixture_header(dir) + body);
+  return file;
+}
+
+mic::core::Experiment load(const fs::path& file) {
+  static mic::core::PluginRegistry registry;
+  return mic::core::load_experiment(file, registry, {});
+}
+
+// `mic train FILE --cache-dir DIR/cache --heldout-scans 0 ARGS...` (the
+// fixture world has one scan: nothing to hold out).
+int train(const fs::path& dir, const fs::path& file, std::vector<std::string> args, const std::string& log) {
+  std::vector<std::string> all = {"train", file.string(), "--cache-dir", (dir / "cache").string(), "--heldout-scans", "0"};
+  all.insert(all.end(), args.begin(), args.end());
+  return mic(all, dir / log);
+}
+
+int run(const fs::path& dir, const fs::path& file, const std::string& out, std::vector<std::string> args,
+        const std::string& log) {
+  std::vector<std::string> all = {"run", file.string(), "--out", (dir / out).string(), "--cache-dir",
+                                  (dir / "cache").string(), "--heldout-scans", "0", "--jobs", "1"};
+  all.insert(all.end(), args.begin(), args.end());
+  return mic(all, dir / log);
+}
+
+fs::path model_dir(const fs::path& dir, const mic::core::CellConfig& cell) {
+  return mic::core::default_model_dir(cell, dir / "cache", 0);
+}
+
+// The cell folder of `name` in a run's output.
+fs::path cell_dir(const fs::path& out, const std::string& name) {
+  for (const auto& c : mic::base::read_json(out / "experiment.json").at("cells"))
+    if (c.at("name") == name) return out / c.at("folder").get<std::string>();
+  ADD_FAILURE() << "no cell " << name << " in " << out;
+  return out;
+}
+
+// The number of moves of every finished episode of a cell.
+std::set<int> actions_of(const fs::path& cell) {
+  std::set<int> out;
+  for (const auto& r : mic::core::read_episode_log(cell / "episodes.jsonl")) {
+    EXPECT_EQ(r["error"], "") << r.dump();
+    out.insert(r["actions"].get<int>());
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(TrainingHash, LeavesOutTheEvaluationSplitAndEpisodesAndKeepsEverythingElse) {
+  auto dir = mic::testing::scratch("train_hash", true);
+  const std::string body = "defaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n"
+                           "include:\n"
+                           "  - {name: base}\n"
+                           "  - {name: other_split, split: train}\n"
+                           "  - {name: few_episodes, episodes: 4}\n"
+                           "  - {name: seed1, seed: 1}\n"
+                           "  - {name: trained_2, policy: {name: test-walker, params: {trainable: true, steps: 3, trained_steps: 2}}}\n"
+                           "  - {name: actions_9, max_actions: 9}\n";
+  const auto ex = load(write_experiment(dir, body));
+  ASSERT_EQ(ex.cells.size(), 6u);
+  const auto& base = ex.cells[0];
+  const json config = mic::core::training_config(base, 6);
+  EXPECT_FALSE(config.contains("split")) << config.dump();
+  EXPECT_FALSE(config.contains("episodes")) << config.dump();
+  EXPECT_EQ(config["training"], json({{"split", "train"}, {"heldout_scans", 6}, {"validation", {"train_heldout", "val_seen"}}}));
+  EXPECT_EQ(config["policy"], base.resolved["policy"]);
+
+  // The hash is SHA-256 of the config's JSON text, as sha256sum computes it.
+  write_file(dir / "config.json", config.dump());
+  const auto sum = mic::testing::run_command("sha256sum " + mic::testing::shell_quote((dir / "config.json").string()));
+  ASSERT_EQ(sum.status, 0) << sum.err;
+  const std::string hash = mic::core::training_hash(base, 6);
+  EXPECT_EQ(sum.out.substr(0, 64), hash);
+  EXPECT_EQ(mic::core::default_model_dir(base, dir / "cache", 6), dir / "cache" / "models" / ("test-walker-" + hash.substr(0, 16)));
+
+  // Where a cell is evaluated does not change its model; what shapes the
+  // model does (seed, policy parameters, action budget, held-out scans).
+  EXPECT_EQ(mic::core::training_hash(ex.cells[1], 6), hash) << "split";
+  EXPECT_EQ(mic::core::training_hash(ex.cells[2], 6), hash) << "episodes";
+  EXPECT_NE(base.hash, ex.cells[1].hash) << "the cells themselves differ";
+  std::set<std::string> distinct = {hash, mic::core::training_hash(base, 5)};
+  for (size_t i = 3; i < ex.cells.size(); ++i) distinct.insert(mic::core::training_hash(ex.cells[i], 6));
+  EXPECT_EQ(distinct.size(), 5u) << "seed, trained_steps, max_actions and heldout_scans each change the model";
+}
+
+TEST(MicTrain, TrainsIntoTheDefaultFolderScoresOnValSeenAndSkipsAFinishedModel) {
+  auto dir = mic::testing::scratch("train_cli", true);
+  const fs::path file = write_experiment(dir, "defaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n"
+                                              "include:\n  - {name: a}\n  - {name: a_on_train, split: train}\n"
+                                              "  - {name: untrainable, policy: test-walker}\n");
+  const auto ex = load(file);
+  const fs::path model = model_dir(dir, ex.cells[0]);
+  ASSERT_EQ(train(dir, file, {}, "train.log"), 0) << text(dir / "train.log");
+  EXPECT_EQ(text(model / "steps.txt"), std::to_string(kTrainedSteps) + "\n") << "trained into the default model folder";
+  const std::string log = text(dir / "train.log");
+  EXPECT_NE(log.find("| a | " + model.string() + " |"), std::string::npos) << log;
+  EXPECT_EQ(log.find("| a_on_train |"), std::string::npos) << "a cell differing only in its split shares the model:\n" << log;
+  EXPECT_NE(log.find("skipping: cell untrainable: policy test-walker cannot be trained"), std::string::npos) << log;
+  // Scored on the 12 val_seen episodes through the episode loop.
+  const json metrics = mic::base::read_json(model / "val_seen_metrics.json");
+  EXPECT_EQ(metrics["episodes"], 12);
+  EXPECT_EQ(metrics["cell"], "a");
+
+  // A finished model is not trained again: a hand-changed model survives.
+  write_file(model / "steps.txt", "0\n");
+  ASSERT_EQ(train(dir, file, {"--no-eval"}, "again.log"), 0) << text(dir / "again.log");
+  EXPECT_EQ(text(model / "steps.txt"), "0\n") << "the finished model was trained again";
+  EXPECT_NE(text(dir / "again.log").find("| a | " + model.string() + " | 0.0 | - |"), std::string::npos)
+      << text(dir / "again.log");
+}
+
+TEST(MicTrain, CellAndOutErrorsNameWhatIsWrong) {
+  auto dir = mic::testing::scratch("train_errors", true);
+  const fs::path two = write_experiment(dir, "defaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n"
+                                             "include:\n  - {name: a}\n  - {name: b, seed: 1}\n");
+  EXPECT_EQ(train(dir, two, {"--cell", "c"}, "cell.log"), 1);
+  EXPECT_NE(text(dir / "cell.log").find(two.string() + ": no cell named 'c' (cells: a, b)"), std::string::npos)
+      << text(dir / "cell.log");
+  EXPECT_EQ(train(dir, two, {"--out", (dir / "m").string()}, "out.log"), 1);
+  EXPECT_NE(text(dir / "out.log").find("--out names one folder but " + two.string() + " has 2 cells; pick one with --cell"),
+            std::string::npos)
+      << text(dir / "out.log");
+  EXPECT_FALSE(fs::exists(dir / "m")) << "nothing is trained before the options are checked";
+  EXPECT_FALSE(fs::exists(dir / "cache" / "models"));
+
+  // --cell with --out trains that cell alone, into that folder.
+  ASSERT_EQ(train(dir, two, {"--cell", "b", "--out", (dir / "m").string(), "--no-eval"}, "one.log"), 0)
+      << text(dir / "one.log");
+  EXPECT_EQ(text(dir / "m" / "steps.txt"), std::to_string(kTrainedSteps) + "\n");
+  EXPECT_FALSE(fs::exists(dir / "cache" / "models")) << "no default folder was written";
+  EXPECT_EQ(text(dir / "one.log").find("| a |"), std::string::npos) << text(dir / "one.log");
+
+  // --cell naming an untrainable cell is an error; a file without any trainable cell too.
+  const fs::path plain = write_experiment(dir, "defaults: {perceiver: test-rooms, policy: test-walker}\n", "plain.yaml");
+  EXPECT_EQ(train(dir, plain, {"--cell", "fixture"}, "plain_cell.log"), 1);
+  EXPECT_NE(text(dir / "plain_cell.log").find("cannot be trained"), std::string::npos) << text(dir / "plain_cell.log");
+  EXPECT_EQ(train(dir, plain, {}, "plain.log"), 1);
+  EXPECT_NE(text(dir / "plain.log").find(plain.string() + ": no cell has a trainable policy"), std::string::npos)
+      << text(dir / "plain.log");
+}
+
+TEST(ModelPreparer, MicRunTrainsAMissingModelThenLoadsTheFinishedOne) {
+  auto dir = mic::testing::scratch("prepare_cli", true);
+  const fs::path file = write_experiment(dir, "defaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n");
+  const auto ex = load(file);
+  const fs::path model = model_dir(dir, ex.cells[0]);
+  ASSERT_EQ(run(dir, file, "out1", {}, "run1.log"), 0) << text(dir / "run1.log");
+  EXPECT_EQ(text(model / "steps.txt"), std::to_string(kTrainedSteps) + "\n") << "mic run trained the missing model";
+  EXPECT_EQ(actions_of(cell_dir(dir / "out1", "fixture")), std::set<int>{kTrainedSteps}) << "the trained model acted";
+  EXPECT_FALSE(fs::exists(model / "val_seen_metrics.json")) << "mic run scores the cell itself";
+
+  // A finished model is loaded, not trained again.
+  write_file(model / "steps.txt", "2\n");
+  ASSERT_EQ(run(dir, file, "out2", {}, "run2.log"), 0) << text(dir / "run2.log");
+  EXPECT_EQ(text(model / "steps.txt"), "2\n");
+  EXPECT_EQ(actions_of(cell_dir(dir / "out2", "fixture")), std::set<int>{2});
+}
+
+TEST(ModelPreparer, NoTrainRefusesAnUnfinishedModelAndLoadsAFinishedOne) {
+  auto dir = mic::testing::scratch("no_train_cli", true);
+  const fs::path file = write_experiment(dir, "defaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n");
+  const auto ex = load(file);
+  const fs::path model = model_dir(dir, ex.cells[0]);
+  EXPECT_EQ(run(dir, file, "out1", {"--no-train"}, "run1.log"), 1) << text(dir / "run1.log");
+  const std::string log = text(dir / "run1.log");
+  EXPECT_NE(log.find("the model of cell fixture is not trained (" + model.string() + ")"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(model / "steps.txt")) << "--no-train trained";
+  EXPECT_TRUE(mic::core::read_episode_log(cell_dir(dir / "out1", "fixture") / "episodes.jsonl").empty())
+      << "an untrained model's episodes became results";
+
+  // The defect this guards: a model `mic train` finished must be used.
+  ASSERT_EQ(train(dir, file, {"--no-eval"}, "train.log"), 0) << text(dir / "train.log");
+  ASSERT_EQ(run(dir, file, "out2", {"--no-train"}, "run2.log"), 0) << text(dir / "run2.log");
+  EXPECT_EQ(actions_of(cell_dir(dir / "out2", "fixture")), std::set<int>{kTrainedSteps});
+}
