@@ -5,6 +5,14 @@ mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failu
 mic_test(test_table test_table.cpp LIBS mic_runner)
 mic_test(test_configs test_configs.cpp LIBS mic_runner)
 
+# Integration: the main job's config end to end on a few real val_seen
+# episodes per cell, scored against the world tests' reference scorer.
+mic_test(test_config_runs test_config_runs.cpp LIBS mic_runner)
+target_include_directories(test_config_runs PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/world)
+target_compile_definitions(test_config_runs PRIVATE MIC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
+add_dependencies(test_config_runs mic_planner_hli mic_planner_gosp_prior mic_planner_sodp_retrieval
+                 mic_perceiver_roasp_clip_labels mic_demo_selector_tfidf mic_policy_explorer)
+
 set(MIC_PLUGIN_OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/fixture_plugins)
 unset(MIC_PLUGIN_INSTALL_DIR)
 set(fixtures counting_lm lm_planner rooms_perceiver walker_policy)
@@ -22,10 +30,3 @@ target_compile_definitions(test_configs PRIVATE MIC_CONFIGS_DIR="${PROJECT_SOURC
 get_property(in_tree_targets GLOBAL PROPERTY MIC_IN_TREE_PLUGINS)
 add_dependencies(test_configs ${in_tree_targets})
 
-# Integration: the main job's config end to end on a few real val_seen
-# episodes per cell, scored against the world tests' reference scorer.
-mic_test(test_config_runs test_config_runs.cpp LIBS mic_runner)
-target_include_directories(test_config_runs PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/world)
-target_compile_definitions(test_config_runs PRIVATE MIC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
-add_dependencies(test_config_runs mic_planner_hli mic_planner_gosp_prior mic_planner_sodp_retrieval
-                 mic_perceiver_roasp_clip_labels mic_demo_selector_tfidf mic_policy_explorer)

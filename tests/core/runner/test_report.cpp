@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "runner/report.hpp"
+#include "runner/table.hpp"
 #include "runner_test_support.hpp"
 
 namespace {

@@ -59,7 +59,8 @@ fs::path model_dir(const fs::path& dir, const mic::core::CellConfig& cell) {
 
 // The cell folder of `name` in a run's output.
 fs::path cell_dir(const fs::path& out, const std::string& name) {
-  for (const auto& c : mic::base::read_json(out / "experiment.json").at("cells"))
+  const json manifest = mic::base::read_json(out / "experiment.json");
+  for (const auto& c : manifest.at("cells"))
     if (c.at("name") == name) return out / c.at("folder").get<std::string>();
   ADD_FAILURE() << "no cell " << name << " in " << out;
   return out;
@@ -83,12 +84,12 @@ TEST(TrainingHash, LeavesOutTheEvaluationSplitAndEpisodesAndKeepsEverythingElse)
                            "include:\n"
                            "  - {name: base}\n"
                            "  - {name: other_split, split: train}\n"
-                           "  - {name: few_episodes, episodes: 4}\n"
                            "  - {name: seed1, seed: 1}\n"
                            "  - {name: trained_2, policy: {name: test-walker, params: {trainable: true, steps: 3, trained_steps: 2}}}\n"
                            "  - {name: actions_9, max_actions: 9}\n";
   const auto ex = load(write_experiment(dir, body));
-  ASSERT_EQ(ex.cells.size(), 6u);
+  ASSERT_EQ(ex.cells.size(), 5u);
+  const auto few = load(write_experiment(dir, "episodes: 4\ndefaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n", "few.yaml"));
   const auto& base = ex.cells[0];
   const json config = mic::core::training_config(base, 6);
   EXPECT_FALSE(config.contains("split")) << config.dump();
@@ -107,10 +108,11 @@ TEST(TrainingHash, LeavesOutTheEvaluationSplitAndEpisodesAndKeepsEverythingElse)
   // Where a cell is evaluated does not change its model; what shapes the
   // model does (seed, policy parameters, action budget, held-out scans).
   EXPECT_EQ(mic::core::training_hash(ex.cells[1], 6), hash) << "split";
-  EXPECT_EQ(mic::core::training_hash(ex.cells[2], 6), hash) << "episodes";
+  EXPECT_EQ(mic::core::training_hash(few.cells.at(0), 6), hash) << "episodes";
   EXPECT_NE(base.hash, ex.cells[1].hash) << "the cells themselves differ";
+  EXPECT_NE(base.hash, few.cells.at(0).hash);
   std::set<std::string> distinct = {hash, mic::core::training_hash(base, 5)};
-  for (size_t i = 3; i < ex.cells.size(); ++i) distinct.insert(mic::core::training_hash(ex.cells[i], 6));
+  for (size_t i = 2; i < ex.cells.size(); ++i) distinct.insert(mic::core::training_hash(ex.cells[i], 6));
   EXPECT_EQ(distinct.size(), 5u) << "seed, trained_steps, max_actions and heldout_scans each change the model";
 }
 
@@ -163,7 +165,7 @@ TEST(MicTrain, CellAndOutErrorsNameWhatIsWrong) {
 
   // --cell naming an untrainable cell is an error; a file without any trainable cell too.
   const fs::path plain = write_experiment(dir, "defaults: {perceiver: test-rooms, policy: test-walker}\n", "plain.yaml");
-  EXPECT_EQ(train(dir, plain, {"--cell", "fixture"}, "plain_cell.log"), 1);
+  EXPECT_EQ(train(dir, plain, {"--cell", load(plain).cells.at(0).name}, "plain_cell.log"), 1);
   EXPECT_NE(text(dir / "plain_cell.log").find("cannot be trained"), std::string::npos) << text(dir / "plain_cell.log");
   EXPECT_EQ(train(dir, plain, {}, "plain.log"), 1);
   EXPECT_NE(text(dir / "plain.log").find(plain.string() + ": no cell has a trainable policy"), std::string::npos)
@@ -177,14 +179,15 @@ TEST(ModelPreparer, MicRunTrainsAMissingModelThenLoadsTheFinishedOne) {
   const fs::path model = model_dir(dir, ex.cells[0]);
   ASSERT_EQ(run(dir, file, "out1", {}, "run1.log"), 0) << text(dir / "run1.log");
   EXPECT_EQ(text(model / "steps.txt"), std::to_string(kTrainedSteps) + "\n") << "mic run trained the missing model";
-  EXPECT_EQ(actions_of(cell_dir(dir / "out1", "fixture")), std::set<int>{kTrainedSteps}) << "the trained model acted";
+  const std::string cell = ex.cells[0].name;
+  EXPECT_EQ(actions_of(cell_dir(dir / "out1", cell)), std::set<int>{kTrainedSteps}) << "the trained model acted";
   EXPECT_FALSE(fs::exists(model / "val_seen_metrics.json")) << "mic run scores the cell itself";
 
   // A finished model is loaded, not trained again.
   write_file(model / "steps.txt", "2\n");
   ASSERT_EQ(run(dir, file, "out2", {}, "run2.log"), 0) << text(dir / "run2.log");
   EXPECT_EQ(text(model / "steps.txt"), "2\n");
-  EXPECT_EQ(actions_of(cell_dir(dir / "out2", "fixture")), std::set<int>{2});
+  EXPECT_EQ(actions_of(cell_dir(dir / "out2", cell)), std::set<int>{2});
 }
 
 TEST(ModelPreparer, NoTrainRefusesAnUnfinishedModelAndLoadsAFinishedOne) {
@@ -192,15 +195,16 @@ TEST(ModelPreparer, NoTrainRefusesAnUnfinishedModelAndLoadsAFinishedOne) {
   const fs::path file = write_experiment(dir, "defaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n");
   const auto ex = load(file);
   const fs::path model = model_dir(dir, ex.cells[0]);
+  const std::string cell = ex.cells[0].name;
   EXPECT_EQ(run(dir, file, "out1", {"--no-train"}, "run1.log"), 1) << text(dir / "run1.log");
   const std::string log = text(dir / "run1.log");
-  EXPECT_NE(log.find("the model of cell fixture is not trained (" + model.string() + ")"), std::string::npos) << log;
+  EXPECT_NE(log.find("the model of cell " + cell + " is not trained (" + model.string() + ")"), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(model / "steps.txt")) << "--no-train trained";
-  EXPECT_TRUE(mic::core::read_episode_log(cell_dir(dir / "out1", "fixture") / "episodes.jsonl").empty())
+  EXPECT_TRUE(mic::core::read_episode_log(cell_dir(dir / "out1", cell) / "episodes.jsonl").empty())
       << "an untrained model's episodes became results";
 
   // The defect this guards: a model `mic train` finished must be used.
   ASSERT_EQ(train(dir, file, {"--no-eval"}, "train.log"), 0) << text(dir / "train.log");
   ASSERT_EQ(run(dir, file, "out2", {"--no-train"}, "run2.log"), 0) << text(dir / "run2.log");
-  EXPECT_EQ(actions_of(cell_dir(dir / "out2", "fixture")), std::set<int>{kTrainedSteps});
+  EXPECT_EQ(actions_of(cell_dir(dir / "out2", cell)), std::set<int>{kTrainedSteps});
 }

@@ -286,7 +286,10 @@ TEST(DemoPool, RealPoolsAsPublished) {
     const std::size_t n = ep.at("instructions").size();
     const std::size_t subs = parse_python_literal(ep.at("new_instructions").get<std::string>(), "test").size();
     instructions += n;
-    if (subs < n) unpaired += n - subs, short_paths.push_back(ep.at("path_id").get<std::string>());
+    if (subs < n) {
+      unpaired += n - subs;
+      short_paths.push_back(ep.at("path_id").dump());
+    }
     for (std::size_t k = 0; k < std::min(n, subs); ++k) {
       std::string key = ep.at("instructions")[k].get<std::string>();
       key.erase(key.find_last_not_of(" \t\r\n") + 1);

@@ -3,6 +3,7 @@
 // driven through the core's EpisodeStepper (policy_harness.hpp).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <map>
 
@@ -445,6 +446,7 @@ TEST(ExplorerPolicy, ValidActionsOnValSeenAndFarBetterThanARandomWalk) {
     auto walk = mic::testing::load_plugin<mic::Policy>("random", "", random_ctx);
     best_random = std::max(best_random, successes(*walk));
   }
+  std::printf("successes of 40: explorer %d, best of 3 random walks %d\n", explorer_success, best_random);
   EXPECT_GE(explorer_success, best_random + 5) << "explorer " << explorer_success << ", best random walk " << best_random;
 }
 

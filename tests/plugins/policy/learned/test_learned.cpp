@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "grid_houses.hpp"
 #include "plugin_loader.hpp"
 #include "training/training_world.hpp"
 #include "world/objects.hpp"
@@ -19,65 +20,11 @@ using mic::core::Episode;
 
 namespace {
 
-const char* const kRooms[] = {"kitchen", "bedroom", "bathroom", "hallway", "office", "lounge", "laundry", "garage", "porch"};
-struct Target {
-  int node;
-  int obj_id;
-  const char* name;
-};
-const Target kTargets[] = {{8, 11, "red mug"}, {2, 12, "blue towel"}, {6, 13, "wooden chair"}};
-
-// Room labels per viewpoint, as a perceiver would give them.
-class FixturePerceiver : public mic::Perceiver {
- public:
-  mic::Perception perceive(const mic::Observation& obs) const override {
-    mic::Perception p;
-    const int node = obs.viewpoint.back() - '0';
-    p.room = kRooms[node];
-    p.room_score = 1.0;
-    return p;
-  }
-};
-
+// Three houses; val_seen: every third episode of scanA (a seen house).
 std::shared_ptr<const mic::core::World> fixture_world() {
-  std::map<std::string, std::shared_ptr<const mic::core::Scan>> scans;
-  std::map<std::string, std::vector<Episode>> splits;
-  mic::core::ObjectIndex objects;
-  for (const std::string scan : {"scanA", "scanB", "scanC"}) {
-    std::vector<std::string> ids;
-    std::vector<mic::core::Position> pos;
-    std::vector<std::pair<int, int>> edges;
-    for (int i = 0; i < 9; ++i) {
-      ids.push_back(scan + "_v" + std::to_string(i));
-      pos.push_back({2.0 * (i % 3), 2.0 * (i / 3), 0});
-      if (i % 3 < 2) edges.push_back({i, i + 1});
-      if (i < 6) edges.push_back({i, i + 3});
-    }
-    auto s = std::make_shared<mic::core::Scan>(mic::core::NavGraph::from_edges(scan, ids, pos, edges));
-    for (int i = 0; i < 9; ++i) {
-      std::vector<mic::core::AnnotatedObject> here = {{{100 + i, {13}, {{0, 0, 50, 50}}}, "plain lamp"}};
-      for (const auto& t : kTargets)
-        if (t.node == i) here.push_back({{t.obj_id, {14, 15}, {{10, 10, 200, 150}, {0, 0, 20, 20}}}, t.name});
-      objects.add(scan, ids[i], here);
-    }
-    int k = 0;
-    for (const auto& t : kTargets) {
-      for (int start : {0, 4, 1, 3}) {
-        if (start == t.node) continue;
-        Episode e;
-        e.scan = scan;
-        e.id = scan + std::to_string(k) + "_" + std::to_string(t.obj_id);
-        e.instr_id = e.id + "_0";
-        for (int v : s->paths.path(start, t.node)) e.path.push_back(ids[v]);
-        e.obj_id = t.obj_id;
-        e.instruction = std::string("Go to the ") + kRooms[t.node] + " and bring me the " + t.name;
-        splits[scan == "scanA" && k % 3 == 0 ? "val_seen" : "train"].push_back(e);
-        ++k;
-      }
-    }
-    scans[scan] = s;
-  }
-  return std::make_shared<mic::core::World>(std::move(scans), std::move(splits), std::move(objects));
+  return mic::testing::grid_houses({"scanA", "scanB", "scanC"}, {0, 4, 1, 3}, [](const std::string& scan, int k) {
+    return scan == "scanA" && k % 3 == 0 ? "val_seen" : "train";
+  });
 }
 
 // What the core offers the policy: its model folder, the action limit and,
@@ -129,7 +76,7 @@ struct Fixture {
     o.heldout_scans = 1;
     o.log = on_log ? on_log : [this](const std::string& line) { log.push_back(line); };
     auto planners = [] { return mic::core::PlannerChain{mic::testing::load_plugin<mic::Planner>("hli", "", hli_context())}; };
-    return std::make_unique<mic::core::CellTrainingWorld>(world, planners, std::make_shared<FixturePerceiver>(), o);
+    return std::make_unique<mic::core::CellTrainingWorld>(world, planners, std::make_shared<mic::testing::GridRoomPerceiver>(), o);
   }
   static LearnedContext& hli_context() {
     static LearnedContext c("", nullptr);

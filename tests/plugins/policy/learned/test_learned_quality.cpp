@@ -10,6 +10,7 @@
 
 #include <filesystem>
 
+#include "grid_houses.hpp"
 #include "plugin_loader.hpp"
 #include "scratch.hpp"
 #include "test_context.hpp"
@@ -17,70 +18,14 @@
 #include "world/objects.hpp"
 
 namespace fs = std::filesystem;
-using mic::core::Episode;
 
 namespace {
 
-// Four houses, each a 3x3 grid 2 m apart with the same room at each node;
-// three named targets, each seen only from its own node; an episode per
-// target and start node (24 per house). Every 4th episode is val_seen.
-const char* const kRooms[] = {"kitchen", "bedroom", "bathroom", "hallway", "office", "lounge", "laundry", "garage", "porch"};
-struct Target {
-  int node;
-  int obj_id;
-  const char* name;
-};
-const Target kTargets[] = {{8, 21, "red mug"}, {2, 22, "blue towel"}, {6, 23, "wooden chair"}};
-
-class RoomPerceiver : public mic::Perceiver {
- public:
-  mic::Perception perceive(const mic::Observation& obs) const override {
-    mic::Perception p;
-    p.room = kRooms[obs.viewpoint.back() - '0'];
-    p.room_score = 1.0;
-    return p;
-  }
-};
-
+// Four houses, an episode per target and start node (24 per house); every
+// 4th episode of each house is val_seen (24 in all).
 std::shared_ptr<const mic::core::World> quality_world() {
-  std::map<std::string, std::shared_ptr<const mic::core::Scan>> scans;
-  std::map<std::string, std::vector<Episode>> splits;
-  mic::core::ObjectIndex objects;
-  int k = 0;
-  for (const std::string scan : {"houseA", "houseB", "houseC", "houseD"}) {
-    std::vector<std::string> ids;
-    std::vector<mic::core::Position> pos;
-    std::vector<std::pair<int, int>> edges;
-    for (int i = 0; i < 9; ++i) {
-      ids.push_back(scan + "_n" + std::to_string(i));
-      pos.push_back({2.0 * (i % 3), 2.0 * (i / 3), 0});
-      if (i % 3 < 2) edges.push_back({i, i + 1});
-      if (i < 6) edges.push_back({i, i + 3});
-    }
-    auto s = std::make_shared<mic::core::Scan>(mic::core::NavGraph::from_edges(scan, ids, pos, edges));
-    for (int i = 0; i < 9; ++i) {
-      std::vector<mic::core::AnnotatedObject> here = {{{200 + i, {13}, {{0, 0, 40, 40}}}, "plain lamp"}};
-      for (const auto& t : kTargets)
-        if (t.node == i) here.push_back({{t.obj_id, {14, 15}, {{10, 10, 200, 150}, {0, 0, 20, 20}}}, t.name});
-      objects.add(scan, ids[i], here);
-    }
-    for (const auto& t : kTargets) {
-      for (int start = 0; start < 9; ++start) {
-        if (start == t.node) continue;
-        Episode e;
-        e.scan = scan;
-        e.id = std::to_string(k) + "_" + std::to_string(t.obj_id);
-        e.instr_id = e.id + "_0";
-        for (int v : s->paths.path(start, t.node)) e.path.push_back(ids[v]);
-        e.obj_id = t.obj_id;
-        e.instruction = std::string("Go to the ") + kRooms[t.node] + " and bring me the " + t.name;
-        splits[k % 4 == 0 ? "val_seen" : "train"].push_back(e);
-        ++k;
-      }
-    }
-    scans[scan] = s;
-  }
-  return std::make_shared<mic::core::World>(std::move(scans), std::move(splits), std::move(objects));
+  return mic::testing::grid_houses({"houseA", "houseB", "houseC", "houseD"}, {0, 1, 2, 3, 4, 5, 6, 7, 8},
+                                   [](const std::string&, int k) { return k % 4 == 0 ? "val_seen" : "train"; });
 }
 
 // A small model trained for a few seconds on one thread.
@@ -114,7 +59,7 @@ struct QualityFixture {
     o.heldout_scans = 1;
     o.log = [](const std::string&) {};
     auto planners = [this] { return mic::core::PlannerChain{mic::testing::load_plugin<mic::Planner>("hli", "", hli_ctx)}; };
-    mic::core::CellTrainingWorld training(world, planners, std::make_shared<RoomPerceiver>(), o);
+    mic::core::CellTrainingWorld training(world, planners, std::make_shared<mic::testing::GridRoomPerceiver>(), o);
     auto policy = mic::testing::load_plugin<mic::Policy>(name, params, ctx);
     if (auto* trainable = policy->as_trainable()) {
       trainable->train(training);
