@@ -79,9 +79,13 @@ TEST(ShippedConfig, PaperTable2OfflineRunsEndToEndWithTheOfficialMetrics) {
       trajectories.emplace_back();
       for (const auto& step : s.at("trajectory")) trajectories.back().push_back(step.at(0).get<std::string>());
       ASSERT_EQ(trajectories.back().front(), e.path.front()) << cell.name << " " << e.instr_id << " starts elsewhere";
-      ASSERT_LE(trajectories.back().size(), 16u) << "15 actions at most";
-      predictions.push_back(s.at("predObjId").get<int>());
       if (!graphs.count(e.scan)) graphs[e.scan] = load_ref_graph(data, e.scan);
+      const auto& t = trajectories.back();
+      for (size_t k = 1; k < t.size(); ++k)  // a move to a far node is walked hop by hop
+        EXPECT_TRUE(t[k] == t[k - 1] || graphs.at(e.scan).adj.at(t[k - 1]).count(t[k]))
+            << cell.name << " " << e.instr_id << ": " << t[k - 1] << " -> " << t[k] << " is no edge";
+      // null: the agent stopped without naming an object (never the target).
+      predictions.push_back(s.at("predObjId").is_null() ? -1 : s.at("predObjId").get<int>());
     }
     std::string walked;
     for (const auto& t : trajectories)

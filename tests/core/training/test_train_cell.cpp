@@ -134,12 +134,19 @@ TEST(MicTrain, TrainsIntoTheDefaultFolderScoresOnValSeenAndSkipsAFinishedModel) 
   EXPECT_EQ(metrics["episodes"], 12);
   EXPECT_EQ(metrics["cell"], "a");
 
-  // A finished model is not trained again: a hand-changed model survives.
+  // A finished model is not trained again, only scored: a hand-changed
+  // model survives, and with --no-eval nothing is written at all.
   write_file(model / "steps.txt", "0\n");
-  ASSERT_EQ(train(dir, file, {"--no-eval"}, "again.log"), 0) << text(dir / "again.log");
+  fs::remove(model / "val_seen_metrics.json");
+  ASSERT_EQ(train(dir, file, {}, "again.log"), 0) << text(dir / "again.log");
   EXPECT_EQ(text(model / "steps.txt"), "0\n") << "the finished model was trained again";
-  EXPECT_NE(text(dir / "again.log").find("| a | " + model.string() + " | 0.0 | - |"), std::string::npos)
-      << text(dir / "again.log");
+  EXPECT_EQ(mic::base::read_json(model / "val_seen_metrics.json")["episodes"], 12) << "the finished model was not scored";
+  fs::remove(model / "val_seen_metrics.json");
+  ASSERT_EQ(train(dir, file, {"--no-eval"}, "no_eval.log"), 0) << text(dir / "no_eval.log");
+  EXPECT_EQ(text(model / "steps.txt"), "0\n");
+  EXPECT_FALSE(fs::exists(model / "val_seen_metrics.json"));
+  EXPECT_NE(text(dir / "no_eval.log").find("| a | " + model.string() + " | 0.0 | - |"), std::string::npos)
+      << text(dir / "no_eval.log");
 }
 
 TEST(MicTrain, CellAndOutErrorsNameWhatIsWrong) {

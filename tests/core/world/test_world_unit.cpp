@@ -476,7 +476,7 @@ TEST(WorldEvaluation, PredObjIdIsExactOrRefusedNamingTheInstruction) {
   EXPECT_EQ(msg.find("stoi"), std::string::npos) << msg;
   msg = with_pred("17", "\"x\"");
   EXPECT_NE(msg.find("instr_id 17, an integer"), std::string::npos) << msg;
-  EXPECT_EQ(with_pred("\"1_7_0\"", "2147483647"), "");
+  EXPECT_EQ(with_pred("\"1_7_0\"", "2147483647"), "(no error)");
 
   write_file(f, R"([{"instr_id": "1_7_0", "trajectory": [["A"]], "predObjId": 1}])");
   msg = error_of([&] { read_submission(f); });
