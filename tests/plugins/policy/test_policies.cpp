@@ -431,8 +431,10 @@ int successes(mic::Policy& policy, int* stops = nullptr) {
 }
 
 // The explorer against a seeded random walk on the same 40 episodes: it must
-// beat the best of three walks by a margin a policy that ignores W cannot
-// reach (on these episodes the walks find 0 to 2 targets, the explorer 9).
+// beat the best of three walks (1 target here) by 7, a margin an explorer
+// that walks to the first frontier instead of the best one (6) does not
+// reach; the explorer finds 9. (One that ignores the target noun finds 10:
+// on these episodes the noun does not pay, see the report of issue 19.)
 TEST(ExplorerPolicy, ValidActionsOnValSeenAndFarBetterThanARandomWalk) {
   mic::testing::TestContext ctx;
   auto policy = explorer(ctx);
@@ -447,7 +449,7 @@ TEST(ExplorerPolicy, ValidActionsOnValSeenAndFarBetterThanARandomWalk) {
     best_random = std::max(best_random, successes(*walk));
   }
   std::printf("successes of 40: explorer %d, best of 3 random walks %d\n", explorer_success, best_random);
-  EXPECT_GE(explorer_success, best_random + 5) << "explorer " << explorer_success << ", best random walk " << best_random;
+  EXPECT_GE(explorer_success, best_random + 7) << "explorer " << explorer_success << ", best random walk " << best_random;
 }
 
 }  // namespace
