@@ -8,6 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "error_of.hpp"
 #include "mic/base/io.hpp"
 #include "world/evaluation.hpp"
 #include "world_fixtures.hpp"
@@ -23,16 +24,7 @@ std::shared_ptr<const World> tiny_world(const TinyDataRoot& data) {
   return World::load(DataPaths::under(data.root), {"val_seen"});
 }
 
-// The error `f` throws, or "" when it does not throw.
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using mic::testing::error_of;
 
 SubmissionEntry entry(const std::string& id, std::vector<std::string> vps, int pred) {
   SubmissionEntry e{id, {}, pred};
@@ -484,7 +476,7 @@ TEST(WorldEvaluation, PredObjIdIsExactOrRefusedNamingTheInstruction) {
   EXPECT_EQ(msg.find("stoi"), std::string::npos) << msg;
   msg = with_pred("17", "\"x\"");
   EXPECT_NE(msg.find("instr_id 17, an integer"), std::string::npos) << msg;
-  EXPECT_EQ(with_pred("\"1_7_0\"", "2147483647"), "");
+  EXPECT_EQ(with_pred("\"1_7_0\"", "2147483647"), "(no error)");
 
   write_file(f, R"([{"instr_id": "1_7_0", "trajectory": [["A"]], "predObjId": 1}])");
   msg = error_of([&] { read_submission(f); });
