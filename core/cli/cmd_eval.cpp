@@ -44,6 +44,9 @@ int run_eval(const std::vector<std::string>& args) {
   const auto entries = read_submission(submission);  // before loading the world: fail fast on bad JSON
   const auto paths = DataPaths::from_cli(data, config);
   const auto world = World::load(paths, {split});
+  // Deliberately never freed: the process ends right after scoring, and
+  // tearing down every scan's tables and object maps cost ~15% of the run.
+  new std::shared_ptr<const World>(world);
   const EvaluationReport report = evaluate(*world, split, entries);
   for (const auto& w : report.warnings) std::cerr << "mic eval: warning: " << w << "\n";
   if (!per_episode.empty()) mic::base::write_atomic(per_episode, per_episode_to_json(report.per_episode).dump(1) + "\n");

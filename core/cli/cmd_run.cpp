@@ -85,7 +85,8 @@ int run_in_process(mic::core::RunOptions& o, const po::variables_map& vm, const 
 int run_run(const std::vector<std::string>& args) {
   std::string experiment, out, shard, lm;
   mic::cli::CellLocations where;
-  int jobs = 0, heldout = 6;
+  int jobs = 0, heldout = 6, lm_batch = 1;
+  double lm_window_ms = 5.0;
   po::options_description opts(
       "mic run EXPERIMENT.yaml [options]\n\n"
       "Expands the experiment's matrix into cells, validates every plugin and parameter,\n"
@@ -104,6 +105,11 @@ int run_run(const std::vector<std::string>& args) {
       ("dry-run", "validate the file and the data, list the cells and what is left to run; run nothing")
       ("shard", po::value(&shard), "K/N: run only the K-th of N slices of the (cell, episode) list; join with `mic merge`")
       ("lm", po::value(&lm), "replace the file's defaults.lm, e.g. '{name: gpt2, params: {model_dir: /models/gpt2-xl}}'")
+      ("lm-batch", po::value(&lm_batch)->default_value(1),
+       "coalesce up to N prompts of concurrent episodes into one model call (1: off); cells with a language "
+       "model then run max(--jobs, N) episodes at once. Completions are the same as one at a time")
+      ("lm-batch-window-ms", po::value(&lm_window_ms)->default_value(5.0),
+       "with --lm-batch: how long the oldest waiting prompt waits for batch-mates")
       ("no-train", "do not train a missing model of a trainable policy (e.g. `learned`): its cell is not run (a finished model loads)");
   mic::cli::add_training_options(opts, heldout);
   mic::cli::add_cell_location_options(opts, where);
@@ -126,6 +132,11 @@ int run_run(const std::vector<std::string>& args) {
   o.lm_override = lm;
   o.cache_root = where.cache_dir;
   o.lm_cache = where.lm_cache;
+  o.lm_batching = {lm_batch, lm_window_ms};
+  if (lm_batch < 1 || !(lm_window_ms >= 0)) {
+    std::cerr << "mic run: --lm-batch must be 1 or more and --lm-batch-window-ms 0 or more\n";
+    return 2;
+  }
   o.stop = &g_stop;
 
   struct sigaction sa {};

@@ -71,7 +71,7 @@ int run_train(const std::vector<std::string>& args) {
   o.threads = threads;
   o.heldout_scans = heldout;
   o.evaluate = vm.count("no-eval") == 0;
-  const auto world = mic::core::World::load(ex.data, {"train", "val_seen"});
+  const auto world = mic::core::World::load(ex.data, {"train", "val_seen"}, false, {o.cache_root});
   mic::core::LanguageModelPool lms(registry, ex.data, o.cache_root, !where.lm_cache.empty() ? std::filesystem::path(where.lm_cache) : ex.lm_cache);
 
   std::set<std::string> trained;  // cells differing only in their evaluation split share a model

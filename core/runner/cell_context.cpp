@@ -1,5 +1,6 @@
 #include "runner/cell_context.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -23,13 +24,6 @@ std::vector<std::string> WorldOracle::shortest_path(const std::string& scan, con
   std::vector<std::string> out;
   for (int i : s.paths.path(a, b)) out.push_back(s.graph.id(i));
   return out;
-}
-
-fs::path default_cache_root() {
-  if (const char* v = std::getenv("MIC_CACHE_DIR"); v && *v) return v;
-  if (const char* v = std::getenv("XDG_CACHE_HOME"); v && *v) return fs::path(v) / "mic";
-  if (const char* v = std::getenv("HOME"); v && *v) return fs::path(v) / ".cache" / "mic";
-  return fs::temp_directory_path() / "mic-cache";
 }
 
 namespace {
@@ -70,11 +64,12 @@ class LanguageModelPool::Context : public mic::PluginContext {
 };
 
 LanguageModelPool::LanguageModelPool(PluginRegistry& registry, DataPaths data, fs::path cache_root,
-                                     fs::path cache_file)
+                                     fs::path cache_file, LmBatchingOptions batching)
     : registry_(registry),
       data_(std::move(data)),
       cache_root_(std::move(cache_root)),
-      cache_file_(cache_file.empty() ? cache_root_ / "lm_cache.sqlite" : std::move(cache_file)) {}
+      cache_file_(cache_file.empty() ? cache_root_ / "lm_cache.sqlite" : std::move(cache_file)),
+      batching_(batching) {}
 
 LanguageModelPool::~LanguageModelPool() = default;
 
@@ -85,7 +80,11 @@ std::shared_ptr<CachedLanguageModel> LanguageModelPool::get(const PluginChoice& 
   if (auto it = failures_.find(key); it != failures_.end()) throw std::runtime_error(it->second);
   try {
     contexts_.push_back(std::make_unique<Context>(data_, plugin_cache_dir(cache_root_, lm)));
-    auto inner = registry_.create<mic::LanguageModel>(lm.name, lm.params, *contexts_.back());
+    std::shared_ptr<mic::LanguageModel> inner = registry_.create<mic::LanguageModel>(lm.name, lm.params, *contexts_.back());
+    if (batching_.enabled()) {
+      batchers_.push_back(std::make_shared<BatchingLanguageModel>(std::move(inner), batching_));
+      inner = batchers_.back();
+    }
     auto cached = std::make_shared<CachedLanguageModel>(std::move(inner), lm.name, cache_file_);
     models_[key] = cached;
     return cached;
@@ -105,6 +104,21 @@ LmCacheStats LanguageModelPool::stats() const {
     total.hits += s.hits;
     total.shared += s.shared;
     total.empty += s.empty;
+  }
+  return total;
+}
+
+LmBatchingStats LanguageModelPool::batching_stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  LmBatchingStats total;
+  for (const auto& b : batchers_) {
+    const LmBatchingStats s = b->stats();
+    total.batches += s.batches;
+    total.requests += s.requests;
+    total.callers += s.callers;
+    total.largest = std::max(total.largest, s.largest);
+    total.retried += s.retried;
+    total.model_seconds += s.model_seconds;
   }
   return total;
 }

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <string>
 
+#include "lm/batching_language_model.hpp"
 #include "lm/cached_language_model.hpp"
 #include "plugins/registry.hpp"
 #include "runner/experiment.hpp"
@@ -31,10 +32,9 @@ class WorldOracle : public mic::Oracle {
   std::string split_;
 };
 
-// Where plugins may cache derived files, and the default LM cache:
-// $MIC_CACHE_DIR, else $XDG_CACHE_HOME/mic, else ~/.cache/mic. One folder per
-// machine, so that every run, cell, job and shard shares the LM answers.
-std::filesystem::path default_cache_root();
+// Where plugins may cache derived files, and the default LM cache, is
+// default_cache_root() (world/world_cache.hpp): one folder per machine, so
+// that every run, cell, job and shard shares the LM answers.
 
 // Language models shared by every cell of a run that names the same LM
 // (same name, version and parameters), each behind the SQLite response cache.
@@ -43,12 +43,16 @@ std::filesystem::path default_cache_root();
 // answer depends on the request alone, not on the cell asking.
 class LanguageModelPool {
  public:
+  // With batching enabled, each model's misses go through a
+  // BatchingLanguageModel (requests of concurrent episodes coalesced).
   LanguageModelPool(PluginRegistry& registry, DataPaths data, std::filesystem::path cache_root,
-                    std::filesystem::path cache_file);
+                    std::filesystem::path cache_file, LmBatchingOptions batching = {});
   ~LanguageModelPool();
   std::shared_ptr<CachedLanguageModel> get(const PluginChoice& lm);
   // Summed over every model of the pool.
   LmCacheStats stats() const;
+  LmBatchingStats batching_stats() const;
+  const LmBatchingOptions& batching() const { return batching_; }
   const std::filesystem::path& cache_file() const { return cache_file_; }
 
  private:
@@ -56,9 +60,11 @@ class LanguageModelPool {
   PluginRegistry& registry_;
   DataPaths data_;
   std::filesystem::path cache_root_, cache_file_;
+  LmBatchingOptions batching_;
   std::deque<std::unique_ptr<Context>> contexts_;  // one per model; outlive the models
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<CachedLanguageModel>> models_;  // by canonical spec
+  std::vector<std::shared_ptr<BatchingLanguageModel>> batchers_;        // behind models_, when batching
   std::map<std::string, std::string> failures_;  // spec -> why it could not be created (not retried)
 };
 

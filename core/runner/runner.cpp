@@ -224,7 +224,9 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
   if (!model_dir) return;
   if (!model_dir->empty()) log << "cell " << cell.name << ": policy model " << *model_dir << "\n";
   CellContext ctx(cell, world, ex.data, cache_root, lms, registry, *model_dir);
-  const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(pending.size())));
+  // Episodes waiting on a coalescing LM use no CPU: run enough of them to fill its batches.
+  const int in_flight = cell.any_has(mic::kNeedsLanguageModel) ? std::max(jobs, lms.batching().max_batch) : jobs;
+  const int workers = std::max(1, std::min<int>(in_flight, static_cast<int>(pending.size())));
   std::vector<Agent> agents(workers);
   if (!make_agents(cell, ctx, agents, *model_dir, outcome)) return;
 
@@ -436,6 +438,11 @@ void print_outcomes(const RunResult& result, const LanguageModelPool& lms, std::
            "same command again to run them\n";
   log << "LM: " << result.lm.inner_requests << " prompt(s) sent to models, " << result.lm.hits
       << " answered by the cache (" << lms.cache_file().string() << ")\n";
+  if (lms.batching().enabled()) {
+    const LmBatchingStats b = lms.batching_stats();
+    log << "LM batching: " << b.requests << " prompt(s) in " << b.batches << " model call(s), largest " << b.largest
+        << ", " << b.model_seconds << " s in the model\n";
+  }
   if (result.lm.empty)
     log << "warning: " << result.lm.empty << " empty completion(s) from a model were used but not cached\n";
 }
@@ -454,11 +461,11 @@ RunResult run_experiment(const RunOptions& opt, PluginRegistry& registry) {
   RunResult result;
   result.out = output_folder(opt, ex);
   check_manifest(opt, result.out);
-  const auto world = World::load(ex.data, ex.splits());
-  const std::vector<CellPlan> plans = make_plans(ex, *world, opt, result.out, log);
   const fs::path cache_root = !opt.cache_root.empty() ? opt.cache_root : default_cache_root();
+  const auto world = World::load(ex.data, ex.splits(), false, {cache_root});
+  const std::vector<CellPlan> plans = make_plans(ex, *world, opt, result.out, log);
   const fs::path lm_cache = !opt.lm_cache.empty() ? opt.lm_cache : ex.lm_cache;
-  LanguageModelPool lms(registry, ex.data, cache_root, lm_cache);
+  LanguageModelPool lms(registry, ex.data, cache_root, lm_cache, opt.lm_batching);
   if (opt.dry_run) {
     dry_run_report(plans, opt, log);
     check_language_models(ex, lms);

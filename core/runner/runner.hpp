@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lm/batching_language_model.hpp"
 #include "lm/cached_language_model.hpp"
 #include "plugins/registry.hpp"
 #include "runner/cell_context.hpp"
@@ -48,6 +49,10 @@ struct RunOptions {
   std::string lm_override;       // --lm: replaces the file's defaults.lm
   std::filesystem::path cache_root;  // plugins' caches; default default_cache_root()
   std::filesystem::path lm_cache;    // default: the file's lm_cache, else <cache root>/lm_cache.sqlite
+  // --lm-batch/--lm-batch-window-ms: coalesce concurrent episodes' prompts
+  // (core/lm/batching_language_model.hpp); cells with a language model then
+  // run max(jobs, max_batch) episodes at once.
+  LmBatchingOptions lm_batching;
   std::optional<std::vector<std::filesystem::path>> plugin_search_path;  // default: the registry's
   std::ostream* log = nullptr;       // messages and progress; default std::cerr
   std::optional<bool> tty;           // the progress bar; default: whether stderr is a terminal

@@ -119,7 +119,7 @@ std::function<fs::path(const CellConfig&, const DataPaths&, LanguageModelPool&)>
   options.evaluate = false;  // the run scores it
   auto world = std::make_shared<std::shared_ptr<const World>>();
   return [&registry, options, world](const CellConfig& cell, const DataPaths& data, LanguageModelPool& lms) {
-    if (!*world) *world = World::load(data, {"train", "val_seen"});
+    if (!*world) *world = World::load(data, {"train", "val_seen"}, false, {options.cache_root});
     return train_cell(cell, data, *world, registry, lms, options).dir;
   };
 }

@@ -1,1 +1,1 @@
-mic_core_area(world DEPS mic_base yaml-cpp Threads::Threads)
+mic_core_area(world DEPS mic_base yaml-cpp Threads::Threads xxhash)

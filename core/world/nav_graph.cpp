@@ -95,6 +95,24 @@ NavGraph NavGraph::from_edges(std::string scan, std::vector<std::string> ids, st
   return g;
 }
 
+NavGraph NavGraph::from_adjacency(std::string scan, std::vector<std::string> ids, std::vector<Position> positions,
+                                  std::vector<std::vector<Edge>> adjacency) {
+  if (ids.size() != positions.size() || ids.size() != adjacency.size())
+    throw std::invalid_argument("NavGraph: ids, positions and adjacency differ in length");
+  NavGraph g;
+  g.scan_ = std::move(scan);
+  g.ids_ = std::move(ids);
+  g.positions_ = std::move(positions);
+  g.adj_ = std::move(adjacency);
+  for (size_t i = 0; i < g.ids_.size(); ++i) {
+    if (!g.index_.emplace(g.ids_[i], static_cast<int>(i)).second)
+      throw std::invalid_argument("NavGraph " + g.scan_ + ": viewpoint " + g.ids_[i] + " appears twice");
+    for (const Edge& e : g.adj_[i])
+      if (e.to < 0 || e.to >= g.size()) throw std::invalid_argument("NavGraph " + g.scan_ + ": bad edge target");
+  }
+  return g;
+}
+
 int NavGraph::index(const std::string& viewpoint) const {
   auto it = index_.find(viewpoint);
   return it == index_.end() ? -1 : it->second;
@@ -116,6 +134,19 @@ ShortestPaths::ShortestPaths(const NavGraph& g) : n_(g.size()) {
       next_[static_cast<size_t>(v) * n_ + t] = toward[v];
     }
   }
+}
+
+ShortestPaths ShortestPaths::from_tables(int n, std::vector<double> distances, std::vector<int> next_hops) {
+  const size_t cells = static_cast<size_t>(n) * static_cast<size_t>(n);
+  if (n < 0 || distances.size() != cells || next_hops.size() != cells)
+    throw std::invalid_argument("ShortestPaths: tables are not " + std::to_string(n) + " x " + std::to_string(n));
+  for (int v : next_hops)
+    if (v < -1 || v >= n) throw std::invalid_argument("ShortestPaths: next hop out of range");
+  ShortestPaths p;
+  p.n_ = n;
+  p.dist_ = std::move(distances);
+  p.next_ = std::move(next_hops);
+  return p;
 }
 
 double ShortestPaths::distance(int from, int to) const { return dist_[static_cast<size_t>(from) * n_ + to]; }

@@ -27,6 +27,9 @@ class NavGraph {
   // For tests: nodes and undirected edges given directly.
   static NavGraph from_edges(std::string scan, std::vector<std::string> ids, std::vector<Position> positions,
                              const std::vector<std::pair<int, int>>& edges);
+  // For the world cache: a graph exactly as load() built it (adjacency order and lengths kept).
+  static NavGraph from_adjacency(std::string scan, std::vector<std::string> ids, std::vector<Position> positions,
+                                 std::vector<std::vector<Edge>> adjacency);
 
   const std::string& scan() const { return scan_; }
   int size() const { return static_cast<int>(ids_.size()); }
@@ -35,6 +38,7 @@ class NavGraph {
   const std::string& id(int i) const { return ids_[i]; }
   const Position& position(int i) const { return positions_[i]; }
   const std::vector<Edge>& neighbors(int i) const { return adj_[i]; }
+  const std::vector<Position>& positions() const { return positions_; }
 
  private:
   std::string scan_;
@@ -47,11 +51,17 @@ class NavGraph {
 class ShortestPaths {
  public:
   explicit ShortestPaths(const NavGraph& g);
+  // For the world cache: the n x n tables a ShortestPaths(g) computed (sizes checked).
+  static ShortestPaths from_tables(int n, std::vector<double> distances, std::vector<int> next_hops);
+  int size() const { return n_; }
+  const std::vector<double>& distance_table() const { return dist_; }
+  const std::vector<int>& next_hop_table() const { return next_; }
   double distance(int from, int to) const;              // +inf when unreachable
   std::vector<int> path(int from, int to) const;        // from .. to inclusive; empty when unreachable
   int next_hop(int from, int to) const;                 // -1 when from == to or unreachable
 
  private:
+  ShortestPaths() = default;
   int n_ = 0;
   std::vector<double> dist_;  // n x n
   std::vector<int> next_;     // n x n: first step on a shortest path
@@ -62,6 +72,7 @@ struct Scan {
   NavGraph graph;
   ShortestPaths paths;
   explicit Scan(NavGraph g) : graph(std::move(g)), paths(graph) {}
+  Scan(NavGraph g, ShortestPaths p) : graph(std::move(g)), paths(std::move(p)) {}
 };
 
 }  // namespace mic::core

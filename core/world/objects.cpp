@@ -66,43 +66,54 @@ std::vector<AnnotatedObject> parse_objects(const json& objs, const std::string& 
   return out;
 }
 
-struct ParsedViewpoint {
-  std::string scan, viewpoint;
-  std::vector<AnnotatedObject> objects;
-};
-
 bool wanted(const std::set<std::string>& only, const std::string& scan) { return only.empty() || only.count(scan) != 0; }
+
+// "{scan}_{viewpoint}" split at its first '_'; npos when the name has no such shape.
+size_t scan_cut(const std::string& stem) {
+  auto cut = stem.find('_');
+  return (cut == std::string::npos || cut == 0 || cut + 1 == stem.size()) ? std::string::npos : cut;
+}
 }  // namespace
 
-ObjectIndex ObjectIndex::load_dir(const fs::path& dir, const std::set<std::string>& only_scans) {
+std::map<std::string, std::vector<fs::path>> ObjectIndex::list_dir(const fs::path& dir, const std::set<std::string>& only_scans) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(dir.string(), "", "expected a folder of {scan}_{viewpoint}.json files");
-  std::vector<fs::path> files;
+  std::map<std::string, std::vector<fs::path>> by_scan;
   for (const auto& entry : fs::directory_iterator(dir)) {
     const fs::path& p = entry.path();
     if (p.extension() != ".json") continue;
     const std::string stem = p.stem().string();
-    auto cut = stem.find('_');
-    if (cut == std::string::npos || cut == 0 || cut + 1 == stem.size())
-      throw InputError(p.string(), "", "expected a file name {scan}_{viewpoint}.json");
-    if (wanted(only_scans, stem.substr(0, cut))) files.push_back(p);
+    const size_t cut = scan_cut(stem);
+    if (cut == std::string::npos) throw InputError(p.string(), "", "expected a file name {scan}_{viewpoint}.json");
+    std::string scan = stem.substr(0, cut);
+    if (wanted(only_scans, scan)) by_scan[std::move(scan)].push_back(p);
   }
-  std::sort(files.begin(), files.end());
-  std::vector<ParsedViewpoint> parsed(files.size());
-  parallel_for(files.size(), [&](size_t i) {
-    const std::string f = files[i].string();
-    const std::string stem = files[i].stem().string();
-    auto cut = stem.find('_');
-    ParsedViewpoint& out = parsed[i];
-    out.scan = stem.substr(0, cut);
-    out.viewpoint = stem.substr(cut + 1);
-    const json doc = read_json(files[i]);
-    if (!doc.is_object() || doc.size() != 1 || !doc.contains(out.viewpoint))
-      throw InputError(f, "$", "expected an object with the one key \"" + out.viewpoint + "\" (the file's viewpoint)");
-    out.objects = parse_objects(doc.at(out.viewpoint), f, "$." + out.viewpoint);
-  });
+  for (auto& [_, files] : by_scan) std::sort(files.begin(), files.end());
+  return by_scan;
+}
+
+ViewpointObjects ObjectIndex::parse_file(const fs::path& file) {
+  const std::string f = file.string();
+  const std::string stem = file.stem().string();
+  const size_t cut = scan_cut(stem);
+  if (cut == std::string::npos) throw InputError(f, "", "expected a file name {scan}_{viewpoint}.json");
+  ViewpointObjects out;
+  out.viewpoint = stem.substr(cut + 1);
+  const json doc = read_json(file);
+  if (!doc.is_object() || doc.size() != 1 || !doc.contains(out.viewpoint))
+    throw InputError(f, "$", "expected an object with the one key \"" + out.viewpoint + "\" (the file's viewpoint)");
+  out.objects = parse_objects(doc.at(out.viewpoint), f, "$." + out.viewpoint);
+  return out;
+}
+
+ObjectIndex ObjectIndex::load_dir(const fs::path& dir, const std::set<std::string>& only_scans) {
+  std::vector<std::pair<std::string, fs::path>> files;  // (scan, file)
+  for (auto& [scan, paths] : list_dir(dir, only_scans))
+    for (auto& p : paths) files.emplace_back(scan, std::move(p));
+  std::vector<ViewpointObjects> parsed(files.size());
+  parallel_for(files.size(), [&](size_t i) { parsed[i] = parse_file(files[i].second); });
   ObjectIndex index;
-  for (auto& p : parsed) index.add(p.scan, p.viewpoint, std::move(p.objects));
+  for (size_t i = 0; i < files.size(); ++i) index.add(files[i].first, parsed[i].viewpoint, std::move(parsed[i].objects));
   return index;
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <set>
 #include <string>
 #include <unordered_map>
@@ -18,8 +19,21 @@ struct AnnotatedObject {
   std::string name;  // '#' replaced by ' '
 };
 
+// One BBox file's visible objects (those with non-empty visible_pos), by objId.
+struct ViewpointObjects {
+  std::string viewpoint;
+  std::vector<AnnotatedObject> objects;
+};
+
 class ObjectIndex {
  public:
+  // The BBox files of a per-viewpoint folder, grouped by scan (each sorted);
+  // a name that is not {scan}_{viewpoint}.json is an InputError. With
+  // only_scans non-empty, other scans are left out.
+  static std::map<std::string, std::vector<std::filesystem::path>> list_dir(const std::filesystem::path& dir,
+                                                                            const std::set<std::string>& only_scans = {});
+  // Parses one BBox/{scan}_{viewpoint}.json file.
+  static ViewpointObjects parse_file(const std::filesystem::path& file);
   // The per-viewpoint folder BBox/{scan}_{viewpoint}.json, as published:
   // {viewpoint: {objId: {name, visible_pos, bbox2d}}}. With only_scans
   // non-empty, files of other scans are skipped (not parsed).

@@ -1,5 +1,6 @@
 #include "world/world.hpp"
 
+#include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -37,10 +38,31 @@ void check_episode_viewpoints(const std::vector<Episode>& episodes, const World&
                          "viewpoint " + e.path[k] + " is not in the navigation graph of " + e.scan);
   }
 }
+
+// Each scan's sources: its graph when needed, and its BBox files when the per-viewpoint folder is used.
+std::vector<ScanSources> scan_sources(const DataPaths& paths, const std::set<std::string>& graph_scans, bool all_scans,
+                                      bool bbox_folder, WorldCache& cache) {
+  std::map<std::string, ScanSources> by_scan;
+  const fs::path connectivity = paths.get("connectivity");
+  for (const auto& name : graph_scans) {
+    auto& s = by_scan[name];
+    s.scan = name;
+    s.connectivity = connectivity / (name + "_connectivity.json");
+  }
+  if (bbox_folder)
+    for (auto& [name, files] : cache.list_bbox_dir(paths.get("bbox_dir"), all_scans ? std::set<std::string>{} : graph_scans)) {
+      auto& s = by_scan[name];
+      s.scan = name;
+      s.bbox_files = std::move(files);
+    }
+  std::vector<ScanSources> out;
+  for (auto& [_, s] : by_scan) out.push_back(std::move(s));
+  return out;
+}
 }  // namespace
 
-std::shared_ptr<const World> World::load(const DataPaths& paths, const std::vector<std::string>& splits,
-                                         bool all_scans) {
+std::shared_ptr<const World> World::load(const DataPaths& paths, const std::vector<std::string>& splits, bool all_scans,
+                                         const WorldCacheOptions& cache_options, WorldCacheStats* cache_stats) {
   std::map<std::string, std::vector<Episode>> episodes;
   std::set<std::string> scan_names;
   for (const auto& split : splits) {
@@ -50,25 +72,26 @@ std::shared_ptr<const World> World::load(const DataPaths& paths, const std::vect
   if (all_scans)
     for (auto& s : read_scan_list(paths.get("connectivity") / "scans.txt")) scan_names.insert(std::move(s));
 
-  std::vector<std::string> names(scan_names.begin(), scan_names.end());
-  std::vector<std::shared_ptr<const Scan>> built(names.size());
-  const fs::path connectivity = paths.get("connectivity");
-  parallel_for(names.size(), [&](size_t i) {
-    built[i] = std::make_shared<const Scan>(NavGraph::load(connectivity / (names[i] + "_connectivity.json"), names[i]));
-  });
-  std::map<std::string, std::shared_ptr<const Scan>> scans;
-  for (size_t i = 0; i < names.size(); ++i) scans.emplace(names[i], std::move(built[i]));
-
-  // The published per-viewpoint folder if present, else DUET's merged file.
+  // The published per-viewpoint folder if present (cached with the graphs), else DUET's merged file.
   const fs::path bbox_dir = paths.get("bbox_dir"), bbox_merged = paths.get("bbox_merged");
-  const std::set<std::string> only = all_scans ? std::set<std::string>{} : scan_names;
-  ObjectIndex objects;
-  if (fs::is_directory(bbox_dir))
-    objects = ObjectIndex::load_dir(bbox_dir, only);
-  else if (fs::is_regular_file(bbox_merged))
-    objects = ObjectIndex::load_merged(bbox_merged, only);
-  else
+  const bool bbox_folder = fs::is_directory(bbox_dir);
+  if (!bbox_folder && !fs::is_regular_file(bbox_merged))
     throw InputError(bbox_dir.string(), "", "no object annotations: neither this folder nor " + bbox_merged.string() + " exists");
+
+  WorldCache cache(cache_options, fs::absolute(paths.get("connectivity")).string() + "\n" +
+                                      fs::absolute(bbox_folder ? bbox_dir : bbox_merged).string());
+  const std::vector<ScanSources> sources = scan_sources(paths, scan_names, all_scans, bbox_folder, cache);
+  std::vector<ScanParts> parts(sources.size());
+  parallel_for(sources.size(), [&](size_t i) { parts[i] = cache.load(sources[i]); });
+  if (cache_stats) *cache_stats = cache.stats();
+
+  std::map<std::string, std::shared_ptr<const Scan>> scans;
+  ObjectIndex objects;
+  for (size_t i = 0; i < sources.size(); ++i) {
+    if (parts[i].scan) scans.emplace(sources[i].scan, std::move(parts[i].scan));
+    for (auto& vp : parts[i].objects) objects.add(sources[i].scan, vp.viewpoint, std::move(vp.objects));
+  }
+  if (!bbox_folder) objects = ObjectIndex::load_merged(bbox_merged, all_scans ? std::set<std::string>{} : scan_names);
 
   auto world = std::make_shared<World>(std::move(scans), std::move(episodes), std::move(objects));
   for (const auto& split : splits) check_episode_viewpoints(world->episodes(split), *world, paths.episodes(split));

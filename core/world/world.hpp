@@ -11,15 +11,18 @@
 #include "world/episodes.hpp"
 #include "world/nav_graph.hpp"
 #include "world/objects.hpp"
+#include "world/world_cache.hpp"
 
 namespace mic::core {
 
 class World {
  public:
   // Loads the given splits' episodes, the graphs of their scans (or of all
-  // scans in connectivity/scans.txt when all_scans) and the object index.
+  // scans in connectivity/scans.txt when all_scans) and the object index,
+  // graphs and per-viewpoint objects through the world cache (world_cache.hpp).
   static std::shared_ptr<const World> load(const DataPaths& paths, const std::vector<std::string>& splits,
-                                           bool all_scans = false);
+                                           bool all_scans = false, const WorldCacheOptions& cache = {},
+                                           WorldCacheStats* cache_stats = nullptr);
   // For tests: assemble a world from parts.
   World(std::map<std::string, std::shared_ptr<const Scan>> scans, std::map<std::string, std::vector<Episode>> splits,
         ObjectIndex objects);

@@ -1,12 +1,15 @@
 #include "mic/base/io.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <sstream>
 #include <thread>
 
@@ -46,11 +49,18 @@ InputError::InputError(const std::string& file, const std::string& field, const 
     : std::runtime_error(join_message(file, field, message)), file_(file), field_(field) {}
 
 std::string read_text(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string(), "", "cannot open file (" + std::string(std::strerror(errno)) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  // One read of the known size: the world loaders read thousands of files.
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(file.c_str(), "rb"), &std::fclose);
+  if (!f) throw InputError(file.string(), "", "cannot open file (" + std::string(std::strerror(errno)) + ")");
+  std::string text;
+  struct stat st {};
+  if (::fstat(::fileno(f.get()), &st) == 0 && S_ISREG(st.st_mode)) text.resize(static_cast<size_t>(st.st_size));
+  size_t got = std::fread(text.data(), 1, text.size(), f.get());
+  text.resize(got);
+  char buf[65536];  // files that grew, or that stat cannot size (pipes)
+  while ((got = std::fread(buf, 1, sizeof buf, f.get())) > 0) text.append(buf, got);
+  if (std::ferror(f.get())) throw InputError(file.string(), "", "cannot read file (" + std::string(std::strerror(errno)) + ")");
+  return text;
 }
 
 nlohmann::json read_json(const std::filesystem::path& file) {
