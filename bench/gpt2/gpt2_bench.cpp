@@ -98,15 +98,7 @@ int main(int argc, char** argv) {
   }
   if (!fs::exists(dir / "model.safetensors")) {
     std::cerr << "writing random GPT-2 124M weights to " << dir << "\n";
-    mic_test_gpt2::RandomGpt2 c;
-    c.n_layer = 12;
-    c.n_head = 12;
-    c.n_embd = 768;
-    c.n_positions = 1024;
-    c.vocab_size = 50257;
-    c.weight_std = 0.02f;  // Hugging Face's initialisation
-    c.random_norms = false;
-    mic_test_gpt2::write_random_gpt2(dir, c);
+    mic_test_gpt2::write_random_gpt2(dir, mic_test_gpt2::random_gpt2_124m());
   }
   mic_gpt2::set_cpu_threads(threads);
   mic_gpt2::Gpt2Model model(dir.string(), torch::kCPU);

@@ -107,7 +107,7 @@ int run_run(const std::vector<std::string>& args) {
       ("lm", po::value(&lm), "replace the file's defaults.lm, e.g. '{name: gpt2, params: {model_dir: /models/gpt2-xl}}'")
       ("lm-batch", po::value(&lm_batch)->default_value(1),
        "coalesce up to N prompts of concurrent episodes into one model call (1: off); cells with a language "
-       "model then run max(--jobs, N) episodes at once. Completions are the same as one at a time")
+       "model then run max(--jobs, 2N) episodes at once (one batch fills while the other is in the model). Completions are the same as one at a time")
       ("lm-batch-window-ms", po::value(&lm_window_ms)->default_value(5.0),
        "with --lm-batch: how long the oldest waiting prompt waits for batch-mates")
       ("no-train", "do not train a missing model of a trainable policy (e.g. `learned`): its cell is not run (a finished model loads)");

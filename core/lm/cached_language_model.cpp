@@ -243,7 +243,8 @@ CachedLanguageModel::~CachedLanguageModel() = default;
 std::string CachedLanguageModel::model_id() const { return model_id_; }
 
 LmCacheStats CachedLanguageModel::stats() const {
-  return {inner_calls_.load(), inner_requests_.load(), hits_.load(), shared_.load(), empty_.load()};
+  return {inner_calls_.load(), inner_requests_.load(), hits_.load(), shared_.load(), empty_.load(),
+          static_cast<double>(inner_ns_.load()) * 1e-9};
 }
 
 std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<mic::LmRequest>& batch) {
@@ -325,7 +326,10 @@ std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<m
     try {
       ++inner_calls_;
       inner_requests_ += misses.size();
+      const auto t0 = std::chrono::steady_clock::now();
       std::vector<mic::LmCompletion> got = inner_->complete(misses);
+      inner_ns_ += static_cast<std::uint64_t>(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
       if (got.size() != misses.size()) {
         throw std::runtime_error("language model '" + backend_ + "' returned " + std::to_string(got.size()) +
                                  " completions for " + std::to_string(misses.size()) + " prompts");

@@ -50,6 +50,7 @@ struct LmCacheStats {
   std::uint64_t hits = 0;            // requests answered from the cache file
   std::uint64_t shared = 0;          // requests that waited on another thread's in-flight call
   std::uint64_t empty = 0;           // empty completions: returned, never cached
+  double inner_seconds = 0;          // wall time callers waited on the wrapped model, summed over callers
 };
 
 class CachedLanguageModel : public mic::LanguageModel {
@@ -87,7 +88,7 @@ class CachedLanguageModel : public mic::LanguageModel {
   std::string model_id_;
   std::filesystem::path file_;
   std::unique_ptr<Db> db_;
-  std::atomic<std::uint64_t> inner_calls_{0}, inner_requests_{0}, hits_{0}, shared_{0}, empty_{0};
+  std::atomic<std::uint64_t> inner_calls_{0}, inner_requests_{0}, hits_{0}, shared_{0}, empty_{0}, inner_ns_{0};
 };
 
 }  // namespace mic::core

@@ -104,6 +104,7 @@ LmCacheStats LanguageModelPool::stats() const {
     total.hits += s.hits;
     total.shared += s.shared;
     total.empty += s.empty;
+    total.inner_seconds += s.inner_seconds;
   }
   return total;
 }

@@ -224,8 +224,11 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
   if (!model_dir) return;
   if (!model_dir->empty()) log << "cell " << cell.name << ": policy model " << *model_dir << "\n";
   CellContext ctx(cell, world, ex.data, cache_root, lms, registry, *model_dir);
-  // Episodes waiting on a coalescing LM use no CPU: run enough of them to fill its batches.
-  const int in_flight = cell.any_has(mic::kNeedsLanguageModel) ? std::max(jobs, lms.batching().max_batch) : jobs;
+  // Episodes waiting on a coalescing LM use no CPU: run enough of them that
+  // one batch fills while the previous one is in the model (twice the batch).
+  const int in_flight = cell.any_has(mic::kNeedsLanguageModel) && lms.batching().enabled()
+                            ? std::max(jobs, 2 * lms.batching().max_batch)
+                            : jobs;
   const int workers = std::max(1, std::min<int>(in_flight, static_cast<int>(pending.size())));
   std::vector<Agent> agents(workers);
   if (!make_agents(cell, ctx, agents, *model_dir, outcome)) return;
@@ -436,7 +439,8 @@ void print_outcomes(const RunResult& result, const LanguageModelPool& lms, std::
   if (unfinished)
     log << unfinished << " episode(s) stopped by an infrastructure failure (above) were not kept; fix it and run the "
            "same command again to run them\n";
-  log << "LM: " << result.lm.inner_requests << " prompt(s) sent to models, " << result.lm.hits
+  log << "LM: " << result.lm.inner_requests << " prompt(s) sent to models (episodes waited " << result.lm.inner_seconds
+      << " s on them in all), " << result.lm.hits
       << " answered by the cache (" << lms.cache_file().string() << ")\n";
   if (lms.batching().enabled()) {
     const LmBatchingStats b = lms.batching_stats();

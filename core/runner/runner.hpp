@@ -51,7 +51,7 @@ struct RunOptions {
   std::filesystem::path lm_cache;    // default: the file's lm_cache, else <cache root>/lm_cache.sqlite
   // --lm-batch/--lm-batch-window-ms: coalesce concurrent episodes' prompts
   // (core/lm/batching_language_model.hpp); cells with a language model then
-  // run max(jobs, max_batch) episodes at once.
+  // run max(jobs, 2 x max_batch) episodes at once.
   LmBatchingOptions lm_batching;
   std::optional<std::vector<std::filesystem::path>> plugin_search_path;  // default: the registry's
   std::ostream* log = nullptr;       // messages and progress; default std::cerr

@@ -65,4 +65,18 @@ inline void write_random_gpt2(const std::filesystem::path& folder, const RandomG
   mic_support::write_safetensors((folder / "model.safetensors").string(), tensors, {{"format", "pt"}}, c.dtype);
 }
 
+// GPT-2 124M shapes with Hugging Face's initialisation, as bench/gpt2 and
+// bench/lm_cell time them (~500 MB as float32).
+inline RandomGpt2 random_gpt2_124m() {
+  RandomGpt2 c;
+  c.n_layer = 12;
+  c.n_head = 12;
+  c.n_embd = 768;
+  c.n_positions = 1024;
+  c.vocab_size = 50257;
+  c.weight_std = 0.02f;
+  c.random_norms = false;
+  return c;
+}
+
 }  // namespace mic_test_gpt2
