@@ -56,6 +56,9 @@ int run_eval(const std::vector<std::string>& args) {
             << ", " << predictions.entries.size() << " entries\n";
   const auto paths = DataPaths::from_cli(data, config);
   const auto world = World::load(paths, {split});
+  // Deliberately never freed: the process ends right after scoring, and
+  // tearing down every scan's tables and object maps cost ~15% of the run.
+  new std::shared_ptr<const World>(world);
   const EvaluationReport report = evaluate(*world, split, predictions.entries);
   for (const auto& w : report.warnings) std::cerr << "mic eval: warning: " << w << "\n";
   if (!per_episode.empty()) mic::base::write_atomic(per_episode, per_episode_to_json(report.per_episode).dump(1) + "\n");
