@@ -35,11 +35,15 @@ endif()
 set(MIC_WARNINGS -Wall -Wextra)
 
 include(cmake/MicPlugin.cmake)
+include(cmake/MicPython.cmake)
 
 add_subdirectory(interfaces)
 add_subdirectory(libs)
 add_subdirectory(core)
 add_subdirectory(plugins)
+if(MIC_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(MIC_BUILD_TESTS)
   enable_testing()

@@ -8,7 +8,7 @@ pkgs=(build-essential cmake pkg-config
       libboost-dev libboost-program-options-dev libboost-filesystem-dev
       libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
       nlohmann-json3-dev libsqlite3-dev libcurl4-openssl-dev
-      python3-torch)
+      python3-torch python3-dev pybind11-dev python3-pybind11 python3-pytest)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,0 +1,27 @@
+"""mic from Python: the REVERIE world, the core's environment and stepper, the
+official evaluation, experiments and their results, and C++ plugins.
+
+    import mic
+    world = mic.World.load(splits=["val_seen"])
+    print(mic.evaluate(world, "val_seen", "results/x/cell/submission.json").metrics)
+
+Python plugins (planner, policy, perceiver) are classes named in an experiment
+file, e.g. ``planner: {name: python, params: {class: my_pkg.planners:RegexGoal}}``;
+see plugins/planner/python/python.cpp and examples/python_planner/.
+"""
+import json as _json
+import os as _os
+import tempfile as _tempfile
+
+from ._mic import *  # noqa: F401,F403
+from ._mic import evaluate
+
+
+def evaluate_entries(world, split, entries):
+    """Scores [{'instr_id', 'trajectory', 'predObjId'}] given as Python objects,
+    through the same reader and checks as a submission file."""
+    with _tempfile.TemporaryDirectory() as tmp:
+        path = _os.path.join(tmp, "submission.json")
+        with open(path, "w") as f:
+            _json.dump(list(entries), f)
+        return evaluate(world, split, path)

@@ -1,0 +1,57 @@
+"""Python planners the tests configure (tests/plugins/planner/python)."""
+import mic
+
+
+class FixedGoal:
+    """W_G = {object, room} from its params; one step appended in place."""
+    params = {"object": "towel", "room": "bathroom", "steps": 1, "mention": True}
+
+    def __init__(self, params, context):
+        self.params = params
+        self.seed = context.seed
+
+    def begin_episode(self, episode, w, prompts):
+        w.goal = mic.Goal(object=self.params["object"], room=self.params["room"] if self.params["mention"] else "",
+                          source="fixture")
+        for k in range(self.params["steps"]):
+            w.steps.append(mic.Step(text=f"step {k} of {episode.instr_id}", origin="fixture"))
+        prompts.append(mic.PromptRecord("fixture", "prompt " + episode.instr_id, "done"))
+
+
+class Raising:
+    """Fails on episodes whose instr_id ends in _0: its error, not the run's."""
+
+    def __init__(self, params, context):
+        pass
+
+    def begin_episode(self, episode, w, prompts):
+        if episode.instr_id.endswith("_0"):
+            raise ValueError("no plan for " + episode.instr_id)
+
+
+class ReadsNames:
+    """Reads the annotated names of the objects in view (declared in YAML or not)."""
+
+    def __init__(self, params, context):
+        self.context = context
+
+    def begin_episode(self, episode, w, prompts):
+        pass
+
+    def update(self, obs, perception, w, prompts):
+        names = self.context.annotations()
+        w.goal = mic.Goal(landmarks=sorted({names.object_name(obs.scan, obs.viewpoint, o.obj_id) for o in obs.objects}),
+                          source="names")
+
+
+class NeedsNames(ReadsNames):
+    """Declares in the class that it reads annotations."""
+    capabilities = {"reads_annotations"}
+
+
+class AsksOracle:
+    def __init__(self, params, context):
+        self.truth = context.oracle()
+
+    def begin_episode(self, episode, w, prompts):
+        pass

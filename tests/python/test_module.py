@@ -1,0 +1,119 @@
+"""The module `mic` on ../shared/data: the world, the core's environment and
+stepper, evaluation equal to `mic eval`, runs and their results, C++ plugins."""
+import json
+import math
+import subprocess
+
+import pytest
+
+import mic
+from mic_testing import CLI, DATA, write
+
+
+@pytest.fixture(scope="module")
+def world():
+    return mic.World.load(data=DATA, splits=["val_seen"])
+
+
+def test_the_world_holds_graphs_distances_and_objects(world):
+    assert world.splits == {"val_seen": 1384}
+    e = world.episodes("val_seen")[0]
+    assert e.scan in world.scans() and e.path[0] in world.viewpoints(e.scan)
+    start, goal = e.path[0], e.path[-1]
+    path = world.shortest_path(e.scan, start, goal)
+    assert path[0] == start and path[-1] == goal
+    hops = sum(dict(world.neighbors(e.scan, a))[b] for a, b in zip(path, path[1:]))
+    assert math.isclose(world.distance(e.scan, start, goal), hops)
+    assert math.isclose(world.distance(e.scan, goal, start), hops)
+    seen = [o.obj_id for o in world.objects(e.scan, goal)]
+    assert e.obj_id in seen and world.object_name(e.scan, goal, e.obj_id)
+    assert e.view().instr_id == e.instr_id and not hasattr(e.view(), "path")
+
+
+def shortest_path_submission(world):
+    env = mic.Environment(world, max_actions=15)
+    entries = []
+    for e in world.episodes("val_seen"):
+        env.reset(e)
+        for vp in world.shortest_path(e.scan, e.path[0], e.path[-1])[1:]:
+            assert vp in [c.viewpoint for c in env.observe().candidates]
+            assert env.step(mic.Action.move(vp)) == ""
+        assert env.step(mic.Action.stop(e.obj_id)) == "" and env.done and env.end_reason == "stop"
+        entries.append(dict(env.submission_entry(), instr_id=e.instr_id))
+    return entries
+
+
+def test_the_environment_and_evaluate_match_mic_eval(world, tmp_path):
+    entries = shortest_path_submission(world)
+    report = mic.evaluate_entries(world, "val_seen", entries)
+    assert report.episodes == 1384 and round(report.metrics["SR"], 2) == 99.49  # as the README says
+    path = tmp_path / "submission.json"
+    path.write_text(json.dumps(entries))
+    cli = subprocess.run([CLI, "eval", "--data", DATA, "--split", "val_seen", "--submission", str(path), "--json",
+                          "--per-episode", str(tmp_path / "per.json")], capture_output=True, text=True, check=True)
+    assert mic.evaluate(world, "val_seen", str(path)).metrics == json.loads(cli.stdout)
+    assert report.per_episode == json.loads((tmp_path / "per.json").read_text())
+
+
+def test_a_refused_action_says_why(world):
+    env = mic.Environment(world)
+    env.reset(world.episodes("val_seen")[0].instr_id)
+    assert "not" in env.step(mic.Action.move("nowhere")) and env.done
+
+
+EXPERIMENT = """
+    name: small
+    split: val_seen
+    episodes: 16
+    defaults: {planner: [hli, gosp-prior], perceiver: roasp-clip-labels, policy: explorer}
+    matrix:
+      policy: [explorer, oracle]
+    """
+
+
+def test_run_and_read_the_results(tmp_path):
+    yaml = write(tmp_path, "small.yaml", EXPERIMENT)
+    result = mic.run(yaml, jobs=2, out=str(tmp_path / "out"), data=DATA)
+    assert result["exit_code"] == 0 and "| explorer |" in result["table"]
+    table = mic.read_table(result["out"])
+    rows = {r["cell"]: r for r in table["rows"]}
+    assert set(rows) == {"explorer", "oracle"} and rows["oracle"]["marks"] == "(oracle)"
+    assert rows["oracle"]["SR"] > 90 and rows["explorer"]["episodes"] == 16
+    metrics = json.loads((tmp_path / "out" / rows["explorer"]["folder"] / "metrics.json").read_text())
+    assert metrics["SPL"] == rows["explorer"]["SPL"]
+    records = mic.read_episodes(str(tmp_path / "out" / rows["explorer"]["folder"]))
+    assert len(records) == 16 and all(r["w"]["goal"]["source"] == "gosp-prior" for r in records)
+
+
+def test_an_agent_steps_as_mic_run_does(tmp_path, world):
+    yaml = write(tmp_path, "small.yaml", EXPERIMENT)
+    mic.run(yaml, jobs=1, out=str(tmp_path / "out"), data=DATA)
+    explorer = next(r for r in mic.read_table(str(tmp_path / "out"))["rows"] if r["cell"] == "explorer")
+    logged = {r["instr_id"]: r for r in mic.read_episodes(str(tmp_path / "out" / explorer["folder"]))}
+    agent = mic.Agent(yaml, cell="explorer", data=DATA, world=world)
+    for instr_id, record in logged.items():
+        assert agent.run_episode(instr_id)["trajectory"] == record["trajectory"]
+        st = agent.start(instr_id)  # the same episode, each action chosen from Python
+        while st.sense():
+            st.apply(st.act())
+        result = st.result()
+        assert result["trajectory"] == record["trajectory"] and result["pred_obj_id"] == record["pred_obj_id"]
+
+
+def test_cpp_plugins_from_python(tmp_path, world):
+    agent = mic.Agent(write(tmp_path, "small.yaml", EXPERIMENT), cell="explorer", data=DATA, world=world)
+    hli, gosp_prior = agent.planners
+    e = world.episodes("val_seen")[0]
+    w = mic.Instruction()
+    w.high_level = e.instruction
+    w, prompts = gosp_prior.begin_episode(e.view(), w)
+    assert w.goal.source == "gosp-prior" and w.goal.object
+    assert all(p.source.startswith("gosp-prior") for p in prompts)
+    env = mic.Environment(world)
+    env.reset(e)
+    obs = env.observe()
+    perception = agent.perceiver.perceive(obs)
+    assert perception.room and perception.objects
+    agent.policy.begin_episode(e.view(), w)
+    action = agent.policy.act(obs, perception, w)
+    assert action.kind in (mic.Action.Kind.Move, mic.Action.Kind.Stop)
