@@ -1,3 +1,3 @@
 if(MIC_WITH_PYTHON)
-  mic_pytest(python)
+  mic_pytest(python_module)
 endif()

@@ -117,3 +117,26 @@ def test_cpp_plugins_from_python(tmp_path, world):
     agent.policy.begin_episode(e.view(), w)
     action = agent.policy.act(obs, perception, w)
     assert action.kind in (mic.Action.Kind.Move, mic.Action.Kind.Stop)
+
+
+def test_a_python_plugin_runs_inside_python(tmp_path):
+    # mic.run from a Python process: the plugin uses this interpreter (no second one), --jobs 2.
+    write(tmp_path, "inline_planner.py", """
+        import mic
+        class Goal:
+            def __init__(self, params, context):
+                pass
+            def begin_episode(self, episode, w, prompts):
+                w.goal = mic.Goal(object="sofa", source="inline")
+        """)
+    yaml = write(tmp_path, "p.yaml", f"""
+        name: p
+        split: val_seen
+        episodes: 8
+        defaults: {{planner: [hli, {{name: python, params: {{class: "inline_planner:Goal", path: ["{tmp_path}"]}}}}],
+                   perceiver: none, policy: explorer}}
+        """)
+    result = mic.run(yaml, jobs=2, out=str(tmp_path / "out"), data=DATA)
+    assert result["exit_code"] == 0
+    records = mic.read_episodes(result["cells"][0]["dir"])
+    assert len(records) == 8 and all(r["w"]["goal"]["object"] == "sofa" and not r["error"] for r in records)
