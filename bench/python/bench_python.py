@@ -61,6 +61,7 @@ def mic_run(yaml, out, jobs):
     for name, folder in folders.items():
         with open(os.path.join(out, folder, "summary.json")) as f:
             summaries[name] = json.load(f)
+        summaries[name]["dir"] = os.path.join(out, folder)
     return wall, summaries
 
 
@@ -73,25 +74,31 @@ def bench_explorer(tmp, n):
     ids = [r["instr_id"] for r in agent_ids(world, n)]
     agent.run_episode(ids[0])  # warm: plugin caches, GloVe
 
-    def stepped():
+    def stepped(record=True):
         trajectories = []
         for i in ids:
             st = agent.start(i)
             while st.sense():
                 st.apply(st.act())
-            trajectories.append(st.result()["trajectory"])
+            trajectories.append(st.result()["trajectory"] if record else None)
         return trajectories
 
-    t_py, trajectories = timed(stepped)
-    t_cpp, records = timed(lambda: [agent.run_episode(i) for i in ids])
+    def best(fn):  # best of 3: the machine is shared, the minimum is the least disturbed
+        return min((timed(fn) for _ in range(3)), key=lambda r: r[0])
+
+    t_bare, _ = best(lambda: stepped(record=False))
+    t_py, trajectories = best(stepped)
+    t_cpp, records = best(lambda: [agent.run_episode(i) for i in ids])
     assert trajectories == [r["trajectory"] for r in records], "Python stepping walked elsewhere"
-    wall, summaries = mic_run(yaml, os.path.join(tmp, "out_explorer"), 1)
-    (summary,) = summaries.values()
-    in_loop = summary["time"]["total_s"]
-    print(f"explorer, {n} episodes:")
-    print(f"  stepped from Python (mic.Agent.start) {n / t_py:8.1f} ep/s  ({t_py:.2f} s)")
-    print(f"  module run_episode (C++ loop)         {n / t_cpp:8.1f} ep/s  ({t_cpp:.2f} s)")
-    print(f"  mic run --jobs 1, episode time        {n / in_loop:8.1f} ep/s  ({in_loop:.2f} s; process wall {wall:.2f} s)")
+    runs = [mic_run(yaml, os.path.join(tmp, f"out_explorer{k}"), 1) for k in range(3)]
+    wall = min(w for w, _ in runs)
+    in_loop = min(next(iter(s.values()))["time"]["total_s"] for _, s in runs)
+    print(f"explorer, {n} episodes, one thread:")
+    print(f"  stepped from Python, no record        {n / t_bare:8.1f} ep/s  ({t_bare:.2f} s)")
+    print(f"  stepped from Python + record (dict)   {n / t_py:8.1f} ep/s  ({t_py:.2f} s)")
+    print(f"  module run_episode (C++ loop) + record{n / t_cpp:8.1f} ep/s  ({t_cpp:.2f} s)")
+    print(f"  mic run --jobs 1, summed episode time {n / in_loop:8.1f} ep/s  ({in_loop:.2f} s; process wall {wall:.2f} s,")
+    print("    world and plugins loaded, results written)")
 
 
 def agent_ids(world, n):
@@ -99,6 +106,36 @@ def agent_ids(world, n):
     eps = world.episodes("val_seen")
     n = min(n, len(eps))
     return [{"instr_id": eps[k * len(eps) // n].instr_id} for k in range(n)]
+
+
+POLICIES = """
+name: bench_policies
+split: val_seen
+episodes: {n}
+defaults: {{planner: [hli, gosp-prior], perceiver: roasp-clip-labels, policy: explorer}}
+matrix:
+  policy: [explorer, {{name: python, params: {{class: "frontier_policy:NearestFrontier", path: [{example}]}}}}]
+"""
+
+
+def short(name):
+    return "python" if "python" in name else name
+
+
+def bench_gil(tmp, n):
+    """A policy is called at every step: what --jobs 2 costs a Python policy
+    (its calls wait for the interpreter lock) against a C++ one."""
+    yaml = os.path.join(tmp, "policies.yaml")
+    with open(yaml, "w") as f:
+        f.write(POLICIES.format(n=n, example=os.path.join(ROOT, "examples", "python_policy")))
+    print(f"policies, C++ explorer vs Python frontier policy, {n} episodes, summed policy time per episode:")
+    for jobs in (1, 2):
+        wall, summaries = mic_run(yaml, os.path.join(tmp, f"out_policies_{jobs}"), jobs)
+        for name, s in summaries.items():
+            per = 1e6 * s["time"]["policy_s"] / s["episodes"]
+            total = 1e3 * s["time"]["total_s"] / s["episodes"]
+            print(f"  --jobs {jobs} {short(name):10s} policy {per:8.1f} us/episode  episode {total:6.2f} ms")
+        print(f"  --jobs {jobs} wall (both cells, world load included) {wall:.2f} s")
 
 
 def bench_planners(tmp, n, plugin_dir):
@@ -112,8 +149,8 @@ def bench_planners(tmp, n, plugin_dir):
         wall, summaries = mic_run(yaml, out, jobs)
         for name, s in summaries.items():
             per = 1e6 * s["time"]["planner_s"] / s["episodes"]
-            print(f"  --jobs {jobs} {name:40s} planner {per:8.1f} us/episode  SR {s['metrics']['SR']:.2f}")
-            with open(os.path.join(out, s["name"] + "-" + s["hash"], "submission.json"), "rb") as f:
+            print(f"  --jobs {jobs} {short(name):12s} planner {per:8.1f} us/episode  SR {s['metrics']['SR']:.2f}")
+            with open(os.path.join(s["dir"], "submission.json"), "rb") as f:
                 subs.setdefault(jobs, []).append(f.read())
         print(f"  --jobs {jobs} wall (both cells, world load included) {wall:.2f} s")
     print("  C++ and Python submissions identical:", all(a == b for a, b in subs.values()))
@@ -126,6 +163,7 @@ def main():
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         bench_explorer(tmp, a.episodes)
+        bench_gil(tmp, a.episodes)
         if a.keyword_plugin_dir:
             bench_planners(tmp, a.episodes, a.keyword_plugin_dir)
 

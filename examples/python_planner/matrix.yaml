@@ -3,7 +3,7 @@
 #   build/bin/mic run examples/python_planner/matrix.yaml --jobs 2
 name: python_planner
 split: val_seen
-episodes: 200
+episodes: all
 defaults: {planner: [hli], perceiver: roasp-clip-labels, policy: explorer}
 matrix:
   planner:

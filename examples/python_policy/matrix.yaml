@@ -3,7 +3,7 @@
 #   build/bin/mic run examples/python_policy/matrix.yaml --jobs 2
 name: python_policy
 split: val_seen
-episodes: 200
+episodes: all
 defaults: {planner: [hli, gosp-prior], perceiver: roasp-clip-labels, policy: explorer}
 matrix:
   policy:

@@ -11,7 +11,7 @@ from mic_testing import DATA, SOURCE, cells, episodes, mic_run, write
 def shortened(example, count):
     """The example's matrix on `count` episodes, its paths made absolute."""
     text = open(os.path.join(SOURCE, "examples", example, "matrix.yaml")).read()
-    text = re.sub(r"^episodes: \d+$", f"episodes: {count}", text, flags=re.M)
+    text = re.sub(r"^episodes: .*$", f"episodes: {count}", text, flags=re.M)
     return text.replace(f"path: [examples/{example}]", f"path: [{os.path.join(SOURCE, 'examples', example)}]")
 
 
