@@ -4,8 +4,6 @@
 // from Python or to step episodes with the core's EpisodeStepper.
 #include <dlfcn.h>
 
-#include <cstdlib>
-
 #include "bindings.hpp"
 #include "runner/cell_context.hpp"
 #include "runner/episode_loop.hpp"
@@ -17,6 +15,7 @@
 namespace mic::python {
 namespace {
 using namespace mic::core;
+using namespace pybind11::literals;
 namespace fs = std::filesystem;
 
 // The plugins beside this module: build/python/mic/_mic.so -> build/plugins,
@@ -31,24 +30,15 @@ std::vector<fs::path> plugin_search_path() {
                               dir.parent_path().parent_path().parent_path() / "mic" / "plugins"})
       if (fs::is_directory(d)) out.push_back(d.lexically_normal());
   }
-  for (const auto& d : PluginRegistry::default_search_path())
-    if (std::find(out.begin(), out.end(), d) == out.end() && std::getenv("MIC_PLUGIN_PATH")) out.push_back(d);
+  const auto usual = PluginRegistry::default_search_path();  // [the executable's folder, $MIC_PLUGIN_PATH...]
+  out.insert(out.end(), usual.begin() + 1, usual.end());
   return out;
 }
 
 py::dict outcome_dict(const CellOutcome& c) {
-  py::dict d;
-  d["name"] = c.name;
-  d["dir"] = c.dir.string();
-  d["episodes"] = c.episodes;
-  d["reused"] = c.reused;
-  d["ran"] = c.ran;
-  d["failed"] = c.failed;
-  d["unfinished"] = c.unfinished;
-  d["finished"] = c.finished;
-  d["error"] = c.error;
-  d["infrastructure"] = c.infrastructure;
-  return d;
+  return py::dict("name"_a = c.name, "dir"_a = c.dir.string(), "episodes"_a = c.episodes, "reused"_a = c.reused,
+                  "ran"_a = c.ran, "failed"_a = c.failed, "unfinished"_a = c.unfinished, "finished"_a = c.finished,
+                  "error"_a = c.error, "infrastructure"_a = c.infrastructure);
 }
 
 py::dict run(const fs::path& experiment, int jobs, const std::string& out, const std::string& data,
@@ -72,28 +62,16 @@ py::dict run(const fs::path& experiment, int jobs, const std::string& out, const
     py::gil_scoped_release unlocked;  // Python plugins of the run take it per call
     r = run_experiment(o, registry);
   }
-  py::dict d;
-  d["out"] = r.out.string();
-  d["table"] = r.table;
-  d["exit_code"] = r.exit_code();
-  d["interrupted"] = r.interrupted;
   py::list cells;
   for (const auto& c : r.cells) cells.append(outcome_dict(c));
-  d["cells"] = cells;
-  return d;
+  return py::dict("out"_a = r.out.string(), "table"_a = r.table, "exit_code"_a = r.exit_code(),
+                  "interrupted"_a = r.interrupted, "cells"_a = cells);
 }
 
 py::dict table_row(const TableRow& r) {
-  py::dict d;
-  d["cell"] = r.cell;
-  d["marks"] = r.marks;
-  d["split"] = r.split;
-  d["folder"] = r.folder;
-  d["aggregate"] = r.aggregate;
-  d["scored"] = r.scored;
-  d["seeds"] = r.seeds;
-  d["episodes"] = r.episodes;
-  d["errors"] = r.failed;
+  py::dict d("cell"_a = r.cell, "marks"_a = r.marks, "split"_a = r.split, "folder"_a = r.folder,
+             "aggregate"_a = r.aggregate, "scored"_a = r.scored, "seeds"_a = r.seeds, "episodes"_a = r.episodes,
+             "errors"_a = r.failed);
   for (std::size_t k = 0; k < 6; ++k) {
     d[kMetricKeys[k]] = r.mean[k];
     if (r.aggregate) d[(std::string(kMetricKeys[k]) + "_std").c_str()] = r.std[k];
@@ -103,14 +81,10 @@ py::dict table_row(const TableRow& r) {
 
 py::dict read_table(const fs::path& out) {
   const MatrixTable t = read_matrix_table(out);
-  py::dict d;
   py::list rows;
   for (const auto& r : t.rows) rows.append(table_row(r));
-  d["experiment"] = t.experiment;
-  d["rows"] = rows;
-  d["unfinished"] = t.unfinished;
-  d["markdown"] = t.markdown();
-  return d;
+  return py::dict("experiment"_a = t.experiment, "rows"_a = rows, "unfinished"_a = t.unfinished,
+                  "markdown"_a = t.markdown());
 }
 
 py::list read_episodes(const fs::path& cell_dir) {

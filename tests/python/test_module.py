@@ -140,3 +140,20 @@ def test_a_python_plugin_runs_inside_python(tmp_path):
     assert result["exit_code"] == 0
     records = mic.read_episodes(result["cells"][0]["dir"])
     assert len(records) == 8 and all(r["w"]["goal"]["object"] == "sofa" and not r["error"] for r in records)
+
+
+def test_a_language_model_from_python(tmp_path, world):
+    answers = tmp_path / "answers.jsonl"
+    answers.write_text(json.dumps({"prompt": "Where is the sofa?", "completion": " living room"}) + "\n")
+    yaml = write(tmp_path, "lm.yaml", f"""
+        name: lm
+        split: val_seen
+        lm_cache: {tmp_path / "cache.sqlite"}
+        defaults: {{planner: [hli], perceiver: none, policy: explorer,
+                   lm: {{name: replay, params: {{file: "{answers}"}}}}}}
+        """)
+    lm = mic.Agent(yaml, data=DATA, world=world).language_model()
+    (answer,) = lm.complete([mic.LmRequest("Where is the sofa?")])
+    assert answer.text == " living room"
+    with pytest.raises(RuntimeError, match="replay"):  # not recorded: an error, never a guess
+        lm.complete([mic.LmRequest("Where is the bed?")])

@@ -55,3 +55,17 @@ class AsksOracle:
 
     def begin_episode(self, episode, w, prompts):
         pass
+
+
+class AsksModel:
+    """W_G's object from the cell's language model (declared: needs_language_model)."""
+    capabilities = {"needs_language_model"}
+
+    def __init__(self, params, context):
+        self.lm = context.language_model()
+
+    def begin_episode(self, episode, w, prompts):
+        prompt = "Task: " + episode.instruction + ". Goal: The target object is:"
+        (answer,) = self.lm.complete([mic.LmRequest(prompt)])
+        w.goal = mic.Goal(object=answer.text.strip(), source="fixture/lm")
+        prompts.append(mic.PromptRecord("fixture/lm", prompt, answer.text, answer.cached))

@@ -99,3 +99,36 @@ def test_capabilities_a_class_declares_must_be_configured(tmp_path):
     assert p.returncode == 1 and "needs 'reads_annotations'" in p.stderr, p.stderr
     p = mic_run(experiment(tmp_path, 'class: "fixture_planners:AsksOracle"'), tmp_path / "b", check=False)
     assert p.returncode == 1 and "reads_oracle: true" in p.stderr, p.stderr
+
+
+def test_the_language_model_when_declared(tmp_path):
+    import json
+
+    import mic
+    from mic_testing import DATA
+    first = mic.World.load(data=DATA, splits=["val_seen"]).episodes("val_seen")[:4]
+    ids = [e.instr_id for e in first]
+    world_eps = {e.instr_id: e for e in first}
+    with open(tmp_path / "answers.jsonl", "w") as f:
+        for i in ids:
+            prompt = "Task: " + world_eps[i].instruction + ". Goal: The target object is:"
+            f.write(json.dumps({"prompt": prompt, "completion": " lamp " + i}) + "\n")
+    yaml = write(tmp_path, "lm.yaml", f"""
+        name: lm
+        split: val_seen
+        episodes: {json.dumps(ids)}
+        lm_cache: {tmp_path / "cache.sqlite"}
+        defaults: {{planner: [hli, {{name: python, params: {{path: ["{HERE}"], class: "fixture_planners:AsksModel",
+                                                          needs_language_model: true}}}}],
+                   perceiver: none, policy: explorer,
+                   lm: {{name: replay, params: {{file: "{tmp_path / 'answers.jsonl'}"}}}}}}
+        """)
+    mic_run(yaml, tmp_path / "out")
+    (cell,) = cells(tmp_path / "out").values()
+    for r in episodes(cell):
+        assert r["w"]["goal"]["object"] == "lamp " + r["instr_id"], r
+        assert r["prompts"][0]["source"] == "fixture/lm"
+    # Undeclared, the same class is refused before any episode.
+    bare = write(tmp_path, "bare.yaml", open(yaml).read().replace("needs_language_model: true", "reads_oracle: false"))
+    p = mic_run(bare, tmp_path / "out2", check=False)
+    assert p.returncode == 1 and "needs 'needs_language_model'" in p.stderr, p.stderr
