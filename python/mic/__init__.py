@@ -5,9 +5,11 @@ official evaluation, experiments and their results, and C++ plugins.
     world = mic.World.load(splits=["val_seen"])
     print(mic.evaluate(world, "val_seen", "results/x/cell/submission.json").metrics)
 
-Python plugins (planner, policy, perceiver) are classes named in an experiment
-file, e.g. ``planner: {name: python, params: {class: my_pkg.planners:RegexGoal}}``;
-see plugins/planner/python/python.cpp and examples/python_planner/.
+Python plugins (planner, perceiver, demo selector, policy, language model) are
+classes named in an experiment file, e.g.
+``planner: {name: python, params: {class: my_pkg.planners:RegexGoal}}``; see the
+README's "Python" section, libs/python/include/mic/python/bridge.hpp and
+examples/python_planner/.
 """
 import json as _json
 import os as _os
