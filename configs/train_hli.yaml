@@ -12,5 +12,10 @@ max_actions: 15
 defaults:
   planner: [hli]
   perceiver: roasp-clip-labels
-  policy: {name: learned, params: {object_names: none, rounds: 4, updates: 900}}
+  policy:
+    name: learned
+    # batches of 64 decisions (whole episodes, W encoded once each); the rounds
+    # that fit 23 min of wall time on the shared 2-core machine run (budget_minutes)
+    params: {object_names: none, rounds: 6, updates: 700, batch_size: 64, warmup: 300, dagger_episodes: 1200,
+             val_episodes: 700, budget_minutes: 23}
   seed: 0

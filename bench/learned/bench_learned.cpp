@@ -3,16 +3,23 @@
 // setting: more labels per node), HLI (W = W_I), an untrained model of the
 // default size:
 //   - teacher-forced decisions/s (rollouts along the teacher, features only),
-//   - optimiser updates/s (batch 32: collate, forward, backward, AdamW),
+//   - optimiser updates/s (collate, forward, backward, AdamW; each phase's
+//     ms) for batches of decisions from scattered episodes (a plain
+//     shuffle) and for the trainer's batches of whole episodes (W encoded
+//     once per episode); BENCH_LEARNED_TRACE=file writes a libtorch profile
+//     (chrome://tracing) of 10 scattered updates,
 //   - decisions/s acting one decision at a time (as `mic run` calls act()),
 //   - greedy rollout episodes/s in batches of 128 (validation) and DAgger
 //     rollout episodes/s (batches of 64, sampling).
 //   bench_learned [--threads N] [--episodes N] [--updates N]
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <random>
+#include <tuple>
 
+#include <torch/csrc/autograd/profiler_legacy.h>
 #include <yaml-cpp/yaml.h>
 
 #include "agent.hpp"
@@ -86,22 +93,56 @@ int main(int argc, char** argv) {
 
   torch::optim::AdamW opt(agent.net->parameters(), torch::optim::AdamWOptions(5e-4));
   agent.net->train();
-  t = Clock::now();
-  for (int u = 0; u < updates; ++u) {
+  // Per-phase times of an update, for batches drawn from `order`.
+  struct Phases {
+    double collate = 0, forward = 0, backward = 0, step = 0, texts = 0;
+  };
+  auto one_update = [&](const std::vector<size_t>& order, int u, int size, Phases& ph) {
     std::vector<const mic_learned::StepInput*> batch;
     std::vector<int64_t> labels;
-    for (int i = 0; i < 32; ++i) {
-      const auto& d = data[(u * 32 + i) * 7919 % data.size()];
+    for (int i = 0; i < size; ++i) {
+      const auto& d = data[order[(static_cast<size_t>(u) * size + i) % order.size()]];
       batch.push_back(&d.input);
       labels.push_back(d.action);
     }
-    const mic_learned::Scores s = agent.net->forward(mic_learned::collate(batch, agent.device));
+    auto p = Clock::now();
+    const mic_learned::Batch b = mic_learned::collate(batch, agent.device);
+    ph.texts += b.text.size(0);
+    ph.collate += since(p), p = Clock::now();
+    const mic_learned::Scores s = agent.net->forward(b);
     torch::Tensor loss = torch::nll_loss(torch::log_softmax(s.actions, 1), torch::tensor(labels));
+    ph.forward += since(p), p = Clock::now();
     opt.zero_grad();
     loss.backward();
+    ph.backward += since(p), p = Clock::now();
     opt.step();
+    ph.step += since(p);
+  };
+  // "scattered": every decision of a batch from another episode (a plain
+  // shuffle, the trainer before episode batches); "by episode": the
+  // trainer's episode_order (W encoded once per episode of the batch).
+  std::vector<size_t> scattered(data.size());
+  for (size_t i = 0; i < scattered.size(); ++i) scattered[i] = i * 7919 % data.size();
+  std::mt19937_64 order_rng(0);
+  const std::vector<size_t> by_episode = mic_learned::episode_order(data, order_rng);
+  for (const auto& [name, order, size] : {std::tuple<const char*, const std::vector<size_t>*, int>{"scattered", &scattered, 32},
+                                           {"by episode", &by_episode, 32},
+                                           {"by episode", &by_episode, 64}}) {
+    Phases ph;
+    t = Clock::now();
+    for (int u = 0; u < updates; ++u) one_update(*order, u, size, ph);
+    const double wall = since(t);
+    std::printf("updates (batch %d, %s): %.2f updates/s, %.0f decisions/s, %.1f texts per batch\n", size, name,
+                updates / wall, size * updates / wall, ph.texts / updates);
+    std::printf("  per update: collate %.1f ms, forward+loss %.1f ms, zero_grad+backward %.1f ms, AdamW step %.1f ms\n",
+                1e3 * ph.collate / updates, 1e3 * ph.forward / updates, 1e3 * ph.backward / updates,
+                1e3 * ph.step / updates);
   }
-  std::printf("updates (batch 32): %.2f updates/s, %.0f decisions/s\n", updates / since(t), 32.0 * updates / since(t));
+  if (const char* trace = std::getenv("BENCH_LEARNED_TRACE")) {  // a chrome://tracing file of 10 scattered updates
+    Phases ph;
+    torch::autograd::profiler::RecordProfile guard(trace);
+    for (int u = 0; u < 10; ++u) one_update(scattered, u, 32, ph);
+  }
 
   agent.net->eval();
   torch::NoGradGuard no_grad;

@@ -24,6 +24,7 @@ TrainingParams TrainingParams::from(const mic::Params& p) {
   t.sample_prob = p.get_double("sample_prob");
   t.dagger_episodes = static_cast<int>(p.get_int("dagger_episodes"));
   t.patience = static_cast<int>(p.get_int("patience"));
+  t.budget_minutes = p.get_double("budget_minutes");
   t.train_episodes = static_cast<int>(p.get_int("train_episodes"));
   t.val_episodes = static_cast<int>(p.get_int("val_episodes"));
   t.select_on = p.get_string("select_on");
@@ -51,6 +52,7 @@ nlohmann::json TrainingParams::to_json() const {
           {"sample_prob", sample_prob},
           {"dagger_episodes", dagger_episodes},
           {"patience", patience},
+          {"budget_minutes", budget_minutes},
           {"train_episodes", train_episodes},
           {"val_episodes", val_episodes},
           {"select_on", select_on},

@@ -54,6 +54,9 @@ struct TrainingParams {
   double sample_prob = 0.5;      // DAgger: per step, follow a sample of the policy (else the teacher)
   int dagger_episodes = 2000;    // training episodes rolled out per DAgger round (a fresh spread each round)
   int patience = 0;              // stop after this many rounds without a better `select_on` SPL (0: never)
+  // Wall-clock budget of this session's training (0: none): no round starts
+  // that would end past it, judged by the longest round so far.
+  double budget_minutes = 0;
   int train_episodes = 0;        // 0: all of the training split
   int val_episodes = 0;          // per validation split, evenly spaced; 0: all
   std::string select_on = "val_seen";  // the split whose SPL picks best.pt

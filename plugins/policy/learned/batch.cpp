@@ -1,6 +1,7 @@
 #include "batch.hpp"
 
 #include <algorithm>
+#include <map>
 #include <unordered_map>
 
 namespace mic_learned {
@@ -31,6 +32,22 @@ class LabelTable {
   std::unordered_map<std::uint64_t, int64_t> index_;
 };
 
+// The distinct texts of a batch (by content: the decisions of an episode and
+// of its DAgger rollouts share one).
+class TextTable {
+ public:
+  int64_t index(const Text& t) {
+    auto [it, added] = index_.emplace(std::make_pair(t.ids, t.segment), static_cast<int64_t>(rows_.size()));
+    if (added) rows_.push_back(&t);
+    return it->second;
+  }
+  const std::vector<const Text*>& rows() const { return rows_; }
+
+ private:
+  std::vector<const Text*> rows_;
+  std::map<std::pair<std::vector<int>, std::vector<int>>, int64_t> index_;
+};
+
 template <class F>
 void put_feats(const Label& l, F feats) {
   feats[0] = l.score;
@@ -41,7 +58,10 @@ void put_feats(const Label& l, F feats) {
 Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& device) {
   const int64_t B = static_cast<int64_t>(steps.size());
   int64_t L = 1, N = 1, M = 1, R = 1;
+  TextTable texts;
+  std::vector<int64_t> text_row;
   for (const auto* s : steps) {
+    text_row.push_back(texts.index(*s->text));
     L = std::max<int64_t>(L, s->text->ids.size());
     N = std::max<int64_t>(N, s->nodes.size());
     M = std::max<int64_t>(M, s->objects.size());
@@ -52,9 +72,11 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   const auto longs = torch::TensorOptions().dtype(torch::kLong);
   const auto bools = torch::TensorOptions().dtype(torch::kBool);
   Batch b;
-  b.text = torch::zeros({B, L}, longs);
-  b.segment = torch::zeros({B, L}, longs);
-  b.text_pad = torch::ones({B, L}, bools);
+  const int64_t T = static_cast<int64_t>(texts.rows().size());
+  b.text = torch::zeros({T, L}, longs);
+  b.segment = torch::zeros({T, L}, longs);
+  b.text_pad = torch::ones({T, L}, bools);
+  b.text_row = torch::tensor(text_row, longs);
   b.label_index = torch::zeros({B, R}, longs);
   b.label_feats = torch::zeros({B, R, 2});
   b.label_pad = torch::ones({B, R}, bools);
@@ -91,13 +113,16 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   auto og = b.object_geometry.accessor<float, 3>();
   auto op = b.object_pad.accessor<bool, 2>();
   auto cur = b.current.accessor<int64_t, 1>();
-  for (int64_t i = 0; i < B; ++i) {
-    const StepInput& s = *steps[i];
-    for (size_t k = 0; k < s.text->ids.size(); ++k) {
-      t[i][k] = s.text->ids[k];
-      sg[i][k] = s.text->segment[k];
+  for (int64_t i = 0; i < T; ++i) {
+    const Text& text = *texts.rows()[i];
+    for (size_t k = 0; k < text.ids.size(); ++k) {
+      t[i][k] = text.ids[k];
+      sg[i][k] = text.segment[k];
       tp[i][k] = false;
     }
+  }
+  for (int64_t i = 0; i < B; ++i) {
+    const StepInput& s = *steps[i];
     int64_t r = 0;
     for (size_t n = 0; n < s.nodes.size(); ++n) {
       const StepInput::Node& node = s.nodes[n];
@@ -127,7 +152,7 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   }
   b.label_table = table.tensor();
   if (device.is_cpu()) return b;
-  for (torch::Tensor* x : {&b.text, &b.segment, &b.text_pad, &b.label_table, &b.label_index, &b.label_feats, &b.label_pad, &b.label_owner, &b.room_index,
+  for (torch::Tensor* x : {&b.text, &b.segment, &b.text_pad, &b.text_row, &b.label_table, &b.label_index, &b.label_feats, &b.label_pad, &b.label_owner, &b.room_index,
                            &b.room_feats, &b.room_pad, &b.node_geometry, &b.node_type, &b.node_pad, &b.selectable,
                            &b.object_index, &b.object_feats, &b.object_name_pad, &b.object_geometry, &b.object_pad,
                            &b.current})

@@ -10,7 +10,10 @@
 namespace mic_learned {
 
 struct Batch {
-  torch::Tensor text, segment, text_pad;                      // [B, L] (pad: true where no token)
+  // The batch's distinct texts W [T, L] (pad: true where no token), encoded
+  // once each; text_row [B] is the text of each decision (the decisions of
+  // an episode share theirs while W is unchanged).
+  torch::Tensor text, segment, text_pad, text_row;
   // The distinct labels of the batch [U, kLabelWords] (row 0: no label); the
   // others index into it, so each label's word vectors are projected once.
   torch::Tensor label_table;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 #include <stdexcept>
 
@@ -130,6 +131,25 @@ void collect(mic::TrainingWorld& world, Agent& agent, const std::vector<std::str
       }
     }
   }
+}
+
+std::vector<size_t> episode_order(const std::vector<Decision>& data, std::mt19937_64& rng) {
+  std::map<std::pair<std::vector<int>, std::vector<int>>, size_t> group_of;
+  std::vector<std::vector<size_t>> groups;
+  for (size_t i = 0; i < data.size(); ++i) {
+    const Text& t = *data[i].input.text;
+    auto [it, added] = group_of.emplace(std::make_pair(t.ids, t.segment), groups.size());
+    if (added) groups.emplace_back();
+    groups[it->second].push_back(i);
+  }
+  std::shuffle(groups.begin(), groups.end(), rng);
+  std::vector<size_t> order;
+  order.reserve(data.size());
+  for (auto& g : groups) {
+    std::shuffle(g.begin(), g.end(), rng);
+    order.insert(order.end(), g.begin(), g.end());
+  }
+  return order;
 }
 
 mic::NavMetrics validate(mic::TrainingWorld& world, Agent& agent, const std::string& split,

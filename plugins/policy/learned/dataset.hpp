@@ -38,6 +38,13 @@ struct RolloutSpec {
 void collect(mic::TrainingWorld& world, Agent& agent, const std::vector<std::string>& ids, const RolloutSpec& spec,
              int batch, std::mt19937_64& rng, std::vector<std::vector<int>>& traces, std::vector<Decision>& out);
 
+// A shuffled order of all of `data` in which the decisions sharing a text W
+// (an episode's, with those of its DAgger rollouts) are consecutive, the
+// groups and the decisions within each in random order: cut into batches, a
+// batch holds a few episodes whole, and W is encoded once per episode
+// (DUET's batches are episodes too).
+std::vector<size_t> episode_order(const std::vector<Decision>& data, std::mt19937_64& rng);
+
 // Greedy rollouts of `split` (no ground truth read) and their metrics.
 mic::NavMetrics validate(mic::TrainingWorld& world, Agent& agent, const std::string& split,
                          const std::vector<std::string>& ids, const RolloutSpec& spec, int batch);

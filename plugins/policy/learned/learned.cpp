@@ -42,6 +42,7 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
     model_.text_layers = static_cast<int>(p.get_int("text_layers"));
     model_.layers = static_cast<int>(p.get_int("layers"));
     model_.dropout = p.get_double("dropout");
+    model_.train_words = p.get_bool("train_words");
     model_.max_text = static_cast<int>(p.get_int("max_text"));
     model_.oov_buckets = static_cast<int>(p.get_int("oov_buckets"));
     training_.max_actions = ctx.max_actions();
@@ -101,6 +102,8 @@ MIC_PLUGIN(LearnedPolicy, "learned", "2.0.0",
            mic::param("text_layers", 1, "self-attention layers over W"),
            mic::param("layers", 2, "cross-modal layers (graph nodes attend to each other and to W)"),
            mic::param("dropout", 0.1, "dropout in the transformer layers"),
+           mic::param("train_words", false, "fine-tune the word vectors (false: GloVe stays fixed, the label-to-W "
+                                            "cosines need no backward pass; the per-word gates still learn)"),
            mic::param("max_text", 96, "tokens of W kept (the newest steps of W_S when longer)"),
            mic::param("min_count", 2, "occurrences a training word needs to enter the vocabulary"),
            mic::param("oov_buckets", 64, "hash buckets for words outside the vocabulary"),
@@ -119,6 +122,8 @@ MIC_PLUGIN(LearnedPolicy, "learned", "2.0.0",
            mic::param("sample_prob", 0.5, "DAgger: chance per step to follow a sample of the policy (else the teacher)"),
            mic::param("dagger_episodes", 2000, "training episodes rolled out per DAgger round (0: all)"),
            mic::param("patience", 0, "stop after this many rounds without a better select_on SPL (0: never)"),
+           mic::param("budget_minutes", 0.0, "wall-clock budget of a training session: no round starts that would end "
+                                             "past it, judged by the longest round so far (0: none)"),
            mic::param("train_episodes", 0, "training episodes, evenly spaced (0: all)"),
            mic::param("val_episodes", 0, "validation episodes per split per round, evenly spaced (0: all)"),
            mic::param("select_on", "val_seen", "split whose SPL selects best.pt: val_seen (tuning split) or train_heldout"));

@@ -13,7 +13,7 @@ namespace F = torch::nn::functional;
 nlohmann::json ModelConfig::to_json() const {
   return {{"vocab_size", vocab_size}, {"word_dim", word_dim}, {"d_model", d_model},   {"heads", heads},
           {"text_layers", text_layers}, {"layers", layers},   {"dropout", dropout},   {"max_text", max_text},
-          {"oov_buckets", oov_buckets}};
+          {"oov_buckets", oov_buckets}, {"train_words", train_words}};
 }
 
 ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& file) {
@@ -34,6 +34,7 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& f
   if (!j.contains("dropout") || !j.at("dropout").is_number())
     throw mic::base::InputError(file, "model.dropout", "missing; expected a number");
   c.dropout = j.at("dropout").get<double>();
+  c.train_words = j.value("train_words", true);  // models saved before the option trained them
   return c;
 }
 
@@ -69,19 +70,26 @@ PolicyNetImpl::PolicyNetImpl(const ModelConfig& c) : config_(c) {
   progress_head = register_module("progress_head", nn::Sequential(nn::Linear(d, d), nn::ReLU(), nn::Linear(d, 1)));
   torch::NoGradGuard no_grad;
   word_gate->weight.fill_(2.0);  // every word counts at first (sigmoid(2) = 0.88); training learns which do not
+  words->weight.requires_grad_(c.train_words);
 }
 
 PolicyNetImpl::TextState PolicyNetImpl::encode_text(const Batch& b) {
+  // Each distinct text once ([T, L]), then spread to the decisions ([B, L]).
   const int64_t L = b.text.size(1);
-  torch::Tensor raw = words(b.text);  // [B, L, dw]
+  torch::Tensor raw = words(b.text);  // [T, L, dw]
   torch::Tensor pos = torch::arange(L, b.text.options()).clamp_max(config_.max_text).unsqueeze(0);
   torch::Tensor x = text_norm(word_proj(raw) + positions(pos) + segments(b.segment));
-  TextState t;
-  t.hidden = text_encoder->forward(x.transpose(0, 1), torch::Tensor(), b.text_pad).transpose(0, 1);
-  t.unit = F::normalize(raw, F::NormalizeFuncOptions().dim(-1)) * torch::sigmoid(word_gate(b.text));
+  torch::Tensor hidden = text_encoder->forward(x.transpose(0, 1), torch::Tensor(), b.text_pad).transpose(0, 1);
+  torch::Tensor unit = F::normalize(raw, F::NormalizeFuncOptions().dim(-1));
+  torch::Tensor gate = torch::sigmoid(word_gate(b.text)).squeeze(-1);
   torch::Tensor special = (b.text == Vocabulary::kCls).logical_or(b.text == Vocabulary::kSep).logical_or(b.text_pad);
-  t.segment = b.segment.masked_fill(special, -1);
-  t.pad = b.text_pad;
+  auto rows = [&](const torch::Tensor& t) { return t.index_select(0, b.text_row); };
+  TextState t;
+  t.hidden = rows(hidden);
+  t.unit = rows(unit);
+  t.gate = rows(gate);
+  t.segment = rows(b.segment.masked_fill(special, -1));
+  t.pad = rows(b.text_pad);
   return t;
 }
 
@@ -95,7 +103,14 @@ std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::labels(const torch::Tenso
                                                               const TextState& text, const LabelState& table) {
   const int64_t B = index.size(0), X = index.size(1);
   auto rows = [&](const torch::Tensor& t) { return t.index_select(0, index.reshape({-1})).view({B, X, -1}); };
-  torch::Tensor cos = torch::bmm(rows(table.unit), text.unit.transpose(1, 2));  // [B, X, L]
+  torch::Tensor cos;  // [B, X, L]
+  if (config_.train_words) {
+    cos = torch::bmm(rows(table.unit), text.unit.transpose(1, 2));
+  } else {
+    torch::NoGradGuard constant;  // fixed word vectors: no backward through the largest product of the model
+    cos = torch::bmm(rows(table.unit), text.unit.transpose(1, 2));
+  }
+  cos = cos * text.gate.unsqueeze(1);
   std::vector<torch::Tensor> match;
   for (int64_t s = 0; s < 3; ++s) {
     torch::Tensor outside = (text.segment != s).unsqueeze(1);  // [B, 1, L]
@@ -131,7 +146,7 @@ Scores PolicyNetImpl::forward(const Batch& b) {
   const LabelState table = encode_labels(b.label_table);
   torch::Tensor memory = text.hidden.transpose(0, 1);  // [L, B, d]
   torch::Tensor nodes = node_norm(node_tokens(b, text, table)).transpose(0, 1);
-  nodes = cross->forward(nodes, memory, torch::Tensor(), torch::Tensor(), b.node_pad, b.text_pad).transpose(0, 1);
+  nodes = cross->forward(nodes, memory, torch::Tensor(), torch::Tensor(), b.node_pad, text.pad).transpose(0, 1);
   Scores out;
   out.actions = action_head->forward(nodes).squeeze(-1).masked_fill(b.selectable.logical_not(), neg_inf);
   const int64_t d = nodes.size(2);
@@ -141,7 +156,7 @@ Scores PolicyNetImpl::forward(const Batch& b) {
   auto [names, name_match] = labels(b.object_index, b.object_feats, text, table);
   torch::Tensor has_name = b.object_name_pad.logical_not().unsqueeze(-1).to(torch::kFloat);
   torch::Tensor objects = object_norm(object_geometry_proj(b.object_geometry) + names * has_name).transpose(0, 1);
-  torch::Tensor attended = std::get<0>(object_attention->forward(objects, memory, memory, b.text_pad, false));
+  torch::Tensor attended = std::get<0>(object_attention->forward(objects, memory, memory, text.pad, false));
   torch::Tensor state = nodes.select(1, 0).unsqueeze(0).expand_as(objects);  // STOP's token: where the agent is
   torch::Tensor scored = object_head->forward(torch::cat({objects + attended, state}, -1));
   out.objects = scored.squeeze(-1).transpose(0, 1).masked_fill(b.object_pad, neg_inf);

@@ -25,6 +25,9 @@ struct ModelConfig {
   int text_layers = 1;
   int layers = 2;  // cross-modal (node) layers
   double dropout = 0.1;
+  // false: the word vectors (GloVe) stay fixed, so the label-to-W cosines
+  // are constants and cost no backward pass (the word gates still learn).
+  bool train_words = false;
   int max_text = 96;
   int oov_buckets = 64;
 
@@ -51,6 +54,7 @@ class PolicyNetImpl : public torch::nn::Module {
   struct TextState {
     torch::Tensor hidden;   // [B, L, d]
     torch::Tensor unit;     // [B, L, word_dim]: unit word vectors, 0 on padding
+    torch::Tensor gate;     // [B, L]: how much each word of W counts in a match (learned per word)
     torch::Tensor segment;  // [B, L]: 0/1/2 for words, -1 for [CLS]/[SEP]/padding
     torch::Tensor pad;      // [B, L]
   };

@@ -163,16 +163,15 @@ torch::Tensor Trainer::loss(const std::vector<const Decision*>& batch, Losses& s
 Losses Trainer::update(const std::vector<Decision>& data, int round, int64_t& step, int64_t total) {
   torch::manual_seed(round_seed(world_.seed(), round, "dropout"));
   std::mt19937_64 rng(round_seed(world_.seed(), round, "shuffle"));
-  std::vector<size_t> order(data.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  size_t at = order.size();
+  std::vector<size_t> order;
+  size_t at = 0;
   Losses sums;
   a_.net->train();
   const auto started = Clock::now();
   const std::clock_t cpu_started = std::clock();
   double forward_s = 0;
   for (int u = 0; u < p_.updates; ++u, ++step) {
-    if (at + p_.batch_size > order.size()) std::shuffle(order.begin(), order.end(), rng), at = 0;
+    if (at + p_.batch_size > order.size()) order = episode_order(data, rng), at = 0;
     std::vector<const Decision*> batch;
     for (int i = 0; i < p_.batch_size && at < order.size(); ++i) batch.push_back(&data[order[at++]]);
     for (auto& g : optimizer_->param_groups())
@@ -290,11 +289,18 @@ void Trainer::resume_state(Progress& progress) {
 }
 
 void Trainer::run(const std::vector<std::string>& train_ids, Progress progress, nlohmann::json history) {
+  const auto session = Clock::now();
   rebuild(train_ids, progress.round);
   const int64_t total = static_cast<int64_t>(p_.rounds) * p_.updates;
+  double longest_round = 0;
   for (int round = progress.round; round < p_.rounds; ++round) {
     if (p_.patience > 0 && progress.stale >= p_.patience) {
       world_.log("learned: early stop: no better " + p_.select_on + " SPL for " + std::to_string(progress.stale) + " rounds");
+      break;
+    }
+    if (p_.budget_minutes > 0 && seconds_since(session) + longest_round > 60 * p_.budget_minutes) {
+      world_.log("learned: stopping before round " + std::to_string(round + 1) + ": it would end past budget_minutes " +
+                 std::to_string(p_.budget_minutes));
       break;
     }
     const auto started = Clock::now();
@@ -331,6 +337,7 @@ void Trainer::run(const std::vector<std::string>& train_ids, Progress progress, 
     progress.round = round + 1;
     record["best"] = improved;
     record["seconds"] = seconds_since(started);
+    longest_round = std::max(longest_round, record["seconds"].get<double>());
     history.push_back(record);
     save(progress, improved, history);
     world_.log(line + (improved ? " (best)" : ""));
