@@ -15,7 +15,7 @@ defaults:
   policy:
     name: learned
     # batches of 64 decisions (whole episodes, W encoded once each); the rounds
-    # that fit 23 min of wall time on the shared 2-core machine run (budget_minutes)
-    params: {object_names: none, rounds: 6, updates: 700, batch_size: 64, warmup: 300, dagger_episodes: 1200,
-             val_episodes: 700, budget_minutes: 23}
+    # that fit 19 min of wall time on the shared 2-core machine run (budget_minutes)
+    params: {object_names: none, rounds: 10, updates: 250, batch_size: 64, warmup: 150, dagger_episodes: 800,
+             val_episodes: 500, budget_minutes: 19}
   seed: 0

@@ -55,7 +55,7 @@ struct TrainingParams {
   int dagger_episodes = 2000;    // training episodes rolled out per DAgger round (a fresh spread each round)
   int patience = 0;              // stop after this many rounds without a better `select_on` SPL (0: never)
   // Wall-clock budget of this session's training (0: none): no round starts
-  // that would end past it, judged by the longest round so far.
+  // that would end past it, judged by the longest round so far (the first round of a session always runs).
   double budget_minutes = 0;
   int train_episodes = 0;        // 0: all of the training split
   int val_episodes = 0;          // per validation split, evenly spaced; 0: all

@@ -298,7 +298,7 @@ void Trainer::run(const std::vector<std::string>& train_ids, Progress progress, 
       world_.log("learned: early stop: no better " + p_.select_on + " SPL for " + std::to_string(progress.stale) + " rounds");
       break;
     }
-    if (p_.budget_minutes > 0 && seconds_since(session) + longest_round > 60 * p_.budget_minutes) {
+    if (p_.budget_minutes > 0 && longest_round > 0 && seconds_since(session) + longest_round > 60 * p_.budget_minutes) {
       world_.log("learned: stopping before round " + std::to_string(round + 1) + ": it would end past budget_minutes " +
                  std::to_string(p_.budget_minutes));
       break;

@@ -208,6 +208,28 @@ TEST(LearnedPolicy, TrainingLowersTheLossAndAFreshInstanceActsTheSame) {
   // Through the core's episode stepper, too.
   const mic::NavMetrics m = world->evaluate(reloaded, "val_seen");
   EXPECT_EQ(m.episodes, world->episodes("val_seen").size());
+  // The selected round's batched validation (episodes with the same W share
+  // one encoded text there) scores what the stepper's one-at-a-time run does.
+  nlohmann::json selected;
+  for (const auto& record : history)
+    if (record["best"].get<bool>()) selected = record["val_seen"];
+  ASSERT_FALSE(selected.is_null()) << history.dump();
+  EXPECT_NEAR(selected["SR"].get<double>(), 100 * m.sr, 1e-9);
+  EXPECT_NEAR(selected["SPL"].get<double>(), 100 * m.spl, 1e-9);
+  EXPECT_NEAR(selected["RGS"].get<double>(), 100 * m.rgs, 1e-9);
+}
+
+TEST(LearnedPolicy, NoRoundStartsPastTheTimeBudget) {
+  Fixture f("budget");
+  auto world = f.training();
+  const std::string params = std::string(kTinyModel).replace(std::string(kTinyModel).size() - 1, 1, ", budget_minutes: 1e-6}");
+  auto policy = f.policy(params);
+  policy->as_trainable()->train(*world);
+  EXPECT_EQ(read_history(f.dir).size(), 1u) << "round 0 always runs; the budget is spent by then";
+  bool stopped = false;
+  for (const auto& line : f.log) stopped = stopped || line.find("budget_minutes") != std::string::npos;
+  EXPECT_TRUE(stopped);
+  EXPECT_TRUE(policy->as_trainable()->has_model()) << "a run stopped by its budget is finished";
 }
 
 TEST(LearnedPolicy, AnInterruptedRunResumesToTheSameModel) {
