@@ -97,6 +97,7 @@ void bind_instruction(py::module_& m) {
       .def("__repr__", [](const mic::Step& s) { return fields_repr("Step", s, {"text", "origin"}); });
   py::bind_vector<std::vector<mic::Step>>(m, "StepList")
       .def("__repr__", [](const std::vector<mic::Step>& v) { return "StepList(" + std::string(py::repr(py::list(py::cast(v)))) + ")"; });
+  py::implicitly_convertible<py::list, std::vector<mic::Step>>();  // w.steps = [mic.Step(...), ...]
   py::class_<mic::Instruction>(m, "Instruction")
       .def(py::init<>())
       .def_readwrite("high_level", &mic::Instruction::high_level)

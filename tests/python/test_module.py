@@ -55,6 +55,18 @@ def test_the_environment_and_evaluate_match_mic_eval(world, tmp_path):
     assert report.per_episode == json.loads((tmp_path / "per.json").read_text())
 
 
+def test_w_is_edited_in_place():
+    w = mic.Instruction()
+    w.steps = [mic.Step("leave the room", "me")]
+    w.steps.append(mic.Step("stop at the sofa", "me"))
+    w.goal.object = "sofa"
+    w.goal.landmarks = ["lamp"]
+    assert w.join() == "\n".join(["", "Goal: The target object is a sofa. Objects near it: lamp.",
+                                   "Step 1: leave the room", "Step 2: stop at the sofa"]).lstrip("\n")
+    with pytest.raises(TypeError):
+        w.steps.append("not a step")
+
+
 def test_a_refused_action_says_why(world):
     env = mic.Environment(world)
     env.reset(world.episodes("val_seen")[0].instr_id)
