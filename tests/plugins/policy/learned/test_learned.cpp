@@ -12,6 +12,7 @@
 
 #include "grid_houses.hpp"
 #include "plugin_loader.hpp"
+#include "scratch.hpp"
 #include "training/training_world.hpp"
 #include "world/objects.hpp"
 
@@ -33,7 +34,7 @@ class LearnedContext : public mic::PluginContext {
  public:
   LearnedContext(fs::path model_dir, const mic::Annotations* names) : model_dir_(std::move(model_dir)), names_(names) {}
   std::string data_path(const std::string& path) const override { return (fs::path(MIC_TEST_DATA) / path).string(); }
-  std::string cache_dir() const override { return (fs::temp_directory_path() / "mic_test_cache").string(); }
+  std::string cache_dir() const override { return (mic::testing::process_scratch() / "cache").string(); }
   std::uint64_t seed() const override { return 0; }
   int max_actions() const override { return 15; }
   std::string model_dir() const override { return model_dir_.string(); }
