@@ -3,6 +3,8 @@
 // makes no LM call, a cell without an LM fails with a message naming it.
 #include <gtest/gtest.h>
 
+#include <regex>
+
 #include "runner/runner.hpp"
 #include "runner/table.hpp"
 #include "runner_test_support.hpp"
@@ -54,6 +56,35 @@ TEST(Runner, JobsDoNotChangeResults) {
   EXPECT_EQ(table.rows[2].cell, "hli");
   EXPECT_EQ(table.rows[2].seeds, 2u);
   EXPECT_NE(one.table.find("| **hli** (mean ± std, 2 seeds)"), std::string::npos) << one.table;
+}
+
+// --lm-batch coalesces concurrent episodes' prompts (issue 15): the same
+// results as one prompt at a time, from fewer model calls. The batched run
+// has an LM cache of its own, so that it cannot answer from the first run's.
+TEST(Runner, CoalescedPromptsDoNotChangeResults) {
+  auto dir = mic::testing::scratch("lm_batch");
+  const std::string exp = kMatrix + "defaults: {perceiver: test-rooms, policy: test-walker, lm: " +
+                          mic::testing::counting_lm(dir) + "}\n";
+  auto single = run(dir, exp, "single", 2);
+  ASSERT_EQ(single.exit_code(), 0);
+  const size_t single_calls = mic::testing::lm_calls(dir);
+  ASSERT_GT(single_calls, 0u);
+
+  std::ostringstream log;
+  auto options = mic::testing::fixture_run_options(dir, dir / "exp.yaml", "batched", 2, log);
+  options.lm_batching = {4, 50.0};
+  options.lm_cache = dir / "batched_lm_cache.sqlite";
+  mic::core::PluginRegistry registry;
+  auto batched = mic::core::run_experiment(options, registry);
+  ASSERT_EQ(batched.exit_code(), 0) << log.str();
+
+  EXPECT_EQ(mic::testing::run_content(dir / "single"), mic::testing::run_content(dir / "batched"));
+  EXPECT_EQ(mic::testing::lm_calls(dir) - single_calls, single_calls) << "the same prompts were answered, once each";
+  std::smatch m;
+  const std::string text = log.str();
+  ASSERT_TRUE(std::regex_search(text, m, std::regex("LM batching: (\\d+) prompt\\(s\\) in (\\d+) model call\\(s\\)"))) << text;
+  EXPECT_EQ(std::stoul(m[1]), single_calls);
+  EXPECT_LT(std::stoul(m[2]), std::stoul(m[1])) << "some model calls carried several episodes' prompts\n" << text;
 }
 
 TEST(Runner, FailingPolicyIsReportedPerEpisodeAndCounted) {
