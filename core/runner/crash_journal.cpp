@@ -27,6 +27,10 @@ void append_text(char* buf, size_t& n, size_t cap, const char* text) {
   for (; text && *text && n + 1 < cap; ++text) buf[n++] = *text;
 }
 
+// Several workers may crash at once. Each journals its own episode; only then
+// is the default action restored and the signal re-raised, so a second
+// worker's crash can never end the process before the first one's journal
+// line is written (with SA_RESETHAND it could: the race CI once hit).
 extern "C" void on_fatal_signal(int sig) {
   if (t_slot_fd >= 0) {
     char buf[512];
@@ -65,7 +69,7 @@ void install_crash_handlers(int notify_fd) {
   struct sigaction sa {};
   sa.sa_handler = on_fatal_signal;
   sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESETHAND;
+  sa.sa_flags = 0;  // not SA_RESETHAND: the handler restores SIG_DFL after journaling (see on_fatal_signal)
   for (int sig : kFatalSignals) sigaction(sig, &sa, nullptr);
 }
 

@@ -3,6 +3,7 @@
 # folder, so that `mic plugins` never lists them.
 mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp test_report.cpp LIBS mic_runner)
 mic_test(test_table test_table.cpp LIBS mic_runner)
+mic_test(test_crash_journal test_crash_journal.cpp LIBS mic_runner)
 mic_test(test_configs test_configs.cpp LIBS mic_runner)
 
 # Integration: the main job's config end to end on a few real val_seen
