@@ -10,7 +10,10 @@ max_actions: 15
 defaults:
   perceiver: roasp-clip-labels
   demo_selector: tfidf
-  policy: {name: learned, params: {object_names: annotations}}
+  policy:
+    name: learned
+    params: {object_names: annotations, rounds: 4, updates: 300, batch_size: 64, warmup: 150, dagger_episodes: 800,
+             val_episodes: 500, budget_minutes: 28}
 matrix:
   planner: [[hli], [hli, gosp-prior], [hli, sodp-retrieval], [hli, gosp-prior, sodp-retrieval]]
   seed: [0, 1]

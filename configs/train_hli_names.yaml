@@ -13,8 +13,10 @@ defaults:
   perceiver: roasp-clip-labels
   policy:
     name: learned
-    # batches of 64 decisions (whole episodes, W encoded once each); the rounds
-    # that fit 19 min of wall time on the shared 2-core machine run (budget_minutes)
-    params: {object_names: annotations, rounds: 10, updates: 250, batch_size: 64, warmup: 150, dagger_episodes: 800,
-             val_episodes: 500, budget_minutes: 19}
+    # 4 rounds of 300 updates of 64 decisions (whole episodes, W encoded once
+    # each), so that the cosine schedule ends where training does; about 25 min
+    # on the 2-core machine (budget_minutes: a round that would end past 28 min
+    # does not start, for a loaded machine)
+    params: {object_names: annotations, rounds: 4, updates: 300, batch_size: 64, warmup: 150, dagger_episodes: 800,
+             val_episodes: 500, budget_minutes: 28}
   seed: 0

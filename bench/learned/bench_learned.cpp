@@ -25,6 +25,7 @@
 #include "agent.hpp"
 #include "batch.hpp"
 #include "dataset.hpp"
+#include "mic/reverie/codebook.hpp"
 #include "plugins/registry.hpp"
 #include "training/training_world.hpp"
 #include "world/objects.hpp"
@@ -81,7 +82,9 @@ int main(int argc, char** argv) {
   torch::manual_seed(0);
   agent.net = mic_learned::PolicyNet(agent.config);
   mic_learned::RolloutSpec spec;
-  spec.names = &names;
+  const mic_support::ObjectLexicon lexicon(
+      mic_support::ObjectCodebook::load(std::string(MIC_BENCH_DATA) + "/" + mic_support::kObjectCodebookFile).class_names());
+  spec.sources = {&names, &lexicon};
   std::mt19937_64 rng(0);
   std::vector<std::vector<int>> traces;
   std::vector<mic_learned::Decision> data;

@@ -69,9 +69,10 @@ struct TrainingParams {
 };
 
 // Trains (resuming from world.checkpoint_dir() when it holds a run of the
-// same config hash) and returns the selected model. `names` is the
-// annotations accessor in the `object_names: annotations` setting, else null.
+// same config hash) and returns the selected model. `sources.names` is the
+// annotations accessor in the `object_names: annotations` setting, else null;
+// `sources.lexicon` is required when `model.cues`.
 Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const TrainingParams& params,
-                  const mic::Annotations* names);
+                  FeatureSources sources);
 
 }  // namespace mic_learned

@@ -57,7 +57,7 @@ void put_feats(const Label& l, F feats) {
 
 Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& device) {
   const int64_t B = static_cast<int64_t>(steps.size());
-  int64_t L = 1, N = 1, M = 1, R = 1;
+  int64_t L = 1, N = 1, M = 1, R = 1, Dv = 0, Do = 0;
   TextTable texts;
   std::vector<int64_t> text_row;
   for (const auto* s : steps) {
@@ -66,7 +66,11 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
     N = std::max<int64_t>(N, s->nodes.size());
     M = std::max<int64_t>(M, s->objects.size());
     int64_t labels = 0;
-    for (const auto& n : s->nodes) labels += static_cast<int64_t>(n.labels.size());
+    for (const auto& n : s->nodes) {
+      labels += static_cast<int64_t>(n.labels.size());
+      Dv = std::max<int64_t>(Dv, n.image.dim());
+    }
+    for (const auto& o : s->objects) Do = std::max<int64_t>(Do, o.image.dim());
     R = std::max(R, labels);
   }
   const auto longs = torch::TensorOptions().dtype(torch::kLong);
@@ -85,6 +89,9 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   b.room_feats = torch::zeros({B, N, 2});
   b.room_pad = torch::ones({B, N}, bools);
   b.node_geometry = torch::zeros({B, N, kNodeGeometry});
+  b.node_cues = torch::zeros({B, N, kCueFeatures});
+  b.node_image = torch::zeros({B, N, Dv});
+  b.object_image = torch::zeros({B, M, Do});
   b.node_type = torch::zeros({B, N}, longs);
   b.node_pad = torch::ones({B, N}, bools);
   b.selectable = torch::zeros({B, N}, bools);
@@ -93,6 +100,7 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   b.object_name_pad = torch::ones({B, M}, bools);
   b.object_geometry = torch::zeros({B, M, kObjectGeometry});
   b.object_pad = torch::ones({B, M}, bools);
+  b.object_target_match = torch::zeros({B, M});
   b.current = torch::zeros({B}, longs);
   auto t = b.text.accessor<int64_t, 2>(), sg = b.segment.accessor<int64_t, 2>();
   auto tp = b.text_pad.accessor<bool, 2>();
@@ -105,6 +113,7 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   auto rf = b.room_feats.accessor<float, 3>();
   auto rp = b.room_pad.accessor<bool, 2>();
   auto ng = b.node_geometry.accessor<float, 3>();
+  auto nc = b.node_cues.accessor<float, 3>();
   auto nt = b.node_type.accessor<int64_t, 2>();
   auto np = b.node_pad.accessor<bool, 2>(), sel = b.selectable.accessor<bool, 2>();
   auto ow = b.object_index.accessor<int64_t, 2>();
@@ -112,6 +121,7 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   auto onp = b.object_name_pad.accessor<bool, 2>();
   auto og = b.object_geometry.accessor<float, 3>();
   auto op = b.object_pad.accessor<bool, 2>();
+  auto otm = b.object_target_match.accessor<float, 2>();
   auto cur = b.current.accessor<int64_t, 1>();
   for (int64_t i = 0; i < T; ++i) {
     const Text& text = *texts.rows()[i];
@@ -136,6 +146,8 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
       put_feats(node.room, rf[i][n]);
       rp[i][n] = node.room.empty();
       for (int g = 0; g < kNodeGeometry; ++g) ng[i][n][g] = node.geometry[g];
+      for (int c = 0; c < kCueFeatures; ++c) nc[i][n][c] = node.cues[c];
+      if (!node.image.empty()) node.image.write(b.node_image.data_ptr<float>() + (i * N + static_cast<int64_t>(n)) * Dv);
       nt[i][n] = node.type;
       np[i][n] = false;
       sel[i][n] = node.selectable;
@@ -148,13 +160,15 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
       onp[i][m] = obj.name.empty();
       for (int g = 0; g < kObjectGeometry; ++g) og[i][m][g] = obj.geometry[g];
       op[i][m] = false;
+      otm[i][m] = obj.target_match;
+      if (!obj.image.empty()) obj.image.write(b.object_image.data_ptr<float>() + (i * M + static_cast<int64_t>(m)) * Do);
     }
   }
   b.label_table = table.tensor();
   if (device.is_cpu()) return b;
   for (torch::Tensor* x : {&b.text, &b.segment, &b.text_pad, &b.text_row, &b.label_table, &b.label_index, &b.label_feats, &b.label_pad, &b.label_owner, &b.room_index,
-                           &b.room_feats, &b.room_pad, &b.node_geometry, &b.node_type, &b.node_pad, &b.selectable,
-                           &b.object_index, &b.object_feats, &b.object_name_pad, &b.object_geometry, &b.object_pad,
+                           &b.room_feats, &b.room_pad, &b.node_geometry, &b.node_cues, &b.node_image, &b.node_type, &b.node_pad, &b.selectable,
+                           &b.object_index, &b.object_feats, &b.object_name_pad, &b.object_geometry, &b.object_pad, &b.object_target_match, &b.object_image,
                            &b.current})
     *x = x->to(device);
   return b;

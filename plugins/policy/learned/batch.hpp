@@ -22,8 +22,12 @@ struct Batch {
   torch::Tensor label_index, label_feats, label_pad, label_owner;
   torch::Tensor room_index, room_feats, room_pad;             // [B, N], [B, N, 2], [B, N]
   torch::Tensor node_geometry, node_type, node_pad, selectable;  // [B, N, G], [B, N]
+  torch::Tensor node_cues;                                    // [B, N, kCueFeatures]
+  // DUET image features ([B, N, Dv], [B, M, Do]; Dv, Do 0 when no file is given; 0 rows where none).
+  torch::Tensor node_image, object_image;
   torch::Tensor object_index, object_feats, object_name_pad;  // [B, M], [B, M, 2], [B, M]
   torch::Tensor object_geometry, object_pad;                  // [B, M, G], [B, M]
+  torch::Tensor object_target_match;                          // [B, M]
   torch::Tensor current;                                      // [B]: index of the current node
 };
 

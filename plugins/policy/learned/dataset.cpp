@@ -63,10 +63,10 @@ struct Rollouts {
   std::vector<StepInput> inputs;
 
   Rollouts(mic::TrainingWorld& world, const std::string& split, const std::vector<std::string>& ids,
-           const mic::Annotations* names) {
+           FeatureSources sources) {
     for (const auto& id : ids) {
       eps.push_back(world.start(split, id));
-      states.emplace_back(names);
+      states.emplace_back(sources);
     }
   }
   // Builds the inputs of the episodes still running; false when none is.
@@ -97,7 +97,7 @@ void collect(mic::TrainingWorld& world, Agent& agent, const std::vector<std::str
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   for (size_t at = 0; at < ids.size(); at += static_cast<size_t>(batch)) {
     const size_t end = std::min(ids.size(), at + static_cast<size_t>(batch));
-    Rollouts r(world, "train", std::vector<std::string>(ids.begin() + at, ids.begin() + end), spec.names);
+    Rollouts r(world, "train", std::vector<std::string>(ids.begin() + at, ids.begin() + end), spec.sources);
     if (spec.mode == RolloutMode::Policy)
       for (size_t i = at; i < end; ++i) traces[i].clear();
     for (size_t step = 0; r.next(agent, spec.max_actions); ++step) {
@@ -157,7 +157,7 @@ mic::NavMetrics validate(mic::TrainingWorld& world, Agent& agent, const std::str
   std::vector<std::unique_ptr<mic::TrainingEpisode>> finished;
   for (size_t at = 0; at < ids.size(); at += static_cast<size_t>(batch)) {
     const size_t end = std::min(ids.size(), at + static_cast<size_t>(batch));
-    Rollouts r(world, split, std::vector<std::string>(ids.begin() + at, ids.begin() + end), spec.names);
+    Rollouts r(world, split, std::vector<std::string>(ids.begin() + at, ids.begin() + end), spec.sources);
     while (r.next(agent, spec.max_actions)) {
       const Scores scores = r.score(agent);
       for (size_t k = 0; k < r.active.size(); ++k)

@@ -29,7 +29,7 @@ struct RolloutSpec {
   RolloutMode mode = RolloutMode::Teacher;
   double sample_prob = 1.0;
   int max_actions = 15;
-  const mic::Annotations* names = nullptr;
+  FeatureSources sources;
 };
 
 // Rolls out `ids` of the training split in batches of `batch` episodes and

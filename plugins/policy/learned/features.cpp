@@ -28,6 +28,19 @@ int largest_box(const mic::VisibleObject& o, int view = -1) {
   return best;
 }
 
+constexpr size_t kCueTexts = 24;  // label texts kept per node for the cues
+
+void add_text(std::vector<std::pair<std::string, bool>>& out, const std::string& text, bool annotated) {
+  if (text.empty() || out.size() >= kCueTexts) return;
+  for (const auto& have : out)
+    if (have.first == text && have.second == annotated) return;
+  out.emplace_back(text, annotated);
+}
+
+bool in_rooms(const std::string& key, const std::vector<std::string>& rooms) {
+  return !key.empty() && std::find(rooms.begin(), rooms.end(), key) != rooms.end();
+}
+
 // Adds `l` unless empty, already there or the list is full.
 void add_label(std::vector<Label>& out, const Label& l) {
   if (l.empty() || out.size() >= static_cast<size_t>(kNodeLabels)) return;
@@ -36,6 +49,19 @@ void add_label(std::vector<Label>& out, const Label& l) {
   out.push_back(l);
 }
 }  // namespace
+
+void ImageRef::write(float* out) const {
+  const int d = dim();
+  std::fill(out, out + d, 0.0f);
+  if (!matrix || matrix->rows == 0) return;
+  if (row >= 0) {
+    std::copy(matrix->row(row), matrix->row(row) + d, out);
+    return;
+  }
+  for (int r = 0; r < matrix->rows; ++r)
+    for (int k = 0; k < d; ++k) out[k] += matrix->row(r)[k];
+  for (int k = 0; k < d; ++k) out[k] /= static_cast<float>(matrix->rows);
+}
 
 Vocabulary::Vocabulary(std::vector<std::string> words, int oov_buckets)
     : words_(std::move(words)), oov_buckets_(std::max(1, oov_buckets)) {
@@ -130,6 +156,24 @@ Text encode_instruction(const mic::Instruction& w, const Vocabulary& vocab, int 
   return out;
 }
 
+TargetCues TargetCues::read(const mic::Instruction& w, const mic_support::ObjectLexicon& lexicon) {
+  TargetCues c;
+  c.target = !w.goal.object.empty() ? w.goal.object : lexicon.target_in_instruction(w.high_level);
+  c.named_rooms = mic_support::first_room_in_text(w.high_level);
+  if (!w.goal.room.empty()) {
+    c.likely_rooms = mic_support::first_room_in_text(w.goal.room);
+    if (c.likely_rooms.empty()) c.likely_rooms = {mic_support::room_key(w.goal.room)};
+  }
+  std::vector<std::string> names = lexicon.names_in_text(w.high_level);
+  names.insert(names.end(), w.goal.landmarks.begin(), w.goal.landmarks.end());
+  for (const auto& name : names)
+    if (mic_support::name_match(c.target, name) < 1.0 && mic_support::first_room_in_text(name).empty() &&
+        std::find(c.context.begin(), c.context.end(), name) == c.context.end())
+      c.context.push_back(name);
+  if (!w.steps.empty()) c.step = mic_support::parse_step(w.steps.back().text);
+  return c;
+}
+
 void EpisodeState::reset() {
   memory_.clear();
   info_.clear();
@@ -173,9 +217,17 @@ std::vector<Label> EpisodeState::labels_toward(const mic::Observation& obs, cons
 
 std::vector<StepInput::Object> EpisodeState::objects_here(const mic::Observation& obs, const Vocabulary& vocab) const {
   std::vector<StepInput::Object> out;
+  std::shared_ptr<const mic::features::ObjectFeatures> feats;
+  if (sources_.objects) feats = sources_.objects->get(obs.scan, obs.viewpoint);
   for (const auto& o : obs.objects) {
     StepInput::Object obj;
     obj.obj_id = o.obj_id;
+    if (feats) {  // DUET's object files keep the objects it could crop (large enough): others have none
+      auto at = std::find(feats->obj_ids.begin(), feats->obj_ids.end(), o.obj_id);
+      if (at != feats->obj_ids.end())
+        obj.image = {std::shared_ptr<const mic::features::Matrix>(feats, &feats->features),
+                     static_cast<int>(at - feats->obj_ids.begin())};
+    }
     if (names_) obj.name = make_label(names_->object_name(obs.scan, obs.viewpoint, o.obj_id), vocab, 1.0, kAnnotated);
     // Direction and place of the view where the object appears largest.
     const int k = largest_box(o);
@@ -205,6 +257,14 @@ StepInput EpisodeState::observe(const mic::Observation& obs, const mic::Percepti
   cur.room = make_label(perception.room, vocab, perception.room_score, kPerceived);
   cur.labels = labels_here(obs, perception, vocab);
   cur.seen_step = obs.step;
+  cur.room_text = mic_support::room_key(perception.room);
+  std::shared_ptr<const mic::features::Matrix> panorama;
+  if (sources_.views) panorama = sources_.views->get(obs.scan, obs.viewpoint);
+  cur.image = {panorama, -1};
+  cur.texts.clear();
+  for (const auto& l : perception.objects) add_text(cur.texts, l.label, false);
+  if (names_)
+    for (const auto& o : obs.objects) add_text(cur.texts, names_->object_name(obs.scan, obs.viewpoint, o.obj_id), true);
   std::vector<char> adjacent(info_.size(), 0);
   for (size_t i = 0; i < obs.candidates.size(); ++i) {
     const auto& c = obs.candidates[i];
@@ -216,12 +276,23 @@ StepInput EpisodeState::observe(const mic::Observation& obs, const mic::Percepti
     info.elevation = obs.elevation + c.rel_elevation;
     info.seen_step = obs.step;
     info.labels = labels_toward(obs, perception, i, vocab);
+    if (panorama) info.image = {panorama, std::clamp(c.view_index, 0, panorama->rows - 1)};
+    if (std::find(info.observers.begin(), info.observers.end(), here) == info.observers.end()) {
+      info.observers.push_back(here);
+      if (i < perception.toward_candidates.size())
+        for (const auto& l : perception.toward_candidates[i]) add_text(info.texts, l.label, false);
+      if (names_)
+        for (const auto& o : obs.objects)
+          if (largest_box(o, c.view_index) >= 0)
+            add_text(info.texts, names_->object_name(obs.scan, obs.viewpoint, o.obj_id), true);
+    }
   }
 
   StepInput in;
   if (!text_ || w != text_of_) {
     text_ = std::make_shared<const Text>(encode_instruction(w, vocab, max_text));
     text_of_ = w;
+    if (lexicon_) cues_ = TargetCues::read(w, *lexicon_);
   }
   in.text = text_;
   in.nodes.emplace_back();  // STOP, filled from the current node below
@@ -234,6 +305,7 @@ StepInput EpisodeState::observe(const mic::Observation& obs, const mic::Percepti
     node.viewpoint = memory_.node(n).viewpoint;
     node.room = info.room;
     node.labels = info.labels;
+    node.image = info.image;
     node.type = n == here ? kCurrentNode : memory_.node(n).visited ? kVisitedNode : kFrontierNode;
     node.selectable = node.type == kFrontierNode;
     const double rel = n == here ? 0.0 : info.heading - obs.heading;
@@ -259,7 +331,49 @@ StepInput EpisodeState::observe(const mic::Observation& obs, const mic::Percepti
     in.nodes.push_back(std::move(node));
   }
   in.objects = objects_here(obs, vocab);
+  if (lexicon_) add_cues(in, obs, here);
   return in;
+}
+
+void EpisodeState::add_cues(StepInput& in, const mic::Observation& obs, int here) const {
+  if (cues_.target.empty() && cues_.named_rooms.empty() && cues_.likely_rooms.empty()) return;
+  // The target's best match among a node's texts: [perceived, annotated].
+  std::vector<std::array<double, 2>> match(info_.size(), {0.0, 0.0});
+  std::vector<double> context(info_.size(), 0.0);
+  for (size_t n = 0; n < info_.size(); ++n) {
+    int found = 0;
+    for (const auto& [text, annotated] : info_[n].texts) {
+      if (!cues_.target.empty())
+        match[n][annotated] = std::max(match[n][annotated], mic_support::name_match(cues_.target, text));
+      for (const auto& name : cues_.context) found += mic_support::name_match(name, text) >= 1.0;
+    }
+    if (!cues_.context.empty()) context[n] = std::min(1.0, double(found) / cues_.context.size());
+  }
+  for (size_t k = 1; k < in.nodes.size(); ++k) {
+    const size_t n = k - 1;  // nodes[k] is memory node k-1
+    const NodeInfo& info = info_[n];
+    double near = 0;  // the best match at a viewpoint it was seen from (or its own, once visited)
+    std::string room = info.room_text;
+    for (int o : info.observers) {
+      near = std::max({near, match[o][0], match[o][1]});
+      if (room.empty()) room = info_[o].room_text;
+    }
+    if (!info.room_text.empty()) near = std::max({near, match[n][0], match[n][1]});
+    const double vertical = cues_.step.vertical * (info.elevation > 0.1 ? 1.0 : info.elevation < -0.1 ? -1.0 : 0.0);
+    const double best = std::max(match[n][0], match[n][1]);
+    in.nodes[k].cues = {static_cast<float>(match[n][0]),
+                        static_cast<float>(match[n][1]),
+                        static_cast<float>(near),
+                        in_rooms(room, cues_.named_rooms) ? 1.0f : 0.0f,
+                        in_rooms(room, cues_.likely_rooms) ? 1.0f : 0.0f,
+                        static_cast<float>(context[n]),
+                        static_cast<float>(static_cast<int>(n) == here ? 0.0 : vertical),
+                        best >= 1.0 ? 1.0f : 0.0f};
+  }
+  in.nodes[0].cues = in.nodes[static_cast<size_t>(here) + 1].cues;
+  if (!names_ || cues_.target.empty()) return;
+  for (auto& o : in.objects)
+    o.target_match = static_cast<float>(mic_support::name_match(cues_.target, names_->object_name(obs.scan, obs.viewpoint, o.obj_id)));
 }
 
 }  // namespace mic_learned

@@ -15,9 +15,32 @@
 #include "agent.hpp"
 #include "batch.hpp"
 #include "mic/mic.hpp"
+#include "mic/reverie/codebook.hpp"
 #include "mic/training.hpp"
 
 namespace {
+
+// DUET's feature files (parameters view_features / object_features), opened
+// when given: their keys are listed now, datasets are read on first use.
+std::unique_ptr<const mic::features::ViewFeatureStore> view_store(const mic::Params& p, mic::PluginContext& ctx) {
+  if (p.get_string("view_features").empty()) return nullptr;
+  const int64_t size = p.get_int("image_feat_size");
+  if (size < 0) throw std::invalid_argument("learned: parameter 'image_feat_size': expected 0 (all columns) or more");
+  return std::make_unique<mic::features::ViewFeatureStore>(ctx.data_path(p.get_string("view_features")),
+                                                           static_cast<int>(size));
+}
+std::unique_ptr<const mic::features::ObjectFeatureStore> object_store(const mic::Params& p, mic::PluginContext& ctx) {
+  if (p.get_string("object_features").empty()) return nullptr;
+  return std::make_unique<mic::features::ObjectFeatureStore>(ctx.data_path(p.get_string("object_features")));
+}
+// The feature width a store gives (its first key's columns, cut to image_feat_size).
+template <class Store>
+int feature_width(const Store* store, int cut) {
+  if (!store) return 0;
+  if (store->keys().empty()) throw std::runtime_error("learned: a feature file holds no viewpoint");
+  const int cols = static_cast<int>(store->shape(store->keys().front()).second);
+  return cut > 0 ? std::min(cols, cut) : cols;
+}
 
 const mic::Annotations* object_names(const mic::Params& p, mic::PluginContext& ctx) {
   const std::string& setting = p.get_string("object_names");
@@ -35,7 +58,13 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
       : training_(mic_learned::TrainingParams::from(p)),
         names_(object_names(p, ctx)),
         model_dir_(ctx.model_dir()),
-        state_(names_) {
+        lexicon_(p.get_bool("cues") ? std::make_unique<mic_support::ObjectLexicon>(
+                                          mic_support::ObjectCodebook::load(ctx.data_path(p.get_string("codebook")))
+                                              .class_names())
+                                    : nullptr),
+        views_(view_store(p, ctx)),
+        objects_(object_store(p, ctx)),
+        state_(sources()) {
     model_.word_dim = 300;
     model_.d_model = static_cast<int>(p.get_int("d_model"));
     model_.heads = static_cast<int>(p.get_int("heads"));
@@ -45,6 +74,9 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
     model_.train_words = p.get_bool("train_words");
     model_.max_text = static_cast<int>(p.get_int("max_text"));
     model_.oov_buckets = static_cast<int>(p.get_int("oov_buckets"));
+    model_.cues = lexicon_ != nullptr;
+    model_.view_dim = feature_width(views_.get(), views_ ? views_->image_feat_size() : 0);
+    model_.object_dim = feature_width(objects_.get(), 0);
     training_.max_actions = ctx.max_actions();
     if (model_.d_model % model_.heads != 0)
       throw std::invalid_argument("learned: d_model (" + std::to_string(model_.d_model) +
@@ -53,8 +85,18 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
       training_.glove_npy = ctx.data_path(p.get_string("glove_npy"));
       training_.glove_vocab = ctx.data_path(p.get_string("glove_vocab"));
     }
-    if (!model_dir_.empty() && mic_learned::finished_model(model_dir_))
+    if (!model_dir_.empty() && mic_learned::finished_model(model_dir_)) {
       agent_ = std::make_unique<mic_learned::Agent>(mic_learned::load_agent(model_dir_, torch::kCPU));
+      if (agent_->config.cues != model_.cues)
+        throw std::runtime_error("learned: " + model_dir_ + "/config.json: model.cues is " +
+                                 (agent_->config.cues ? "true" : "false") + " but the parameter cues is " +
+                                 (model_.cues ? "true" : "false") + " (a model trained with the other setting)");
+      if (agent_->config.view_dim != model_.view_dim || agent_->config.object_dim != model_.object_dim)
+        throw std::runtime_error("learned: " + model_dir_ + "/config.json: the model reads view/object features " +
+                                 std::to_string(agent_->config.view_dim) + "/" + std::to_string(agent_->config.object_dim) +
+                                 " wide, the parameters give " + std::to_string(model_.view_dim) + "/" +
+                                 std::to_string(model_.object_dim) + " (0: no file)");
+    }
   }
 
   void begin_episode(const mic::EpisodeView&, const mic::Instruction&) override {
@@ -77,7 +119,8 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
   bool has_model() const override { return agent_ != nullptr; }
 
   void train(mic::TrainingWorld& world) override {
-    agent_ = std::make_unique<mic_learned::Agent>(mic_learned::train_agent(world, model_, training_, names_));
+    agent_ = std::make_unique<mic_learned::Agent>(
+        mic_learned::train_agent(world, model_, training_, sources()));
   }
 
  private:
@@ -85,6 +128,11 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
   mic_learned::TrainingParams training_;
   const mic::Annotations* names_;
   std::string model_dir_;
+  mic_learned::FeatureSources sources() const { return {names_, lexicon_.get(), views_.get(), objects_.get()}; }
+
+  std::unique_ptr<const mic_support::ObjectLexicon> lexicon_;  // null with cues: false
+  std::unique_ptr<const mic::features::ViewFeatureStore> views_;    // null without view_features
+  std::unique_ptr<const mic::features::ObjectFeatureStore> objects_;  // null without object_features
   std::unique_ptr<mic_learned::Agent> agent_;
   mic_learned::EpisodeState state_;
 };
@@ -102,6 +150,14 @@ MIC_PLUGIN(LearnedPolicy, "learned", "2.0.0",
            mic::param("text_layers", 1, "self-attention layers over W"),
            mic::param("layers", 2, "cross-modal layers (graph nodes attend to each other and to W)"),
            mic::param("dropout", 0.1, "dropout in the transformer layers"),
+           mic::param("cues", true, "target cues per node, read from W as the explorer reads it: the target's name "
+                                    "match toward each node, the rooms W names, context names, the step's up/down cue"),
+           mic::param("codebook", mic_support::kObjectCodebookFile, "object codebook C_obj the cues find target names with"),
+           mic::param("view_features", "", "DUET's view features (HDF5, a (36, D) dataset per {scan}_{viewpoint}, e.g. "
+                                           "pth_vit_base_patch16_224_imagenet.hdf5): per node, the panorama or the view toward it"),
+           mic::param("image_feat_size", 768, "columns of view_features used (0: all)"),
+           mic::param("object_features", "", "DUET's object features (HDF5 with obj_ids, e.g. "
+                                             "obj.avg.top3.min80_vit_base_patch16_224_imagenet.hdf5): per visible object"),
            mic::param("train_words", false, "fine-tune the word vectors (false: GloVe stays fixed, the label-to-W "
                                             "cosines need no backward pass; the per-word gates still learn)"),
            mic::param("max_text", 96, "tokens of W kept (the newest steps of W_S when longer)"),

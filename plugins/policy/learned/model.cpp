@@ -13,7 +13,8 @@ namespace F = torch::nn::functional;
 nlohmann::json ModelConfig::to_json() const {
   return {{"vocab_size", vocab_size}, {"word_dim", word_dim}, {"d_model", d_model},   {"heads", heads},
           {"text_layers", text_layers}, {"layers", layers},   {"dropout", dropout},   {"max_text", max_text},
-          {"oov_buckets", oov_buckets}, {"train_words", train_words}};
+          {"oov_buckets", oov_buckets}, {"train_words", train_words}, {"cues", cues},
+          {"view_dim", view_dim}, {"object_dim", object_dim}};
 }
 
 ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& file) {
@@ -35,6 +36,9 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& f
     throw mic::base::InputError(file, "model.dropout", "missing; expected a number");
   c.dropout = j.at("dropout").get<double>();
   c.train_words = j.value("train_words", true);  // models saved before the option trained them
+  c.cues = j.value("cues", false);               // and had no cues
+  c.view_dim = j.value("view_dim", 0);
+  c.object_dim = j.value("object_dim", 0);
   return c;
 }
 
@@ -53,6 +57,14 @@ PolicyNetImpl::PolicyNetImpl(const ModelConfig& c) : config_(c) {
   node_geometry_proj = register_module("node_geometry_proj", nn::Linear(kNodeGeometry, d));
   node_match_proj = register_module("node_match_proj", nn::Linear(2 * kMatchFeatures, d));
   object_geometry_proj = register_module("object_geometry_proj", nn::Linear(kObjectGeometry, d));
+  if (c.cues) {
+    node_cue_proj = register_module("node_cue_proj", nn::Linear(kCueFeatures, d));
+    move_cue = register_module("move_cue", nn::Linear(kCueFeatures + kNodeGeometry, 1));
+    stop_cue = register_module("stop_cue", nn::Linear(kCueFeatures + kNodeGeometry, 1));
+    object_cue = register_module("object_cue", nn::Linear(1, 1));
+  }
+  if (c.view_dim > 0) node_image_proj = register_module("node_image_proj", nn::Linear(c.view_dim, d));
+  if (c.object_dim > 0) object_image_proj = register_module("object_image_proj", nn::Linear(c.object_dim, d));
   text_norm = register_module("text_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
   node_norm = register_module("node_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
   object_norm = register_module("object_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
@@ -72,6 +84,18 @@ PolicyNetImpl::PolicyNetImpl(const ModelConfig& c) : config_(c) {
   word_gate->weight.fill_(2.0);  // every word counts at first (sigmoid(2) = 0.88); training learns which do not
   words->weight.requires_grad_(c.train_words);
 }
+
+namespace {
+// A batch's image features for a model of width `dim`: a batch without any
+// (every row empty) is all zeros; another width is a model/file mismatch.
+torch::Tensor image_input(const torch::Tensor& x, int dim, const char* what) {
+  if (x.size(2) == dim) return x;
+  if (x.size(2) == 0) return torch::zeros({x.size(0), x.size(1), dim}, x.options());
+  throw std::runtime_error(std::string("learned: the ") + what + " features are " + std::to_string(x.size(2)) +
+                           " wide but the model was trained on " + std::to_string(dim) +
+                           " (another feature file or image_feat_size?)");
+}
+}  // namespace
 
 PolicyNetImpl::TextState PolicyNetImpl::encode_text(const Batch& b) {
   // Each distinct text once ([T, L]), then spread to the decisions ([B, L]).
@@ -136,8 +160,11 @@ torch::Tensor PolicyNetImpl::node_tokens(const Batch& b, const TextState& text, 
   best = torch::where(best < -1e8, torch::zeros_like(best), best);  // a node without labels
   auto [room, room_match] = labels(b.room_index, b.room_feats, text, table);
   torch::Tensor has_room = b.room_pad.logical_not().unsqueeze(-1).to(torch::kFloat);
-  return node_types(b.node_type) + node_geometry_proj(b.node_geometry) + pooled + room * has_room +
-         node_match_proj(torch::cat({best, room_match * has_room}, -1));
+  torch::Tensor out = node_types(b.node_type) + node_geometry_proj(b.node_geometry) + pooled + room * has_room +
+                      node_match_proj(torch::cat({best, room_match * has_room}, -1));
+  if (config_.cues) out = out + node_cue_proj(b.node_cues);
+  if (config_.view_dim > 0) out = out + node_image_proj(image_input(b.node_image, config_.view_dim, "view"));
+  return out;
 }
 
 Scores PolicyNetImpl::forward(const Batch& b) {
@@ -148,18 +175,30 @@ Scores PolicyNetImpl::forward(const Batch& b) {
   torch::Tensor nodes = node_norm(node_tokens(b, text, table)).transpose(0, 1);
   nodes = cross->forward(nodes, memory, torch::Tensor(), torch::Tensor(), b.node_pad, text.pad).transpose(0, 1);
   Scores out;
-  out.actions = action_head->forward(nodes).squeeze(-1).masked_fill(b.selectable.logical_not(), neg_inf);
+  torch::Tensor actions = action_head->forward(nodes).squeeze(-1);  // [B, N]
+  if (config_.cues) {  // an explorer-like linear score of cues and geometry (distances, depth); STOP has its own
+    torch::Tensor is_stop = torch::zeros_like(actions, torch::dtype(torch::kBool));
+    is_stop.select(1, 0).fill_(true);
+    torch::Tensor x = torch::cat({b.node_cues, b.node_geometry}, -1);
+    actions = actions + torch::where(is_stop.unsqueeze(-1), stop_cue(x), move_cue(x)).squeeze(-1);
+  }
+  out.actions = actions.masked_fill(b.selectable.logical_not(), neg_inf);
   const int64_t d = nodes.size(2);
   torch::Tensor current = nodes.gather(1, b.current.view({-1, 1, 1}).expand({-1, 1, d})).squeeze(1);
   out.progress = progress_head->forward(current).squeeze(-1);
 
   auto [names, name_match] = labels(b.object_index, b.object_feats, text, table);
   torch::Tensor has_name = b.object_name_pad.logical_not().unsqueeze(-1).to(torch::kFloat);
-  torch::Tensor objects = object_norm(object_geometry_proj(b.object_geometry) + names * has_name).transpose(0, 1);
+  torch::Tensor object_in = object_geometry_proj(b.object_geometry) + names * has_name;
+  if (config_.object_dim > 0)
+    object_in = object_in + object_image_proj(image_input(b.object_image, config_.object_dim, "object"));
+  torch::Tensor objects = object_norm(object_in).transpose(0, 1);
   torch::Tensor attended = std::get<0>(object_attention->forward(objects, memory, memory, text.pad, false));
   torch::Tensor state = nodes.select(1, 0).unsqueeze(0).expand_as(objects);  // STOP's token: where the agent is
   torch::Tensor scored = object_head->forward(torch::cat({objects + attended, state}, -1));
-  out.objects = scored.squeeze(-1).transpose(0, 1).masked_fill(b.object_pad, neg_inf);
+  torch::Tensor objects_scored = scored.squeeze(-1).transpose(0, 1);  // [B, M]
+  if (config_.cues) objects_scored = objects_scored + object_cue(b.object_target_match.unsqueeze(-1)).squeeze(-1);
+  out.objects = objects_scored.masked_fill(b.object_pad, neg_inf);
   return out;
 }
 

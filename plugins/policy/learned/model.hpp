@@ -30,6 +30,13 @@ struct ModelConfig {
   bool train_words = false;
   int max_text = 96;
   int oov_buckets = 64;
+  // Target cues (features.hpp TargetCues) enter the node tokens and, through
+  // linear terms (with the node geometry: distances, depth), the action and
+  // grounding logits directly, so that a few hundred updates suffice to weigh
+  // them as the explorer's score does.
+  bool cues = true;
+  // Widths of DUET's view and object features (0: the files are not read).
+  int view_dim = 0, object_dim = 0;
 
   nlohmann::json to_json() const;
   static ModelConfig from_json(const nlohmann::json& j, const std::string& file);
@@ -77,6 +84,8 @@ class PolicyNetImpl : public torch::nn::Module {
   torch::nn::Linear word_proj{nullptr}, label_proj{nullptr}, label_query{nullptr}, label_feat_proj{nullptr};
   torch::nn::Linear pool_score{nullptr}, node_geometry_proj{nullptr}, node_match_proj{nullptr};
   torch::nn::Linear object_geometry_proj{nullptr};
+  torch::nn::Linear node_cue_proj{nullptr}, move_cue{nullptr}, stop_cue{nullptr}, object_cue{nullptr};
+  torch::nn::Linear node_image_proj{nullptr}, object_image_proj{nullptr};
   torch::nn::LayerNorm text_norm{nullptr}, node_norm{nullptr}, object_norm{nullptr};
   torch::nn::TransformerEncoder text_encoder{nullptr};
   torch::nn::TransformerDecoder cross{nullptr};

@@ -101,10 +101,10 @@ struct Progress {
 
 class Trainer {
  public:
-  Trainer(mic::TrainingWorld& world, const TrainingParams& p, Agent& a, const mic::Annotations* names)
-      : world_(world), p_(p), a_(a), names_(names), folder_(world.checkpoint_dir()) {
+  Trainer(mic::TrainingWorld& world, const TrainingParams& p, Agent& a, FeatureSources sources)
+      : world_(world), p_(p), a_(a), folder_(world.checkpoint_dir()) {
     spec_.max_actions = p.max_actions;
-    spec_.names = names;
+    spec_.sources = sources;
     spec_.sample_prob = p.sample_prob;
     optimizer_ = std::make_unique<torch::optim::AdamW>(
         a.net->parameters(), torch::optim::AdamWOptions(p.lr).weight_decay(p.weight_decay));
@@ -123,7 +123,6 @@ class Trainer {
   mic::TrainingWorld& world_;
   const TrainingParams& p_;
   Agent& a_;
-  const mic::Annotations* names_;
   std::string folder_;
   RolloutSpec spec_;
   std::unique_ptr<torch::optim::AdamW> optimizer_;
@@ -347,7 +346,7 @@ void Trainer::run(const std::vector<std::string>& train_ids, Progress progress, 
 }  // namespace
 
 Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const TrainingParams& p,
-                  const mic::Annotations* names) {
+                  FeatureSources sources) {
   const auto started = Clock::now();
   torch::set_num_threads(std::max(1, world.threads()));
   const std::string folder = world.checkpoint_dir();
@@ -368,7 +367,7 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
     a.vocab = Vocabulary::parse(mic::base::read_text(in(folder, "vocab.txt")), a.config.oov_buckets);
   } else {
     std::map<std::string, int> counts;
-    count_training_words(world, train_ids, names, counts);
+    count_training_words(world, train_ids, sources.names, counts);
     a.vocab = Vocabulary::build(counts, p.min_count, a.config.oov_buckets);
     a.config.vocab_size = a.vocab.size();
     world.log("learned: vocabulary of " + std::to_string(a.vocab.words().size()) + " words from " +
@@ -381,7 +380,7 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
     world.log("learned: GloVe initialised " + std::to_string(found) + " of " + std::to_string(a.vocab.words().size()) + " words");
   }
   a.net->to(a.device);
-  Trainer trainer(world, p, a, names);
+  Trainer trainer(world, p, a, sources);
   Progress progress;
   nlohmann::json history = nlohmann::json::array();
   if (resuming) {

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "duet_hdf5_writer.hpp"
 #include "grid_houses.hpp"
 #include "plugin_loader.hpp"
 #include "scratch.hpp"
@@ -246,5 +247,83 @@ TEST(LearnedPolicy, ActingWithoutAModelOrWithABadFolderIsAClearError) {
     FAIL() << "a folder without a model loaded";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("config.json"), std::string::npos) << e.what();
+  }
+}
+
+namespace {
+// DUET-layout feature files for the fixture's houses: 36 views of 8 values
+// per viewpoint, 5 values per object; `skip` leaves one viewpoint out.
+void write_fixture_features(const mic::core::World& world, const fs::path& dir, const std::string& skip = "") {
+  std::map<std::string, std::vector<std::vector<float>>> views;
+  std::map<std::string, mic::testing::DuetObjects> objects;
+  for (const auto& [scan, _] : world.scans())
+    for (int i = 0; i < 9; ++i) {
+      const std::string vp = scan + "_v" + std::to_string(i), key = scan + "_" + vp;
+      if (vp == skip) continue;
+      auto& rows = views[key];
+      for (int v = 0; v < 36; ++v) {
+        rows.emplace_back(8);
+        for (int k = 0; k < 8; ++k) rows.back()[k] = static_cast<float>(std::sin(0.3 * i + 0.1 * v + k));
+      }
+      mic::testing::DuetObjects& o = objects[key];
+      for (const auto& obj : world.objects().visible(scan, vp)) {
+        o.features.push_back(std::vector<float>(5, static_cast<float>(obj.obj_id % 7) / 7.0f));
+        o.obj_ids.push_back(obj.obj_id);
+        o.bboxes.push_back({0, 0, 10, 10});
+        o.directions.push_back({0, 0});
+        o.sizes.push_back({10, 10});
+      }
+    }
+  mic::testing::write_duet_view_features(dir / "views.hdf5", views);
+  mic::testing::write_duet_object_features(dir / "objects.hdf5", objects);
+}
+
+std::string with_features(const fs::path& dir, int image_feat_size) {
+  std::string params = kTinyModel;
+  params.pop_back();  // the closing brace
+  return params + ", view_features: '" + (dir / "views.hdf5").string() + "', image_feat_size: " +
+         std::to_string(image_feat_size) + ", object_features: '" + (dir / "objects.hdf5").string() + "'}";
+}
+}  // namespace
+
+// Issue 18: with DUET's view and object features the same pipeline trains an
+// image-reading model; its widths are recorded and checked when it loads.
+TEST(LearnedPolicy, TrainsOnDuetViewAndObjectFeaturesAndChecksTheirWidths) {
+  Fixture f("duet");
+  const fs::path files = mic::testing::process_scratch() / "duet_features";
+  fs::create_directories(files);
+  write_fixture_features(*f.world, files);
+  auto world = f.training();
+  auto policy = f.policy(with_features(files, 6));
+  policy->as_trainable()->train(*world);
+  std::ifstream config_file(f.dir / "config.json");
+  const nlohmann::json config = nlohmann::json::parse(config_file);
+  EXPECT_EQ(config["model"]["view_dim"], 6) << "image_feat_size of the 8 columns";
+  EXPECT_EQ(config["model"]["object_dim"], 5);
+  const nlohmann::json history = read_history(f.dir);
+  EXPECT_LT(history[0]["action_loss_last_tenth"].get<double>(), 0.7 * history[0]["action_loss_first_tenth"].get<double>())
+      << history.dump();
+  auto reloaded = f.policy(with_features(files, 6));
+  ASSERT_TRUE(reloaded->as_trainable()->has_model());
+  EXPECT_FALSE(actions(*world, *policy, reloaded.get()).empty());
+
+  // The trained model with another width, or without the files, is refused.
+  EXPECT_THROW(f.policy(with_features(files, 4)), std::runtime_error);
+  EXPECT_THROW(f.policy(), std::runtime_error);
+}
+
+TEST(LearnedPolicy, AViewpointMissingFromTheViewFeaturesIsAnErrorNamingFileAndKey) {
+  Fixture f("duet_missing");
+  const fs::path files = mic::testing::process_scratch() / "duet_missing";
+  fs::create_directories(files);
+  write_fixture_features(*f.world, files, "scanB_v4");
+  auto world = f.training();
+  auto policy = f.policy(with_features(files, 0));
+  try {
+    policy->as_trainable()->train(*world);
+    FAIL() << "trained without the features of scanB_v4";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("views.hdf5"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("scanB_scanB_v4"), std::string::npos) << e.what();
   }
 }
