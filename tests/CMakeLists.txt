@@ -18,7 +18,10 @@ function(mic_test name)
     MIC_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MIC_TEST_BINARY_DIR="${CMAKE_BINARY_DIR}"
     MIC_TEST_CLI="$<TARGET_FILE:mic>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "MIC_DATA=${MIC_TEST_DATA}")
+  # Caches (world, LM, models) of runs that give no --cache-dir go to the
+  # build tree, not the user's ~/.cache/mic.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT
+                       "MIC_DATA=${MIC_TEST_DATA};MIC_CACHE_DIR=${CMAKE_BINARY_DIR}/test_cache")
 endfunction()
 
 # The suite mirrors the sources: tests/core/<area>/, tests/libs/<lib>/,

@@ -1,6 +1,7 @@
 #include "agent.hpp"
 
 #include <filesystem>
+#include <map>
 
 #include "batch.hpp"
 #include "mic/base/io.hpp"
@@ -74,6 +75,33 @@ mic::Action decide(const StepInput& input, const Scores& scores, int64_t row) {
   return mic::Action::stop(best_object(input, scores, row));
 }
 
+void load_weights(PolicyNet& net, torch::serialize::InputArchive& archive, const std::string& file) {
+  // Module::load replaces each tensor with the archive's, whatever its
+  // shape: a checkpoint of another version of the model would load and fail
+  // at the first forward pass. Compare the shapes here instead.
+  std::map<std::string, std::vector<int64_t>> expected;
+  for (const auto& p : net->named_parameters()) expected[p.key()] = p.value().sizes().vec();
+  for (const auto& b : net->named_buffers()) expected[b.key()] = b.value().sizes().vec();
+  try {
+    net->load(archive);
+  } catch (const c10::Error& e) {
+    throw mic::base::InputError(file, "", std::string("not a model of this architecture: ") + e.what_without_backtrace());
+  }
+  auto shape = [](const std::vector<int64_t>& v) {
+    std::string out = "[";
+    for (size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + std::to_string(v[i]);
+    return out + "]";
+  };
+  auto check = [&](const std::string& name, const torch::Tensor& t) {
+    const auto& want = expected.at(name);
+    if (t.sizes().vec() != want)
+      throw mic::base::InputError(file, name, "holds a tensor of shape " + shape(t.sizes().vec()) + ", this model has " +
+                                                  shape(want) + " (a checkpoint of another version of the model)");
+  };
+  for (const auto& p : net->named_parameters()) check(p.key(), p.value());
+  for (const auto& b : net->named_buffers()) check(b.key(), b.value());
+}
+
 bool finished_model(const std::string& folder) { return fs::is_regular_file(fs::path(folder) / "finished.json"); }
 
 Agent load_agent(const std::string& folder, const torch::Device& device) {
@@ -95,10 +123,10 @@ Agent load_agent(const std::string& folder, const torch::Device& device) {
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(best_file, device);
-    a.net->load(archive);
   } catch (const c10::Error& e) {
-    throw mic::base::InputError(best_file, "", std::string("not a model of this architecture: ") + e.what_without_backtrace());
+    throw mic::base::InputError(best_file, "", std::string("not a model checkpoint: ") + e.what_without_backtrace());
   }
+  load_weights(a.net, archive, best_file);
   a.net->to(device);
   a.net->eval();
   return a;

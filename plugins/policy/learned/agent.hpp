@@ -32,6 +32,10 @@ struct Agent {
 // Whether `folder` holds a model whose training finished (finished.json).
 bool finished_model(const std::string& folder);
 
+// Loads `archive` (read from `file`) into `net`; InputError naming the file
+// and the tensor when a shape differs from the model's (another version).
+void load_weights(PolicyNet& net, torch::serialize::InputArchive& archive, const std::string& file);
+
 // Reads config.json, vocab.txt and best.pt of a checkpoint folder (FileError
 // naming the file when one is missing or malformed).
 Agent load_agent(const std::string& folder, const torch::Device& device);

@@ -139,7 +139,9 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
 
 }  // namespace
 
-MIC_PLUGIN(LearnedPolicy, "learned", "2.0.0",
+// The version is part of every training hash: bump it when the model or its
+// inputs change, so that a model of another version is never loaded.
+MIC_PLUGIN(LearnedPolicy, "learned", "2.1.0",
            "graph transformer over W, the episode's graph memory and the visible objects, trained by `mic train`",
            mic::capability(mic::kTrainable),
            mic::capability_when(mic::kReadsAnnotations, "object_names", "annotations"),

@@ -59,8 +59,8 @@ PolicyNetImpl::PolicyNetImpl(const ModelConfig& c) : config_(c) {
   object_geometry_proj = register_module("object_geometry_proj", nn::Linear(kObjectGeometry, d));
   if (c.cues) {
     node_cue_proj = register_module("node_cue_proj", nn::Linear(kCueFeatures, d));
-    move_cue = register_module("move_cue", nn::Linear(kCueFeatures + kNodeGeometry, 1));
-    stop_cue = register_module("stop_cue", nn::Linear(kCueFeatures + kNodeGeometry, 1));
+    move_cue = register_module("move_cue", nn::Linear(kCueFeatures, 1));
+    stop_cue = register_module("stop_cue", nn::Linear(kCueFeatures, 1));
     object_cue = register_module("object_cue", nn::Linear(1, 1));
   }
   if (c.view_dim > 0) node_image_proj = register_module("node_image_proj", nn::Linear(c.view_dim, d));
@@ -176,11 +176,13 @@ Scores PolicyNetImpl::forward(const Batch& b) {
   nodes = cross->forward(nodes, memory, torch::Tensor(), torch::Tensor(), b.node_pad, text.pad).transpose(0, 1);
   Scores out;
   torch::Tensor actions = action_head->forward(nodes).squeeze(-1);  // [B, N]
-  if (config_.cues) {  // an explorer-like linear score of cues and geometry (distances, depth); STOP has its own
+  // A linear score of the cues (STOP weighs the current node's its own way).
+  // With the node geometry in it too (distances, depth), val_seen SR fell
+  // from 14.2 to 11.4 (one training each; TL 18.3 -> 12.5: near frontiers, early stops).
+  if (config_.cues) {
     torch::Tensor is_stop = torch::zeros_like(actions, torch::dtype(torch::kBool));
     is_stop.select(1, 0).fill_(true);
-    torch::Tensor x = torch::cat({b.node_cues, b.node_geometry}, -1);
-    actions = actions + torch::where(is_stop.unsqueeze(-1), stop_cue(x), move_cue(x)).squeeze(-1);
+    actions = actions + torch::where(is_stop.unsqueeze(-1), stop_cue(b.node_cues), move_cue(b.node_cues)).squeeze(-1);
   }
   out.actions = actions.masked_fill(b.selectable.logical_not(), neg_inf);
   const int64_t d = nodes.size(2);

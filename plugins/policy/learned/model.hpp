@@ -31,9 +31,8 @@ struct ModelConfig {
   int max_text = 96;
   int oov_buckets = 64;
   // Target cues (features.hpp TargetCues) enter the node tokens and, through
-  // linear terms (with the node geometry: distances, depth), the action and
-  // grounding logits directly, so that a few hundred updates suffice to weigh
-  // them as the explorer's score does.
+  // linear terms, the action and grounding logits directly, so that a few
+  // hundred updates suffice to weigh them.
   bool cues = true;
   // Widths of DUET's view and object features (0: the files are not read).
   int view_dim = 0, object_dim = 0;

@@ -270,7 +270,7 @@ void Trainer::resume_state(Progress& progress) {
     last.load_from(file, a_.device);
     last.read("model", net_part);
     last.read("optimizer", optim_part);
-    a_.net->load(net_part);
+    load_weights(a_.net, net_part, file);
     optimizer_->load(optim_part);
   } catch (const c10::Error& e) {
     throw mic::base::InputError(file, "", std::string("not a checkpoint of this model: ") + e.what_without_backtrace());
