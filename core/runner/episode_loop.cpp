@@ -63,6 +63,7 @@ EpisodeStepper::EpisodeStepper(const World& world, const Episode& episode, int m
 }
 
 void EpisodeStepper::snapshot(int step) {
+  result_.prompt_steps.resize(result_.prompts.size(), step);
   auto& h = result_.w_history;
   if (h.empty() || h.back().w != result_.w) h.push_back({step, result_.w});
 }
@@ -72,8 +73,9 @@ bool EpisodeStepper::sense() {
   current_ = StepRecord{};
   if (!guarded("environment: observe", result_.timings.environment_s, [&] { observation_ = env_.observe(); }))
     return false;
-  current_.step = observation_.step;
+  current_.step = prompt_step_ = observation_.step;
   current_.viewpoint = observation_.viewpoint;
+  for (const auto& c : observation_.candidates) current_.candidates.push_back(c.viewpoint);
   if (!guarded("perceiver " + agent_.perceiver_name + ": perceive", result_.timings.perceiver_s,
                [&] { current_.perception = agent_.perceiver->perceive(observation_); }))
     return false;
@@ -101,6 +103,7 @@ void EpisodeStepper::apply(const mic::Action& action) {
 
 EpisodeResult EpisodeStepper::result() const {
   EpisodeResult r = result_;
+  r.prompt_steps.resize(r.prompts.size(), prompt_step_);  // prompts of a call that threw
   r.trajectory = env_.trajectory();
   r.pred_obj_id = r.error.empty() ? env_.predicted_obj_id() : -1;
   r.actions = env_.actions_taken();
@@ -137,6 +140,7 @@ json EpisodeResult::to_json(bool with_timings) const {
                                                            : json{{"stop", s.action.obj_id}};
     steps_j.push_back({{"step", s.step},
                        {"viewpoint", s.viewpoint},
+                       {"candidates", s.candidates},
                        {"room", s.perception.room},
                        {"room_score", s.perception.room_score},
                        {"objects", labels_json(s.perception.objects)},
@@ -144,8 +148,10 @@ json EpisodeResult::to_json(bool with_timings) const {
                        {"action", action}});
   }
   json prompts_j = json::array();
-  for (const auto& p : prompts) {
+  for (size_t k = 0; k < prompts.size(); ++k) {
+    const auto& p = prompts[k];
     json pj = {{"source", p.source}, {"prompt", p.prompt}, {"completion", p.completion}};
+    if (k < prompt_steps.size()) pj["step"] = prompt_steps[k];
     if (with_timings) pj["cached"] = p.cached;
     prompts_j.push_back(pj);
   }
@@ -179,6 +185,7 @@ EpisodeResult EpisodeResult::from_json(const json& j) {
     StepRecord st;
     st.step = s.at("step").get<int>();
     st.viewpoint = s.at("viewpoint").get<std::string>();
+    if (s.contains("candidates")) st.candidates = s.at("candidates").get<std::vector<std::string>>();
     st.perception.room = s.at("room").get<std::string>();
     st.perception.room_score = s.at("room_score").get<double>();
     st.perception.objects = labels_from(s.at("objects"));
@@ -191,7 +198,10 @@ EpisodeResult EpisodeResult::from_json(const json& j) {
   for (const auto& p : j.at("prompts")) {
     r.prompts.push_back({p.at("source").get<std::string>(), p.at("prompt").get<std::string>(),
                          p.at("completion").get<std::string>(), p.value("cached", false)});
+    // Older records have no steps; a record has them for all its prompts or none.
+    if (p.contains("step")) r.prompt_steps.push_back(p.at("step").get<int>());
   }
+  if (r.prompt_steps.size() != r.prompts.size()) r.prompt_steps.clear();
   if (j.contains("timings")) {
     const json& t = j.at("timings");
     r.timings = {t.value("total_s", 0.0), t.value("planner_s", 0.0), t.value("perceiver_s", 0.0),

@@ -46,6 +46,7 @@ struct Agent {
 struct StepRecord {
   int step = 0;
   std::string viewpoint;
+  std::vector<std::string> candidates;  // the observation's, parallel to perception.toward_candidates
   mic::Perception perception;
   mic::Action action;
 };
@@ -72,6 +73,9 @@ struct EpisodeResult {
   std::vector<InstructionSnapshot> w_history;
   std::vector<StepRecord> steps;
   std::vector<mic::PromptRecord> prompts;
+  // The step each prompt was made at (-1: begin_episode), parallel to
+  // prompts; empty in records written before it was kept.
+  std::vector<int> prompt_steps;
   EpisodeTimings timings;
 
   bool failed() const { return !error.empty(); }
@@ -118,7 +122,7 @@ class EpisodeStepper {
  private:
   template <class Fn>
   bool guarded(const std::string& label, double& seconds, Fn&& fn);
-  void snapshot(int step);
+  void snapshot(int step);  // also tags the prompts made since the last one with `step`
 
   Agent& agent_;
   Environment env_;
@@ -127,6 +131,7 @@ class EpisodeStepper {
   mic::Observation observation_;
   StepRecord current_;
   bool sensed_ = false;
+  int prompt_step_ = -1;  // the step prompts are made at now
   std::chrono::steady_clock::time_point start_;
 };
 

@@ -72,7 +72,7 @@ std::string bar_chart(const MatrixTable& t, size_t metric) {
   return s.str();
 }
 
-std::string table_html(const MatrixTable& t) {
+std::string table_html(const MatrixTable& t, const std::map<std::string, std::string>& links) {
   std::ostringstream s;
   s << "<table><thead><tr><th>Cell</th>";
   for (const char* k : kMetricKeys) s << "<th>" << k << "</th>";
@@ -80,7 +80,9 @@ std::string table_html(const MatrixTable& t) {
   for (const auto& r : t.rows) {
     s << "<tr" << (r.aggregate ? " class='agg'" : "") << "><td>" << esc(r.cell)
       << (r.aggregate ? " <small>mean ± std, " + std::to_string(r.seeds) + " seeds</small>" : "")
-      << (r.marks.empty() ? "" : " <span class='mark'>" + esc(r.marks) + "</span>") << "</td>";
+      << (r.marks.empty() ? "" : " <span class='mark'>" + esc(r.marks) + "</span>");
+    if (auto l = links.find(r.folder); !r.folder.empty() && l != links.end()) s << " <a href='" << esc(l->second) << "'>episodes</a>";
+    s << "</td>";
     for (size_t k = 0; k < 6; ++k)
       s << "<td>" << (!r.scored ? std::string("n/a") : num(r.mean[k]) + (r.aggregate ? " ± " + num(r.std[k]) : "")) << "</td>";
     s << "<td>" << r.episodes << "</td><td>" << r.failed << "</td></tr>\n";
@@ -130,7 +132,8 @@ std::string render_report(const fs::path& out, const ReportOptions& options) {
        ".meta{color:#666;font-size:12px}.err-text{color:#a33}"
        "</style></head><body>\n";
   s << "<h1>" << esc(table.experiment) << "</h1><p class='meta'>" << esc(out.string()) << " &middot; "
-    << manifest.at("cells").size() << " cell(s)</p>\n<h2>Results</h2>\n" << table_html(table);
+    << manifest.at("cells").size() << " cell(s)</p>\n<h2>Results</h2>\n" << table_html(table, options.cell_links)
+    << options.extra_html;
   s << "<p class='meta'>TL in metres; the rates in percent (official REVERIE metrics). Red rows read ground truth "
        "or annotations (upper bounds).</p>\n<h2>Metrics</h2>\n";
   if (!table.rows.empty()) {

@@ -5,12 +5,15 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 
 namespace mic::core {
 
 struct ReportOptions {
   std::size_t samples = 3;  // episodes shown (the same ids for every cell)
+  std::map<std::string, std::string> cell_links;  // cell folder -> href of its page (core/report)
+  std::string extra_html;  // inserted after the table (links to the other pages)
 };
 
 std::string render_report(const std::filesystem::path& out, const ReportOptions& options = {});

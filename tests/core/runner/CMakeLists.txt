@@ -1,7 +1,8 @@
 # The runner's tests. They run on a fixture world the tests write and on
 # fixture plugins (fixtures/), built into this folder, not the real plugin
 # folder, so that `mic plugins` never lists them.
-mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp test_report.cpp LIBS mic_runner)
+mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp test_report.cpp test_episode_record.cpp
+         LIBS mic_runner)
 mic_test(test_table test_table.cpp LIBS mic_runner)
 mic_test(test_configs test_configs.cpp LIBS mic_runner)
 

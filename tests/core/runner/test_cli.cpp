@@ -1,11 +1,13 @@
 // `mic run`, `mic merge` and `mic report` as users run them (child
 // processes): a run killed with SIGKILL and resumed equals an uninterrupted
-// run; shards merged equal one run; the report is one self-contained file.
+// run; shards merged equal one run; the report is one self-contained folder
+// whose links all resolve; `mic show` writes an episode's page.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <regex>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -140,15 +142,43 @@ TEST(Cli, ShardsMergedEqualOneRun) {
             1);
   EXPECT_NE(text(dir / "bad2.log").find("episode(s) in no shard"), std::string::npos) << text(dir / "bad2.log");
 
-  // The report: one HTML file, charts inline, nothing fetched.
-  ASSERT_EQ(mic({"report", (dir / "one").string()}, dir / "report.log"), 0) << text(dir / "report.log");
-  const std::string html = text(dir / "one" / "report.html");
+  // The report: a folder of pages, charts and maps inline, nothing fetched,
+  // every link a relative one to a page that is there.
+  ASSERT_EQ(mic({"report", (dir / "one").string(), "--cache-dir", cache}, dir / "report.log"), 0) << text(dir / "report.log");
+  const std::string html = text(dir / "one" / "report" / "index.html");
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find("hli+test-lm-planner_seed1"), std::string::npos);
   EXPECT_NE(html.find("W<sub>G</sub>"), std::string::npos);
-  EXPECT_EQ(html.find("<script"), std::string::npos);
-  EXPECT_EQ(html.find("src="), std::string::npos);
-  EXPECT_EQ(html.find("href="), std::string::npos);
+  size_t pages = 0, links = 0;
+  const std::regex href("href='([^']*)'");
+  for (const auto& entry : fs::recursive_directory_iterator(dir / "one" / "report")) {
+    if (entry.path().extension() != ".html") continue;
+    ++pages;
+    const std::string page = text(entry.path());
+    EXPECT_EQ(page.find("<script"), std::string::npos) << entry.path();
+    EXPECT_EQ(page.find("src="), std::string::npos) << entry.path();
+    for (auto it = std::sregex_iterator(page.begin(), page.end(), href); it != std::sregex_iterator(); ++it) {
+      std::string target = (*it)[1];
+      if (!target.empty() && target[0] == '#') continue;
+      ++links;
+      EXPECT_EQ(target.find("://"), std::string::npos) << entry.path() << ": " << target;
+      target = target.substr(0, target.find('#'));
+      EXPECT_TRUE(fs::is_regular_file(entry.path().parent_path() / target)) << entry.path() << " links to " << target;
+    }
+  }
+  EXPECT_GT(pages, 2u + 12u) << "index, analysis, a page per cell and per episode";
+  EXPECT_GT(links, pages);
+
+  // `mic show`: one episode's page where the report put it, and a summary.
+  const auto manifest = mic::base::read_json(dir / "one" / "experiment.json");
+  const fs::path cell = dir / "one" / manifest["cells"][0]["folder"].get<std::string>();
+  const std::string id = mic::base::read_json(cell / "config.json")["episode_ids"][0].get<std::string>();
+  ASSERT_EQ(mic({"show", cell.string(), id, "--cache-dir", cache}, dir / "show.log"), 0) << text(dir / "show.log");
+  const std::string shown = text(dir / "show.log");
+  EXPECT_NE(shown.find(id + " in " + manifest["cells"][0]["name"].get<std::string>() + ": "), std::string::npos) << shown;
+  EXPECT_NE(shown.find("page: " + (dir / "one" / "report" / "cells").string()), std::string::npos) << shown;
+  EXPECT_EQ(mic({"show", cell.string(), "no_such_id", "--cache-dir", cache}, dir / "show2.log"), 1);
+  EXPECT_NE(text(dir / "show2.log").find("no episode no_such_id"), std::string::npos) << text(dir / "show2.log");
 }
 
 TEST(Cli, ConfigErrorsAreReportedWithLocation) {

@@ -1,0 +1,195 @@
+#include "report/episode_page.hpp"
+
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "report/html.hpp"
+
+namespace mic::core::report {
+
+using nlohmann::json;
+
+namespace {
+
+std::string labels_text(const std::vector<mic::ScoredLabel>& labels) {
+  std::string s;
+  for (const auto& l : labels) s += (s.empty() ? "" : ", ") + l.label + " " + num(l.score);
+  return s;
+}
+
+std::string action_text(const mic::Action& a) {
+  if (a.kind == mic::Action::Kind::Move) return "move to " + a.viewpoint;
+  return a.obj_id >= 0 ? "stop, ground object " + std::to_string(a.obj_id) : "stop, no object";
+}
+
+std::string scores_line(const EpisodeFacts& f, const EpisodeResult& r) {
+  std::ostringstream s;
+  s << "SR " << f.success << " · OSR " << f.oracle_success << " · RGS " << f.rgs << " · SPL " << num(f.spl) << " · TL "
+    << num(f.trajectory_length) << " m · " << r.actions << " action(s), ended: " << r.end_reason;
+  return s.str();
+}
+
+std::string w_block(const mic::Instruction& w) {
+  std::ostringstream s;
+  s << "<div><b>W<sub>I</sub></b> " << esc(w.high_level) << "</div>";
+  const std::string goal = mic::render_goal(w.goal);
+  if (!goal.empty()) s << "<div><b>W<sub>G</sub></b> " << esc(goal) << " <small>(" << esc(w.goal.source) << ")</small></div>";
+  const auto steps = mic::rendered_steps(w);
+  if (!steps.empty()) {
+    s << "<div><b>W<sub>S</sub></b><ol>";
+    for (size_t k = 0; k < steps.size(); ++k)
+      s << "<li>" << esc(steps[k]) << " <small>(" << esc(w.steps[k].origin) << ")</small></li>";
+    s << "</ol></div>";
+  }
+  return s.str();
+}
+
+std::string w_history_html(const EpisodeResult& r, const std::string& id) {
+  std::ostringstream s;
+  s << "<h3>W as it stood</h3><table><tr><th>from</th><th>W = [W<sub>I</sub>, W<sub>G</sub>, W<sub>S</sub>]</th></tr>";
+  for (const auto& h : r.w_history) {
+    s << "<tr id='" << id << "w" << h.step << "'><td>" << (h.step < 0 ? std::string("begin") : "step " + std::to_string(h.step))
+      << "</td><td>" << w_block(h.w) << "</td></tr>";
+  }
+  s << "</table>";
+  return s.str();
+}
+
+// Which of the step's candidates it moved to, and what it perceived toward each.
+std::string toward_html(const StepRecord& st) {
+  std::ostringstream s;
+  const auto& toward = st.perception.toward_candidates;
+  const size_t n = std::max(st.candidates.size(), toward.size());
+  for (size_t c = 0; c < n; ++c) {
+    const std::string vp = c < st.candidates.size() ? st.candidates[c] : "candidate " + std::to_string(c);
+    const bool chosen = st.action.kind == mic::Action::Kind::Move && st.action.viewpoint == vp;
+    s << "<div" << (chosen ? " style='font-weight:600'" : "") << ">" << esc(vp) << (chosen ? " ←" : "") << ": "
+      << esc(c < toward.size() ? labels_text(toward[c]) : "") << "</div>";
+  }
+  return s.str();
+}
+
+std::string steps_html(const EpisodeResult& r, const EpisodeFacts& f, const std::string& id) {
+  std::map<int, std::vector<size_t>> prompts_at;
+  for (size_t k = 0; k < r.prompt_steps.size(); ++k) prompts_at[r.prompt_steps[k]].push_back(k);
+  std::set<int> replanned;
+  for (const auto& h : r.w_history) replanned.insert(h.step);
+  std::ostringstream s;
+  s << "<h3>Steps</h3><table class='steps'><tr><th>step</th><th>viewpoint</th><th>perceived (room; objects)</th>"
+       "<th>toward each candidate</th><th>W</th><th>prompts</th><th>action</th></tr>";
+  for (size_t i = 0; i < r.steps.size(); ++i) {
+    const StepRecord& st = r.steps[i];
+    const int walked = (i + 1 < f.decision_index.size() ? f.decision_index[i + 1]
+                                                        : static_cast<int>(r.trajectory.size()) - 1) - f.decision_index[i];
+    s << "<tr><td class='n'>" << st.step << "</td><td>" << esc(st.viewpoint) << "</td><td>"
+      << esc(st.perception.room) << (st.perception.room.empty() ? "" : " " + num(st.perception.room_score)) << "; "
+      << esc(labels_text(st.perception.objects)) << "</td><td>" << toward_html(st) << "</td><td>"
+      << (replanned.count(st.step) ? "<a href='#" + id + "w" + std::to_string(st.step) + "'>re-planned</a>" : "")
+      << "</td><td>";
+    for (size_t k : prompts_at[st.step]) s << "<a href='#" << id << "p" << k << "'>#" << k << "</a> ";
+    s << "</td><td>" << esc(action_text(st.action))
+      << (walked > 1 ? " <small>(global: " + std::to_string(walked) + " hops walked)</small>" : "") << "</td></tr>";
+  }
+  s << "</table>";
+  if (r.prompt_steps.empty() && !r.prompts.empty()) s << "<p class='meta'>This record does not say at which step each prompt was made.</p>";
+  return s.str();
+}
+
+std::string prompts_html(const EpisodeRecord& rec, const std::string& id) {
+  const EpisodeResult& r = rec.result;
+  std::ostringstream s;
+  s << "<h3>Prompts (" << r.prompts.size() << ")</h3>";
+  for (size_t k = 0; k < r.prompts.size(); ++k) {
+    const auto& p = r.prompts[k];
+    s << "<div id='" << id << "p" << k << "'><b>#" << k << "</b> " << esc(p.source);
+    if (k < r.prompt_steps.size()) s << " · " << (r.prompt_steps[k] < 0 ? std::string("begin") : "step " + std::to_string(r.prompt_steps[k]));
+    s << " · " << (!rec.has_timings ? "cache use not recorded" : p.cached ? "answered by the cache" : "model call");
+    if (k < rec.prompt_extras.size()) {
+      for (const auto& [key, v] : rec.prompt_extras[k].items()) s << " · " << esc(key) << " " << esc(v.is_string() ? v.get<std::string>() : v.dump());
+    }
+    s << "<details><summary>prompt (" << p.prompt.size() << " characters)</summary><pre>" << esc(p.prompt)
+      << "</pre></details><pre>" << esc(p.completion) << "</pre></div>";
+  }
+  return s.str();
+}
+
+std::string timings_html(const EpisodeRecord& rec) {
+  if (!rec.has_timings) return "<p class='meta'>No timings in this record.</p>";
+  const EpisodeTimings& t = rec.result.timings;
+  std::ostringstream s;
+  s << "<h3>Timings</h3><table><tr><th>total</th><th>planners</th><th>perceiver</th><th>policy</th><th>environment</th></tr><tr>";
+  for (double v : {t.total_s, t.planner_s, t.perceiver_s, t.policy_s, t.environment_s}) s << "<td class='n'>" << num(v * 1000, 1) << " ms</td>";
+  s << "</tr></table>";
+  return s.str();
+}
+
+std::string grounding_caption(const EpisodeFacts& f, const EpisodeResult& r) {
+  std::string s = "grounded: " + (r.pred_obj_id >= 0 ? "object " + std::to_string(r.pred_obj_id) +
+                                                           (f.grounded_name.empty() ? "" : " (" + f.grounded_name + ")")
+                                                     : std::string("none"));
+  s += " · target: object " + std::to_string(f.target_obj_id) + (f.target_name.empty() ? "" : " (" + f.target_name + ")");
+  return s;
+}
+
+std::string panel_html(const World& world, const Episode& ep, const Floors& floors, const EpisodePanel& p, size_t n) {
+  const EpisodeResult& r = p.record->result;
+  const EpisodeFacts& f = p.facts;
+  const std::string id = "c" + std::to_string(n) + "-";
+  MapOverlay o;
+  for (const auto& t : r.trajectory) o.trajectory.push_back(t.viewpoint);
+  o.decision_index = f.decision_index;
+  o.goal_viewpoints = f.goal_viewpoints;
+  if (r.pred_obj_id >= 0) {
+    for (const auto& vp : world.objects().viewpoints_seeing(ep.scan, r.pred_obj_id)) o.grounded_viewpoints.insert(vp);
+  }
+  o.stopped = r.end_reason == "stop";
+  o.caption = grounding_caption(f, r);
+  o.id = id;
+  std::ostringstream s;
+  s << "<section class='panel'><h2>" << esc(p.cell->name) << (p.cell->marks.empty() ? "" : " " + esc(p.cell->marks))
+    << "</h2><p><span class='badge " << (f.outcome == Outcome::Solved ? "solved" : f.outcome == Outcome::PluginError ? "error" : "")
+    << "'>" << outcome_label(f.outcome) << "</span> <span class='meta'>" << esc(scores_line(f, r)) << "</span></p>";
+  if (!r.error.empty()) s << "<p class='badge error'>" << esc(r.error) << "</p>";
+  s << map_svg(world.scan(ep.scan).graph, floors, o) << w_history_html(r, id) << steps_html(r, f, id)
+    << prompts_html(*p.record, id) << timings_html(*p.record) << "</section>";
+  return s.str();
+}
+
+}  // namespace
+
+std::string episode_page(const World& world, const Episode& episode, const Floors& floors,
+                         const std::vector<EpisodePanel>& panels, const std::string& root) {
+  std::ostringstream s;
+  s << page_head(episode.instr_id + " - mic episode", root) << "<h1>" << esc(episode.instr_id) << "</h1><p>"
+    << esc(episode.instruction) << "</p><p class='meta'>scan " << esc(episode.scan) << " · start "
+    << esc(episode.path.front());
+  if (!panels.empty() && episode.has_goal()) {
+    const EpisodeFacts& f = panels.front().facts;
+    s << " · target object " << episode.obj_id << (f.target_name.empty() ? "" : " (" + esc(f.target_name) + ")")
+      << ", visible from " << f.goal_viewpoints.size() << " viewpoint(s) · goal " << num(f.goal_distance) << " m away";
+  }
+  s << "</p><div class='cols'>";
+  for (size_t n = 0; n < panels.size(); ++n) s << panel_html(world, episode, floors, panels[n], n);
+  s << "</div>" << page_foot();
+  return s.str();
+}
+
+std::string episode_summary(const Episode& episode, const EpisodePanel& p) {
+  const EpisodeResult& r = p.record->result;
+  std::ostringstream s;
+  s << episode.instr_id << " in " << p.cell->name << ": " << outcome_label(p.facts.outcome) << "\n  "
+    << scores_line(p.facts, r) << "\n  instruction: " << episode.instruction << "\n  walk:";
+  for (size_t i = 0; i < r.steps.size(); ++i) {
+    const StepRecord& st = r.steps[i];
+    s << (i ? " ->" : "") << " [" << st.step << "] " << st.viewpoint.substr(0, 8)
+      << (st.perception.room.empty() ? "" : " (" + st.perception.room + ")");
+  }
+  s << "\n  " << grounding_caption(p.facts, r) << "\n";
+  if (!r.error.empty()) s << "  error: " << r.error << "\n";
+  s << "  " << r.prompts.size() << " prompt(s), W re-planned " << (r.w_history.empty() ? 0 : r.w_history.size() - 1)
+    << " time(s)\n";
+  return s.str();
+}
+
+}  // namespace mic::core::report

@@ -1,0 +1,89 @@
+#include "report/run_data.hpp"
+
+#include <algorithm>
+
+#include "mic/base/io.hpp"
+#include "runner/results_store.hpp"
+
+namespace mic::core::report {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const EpisodeRecord* CellRun::find(const std::string& instr_id) const {
+  auto it = by_id.find(instr_id);
+  return it == by_id.end() ? nullptr : &episodes[it->second];
+}
+
+namespace {
+EpisodeRecord to_record(const json& j) {
+  EpisodeRecord r;
+  r.result = EpisodeResult::from_json(j);
+  r.has_timings = j.contains("timings");
+  for (const auto& p : j.at("prompts")) {
+    json extra = json::object();
+    for (const auto& [k, v] : p.items()) {
+      if (k != "source" && k != "prompt" && k != "completion" && k != "cached" && k != "step") extra[k] = v;
+    }
+    r.prompt_extras.push_back(std::move(extra));
+  }
+  return r;
+}
+}  // namespace
+
+CellRun load_cell(const fs::path& cell_dir) {
+  CellRun c;
+  c.folder = cell_dir.filename().string();
+  c.config = base::read_json(cell_dir / "config.json");
+  c.name = c.config.at("name").get<std::string>();
+  c.group = c.config.value("group", c.name);
+  c.marks = c.config.value("marks", "");
+  c.split = c.config.at("config").at("split").get<std::string>();
+  std::map<std::string, EpisodeRecord> by_id;
+  for (const auto& j : read_episode_log(cell_dir / "episodes.jsonl")) {
+    by_id.emplace(j.at("instr_id").get<std::string>(), to_record(j));
+  }
+  for (const auto& id : c.config.at("episode_ids")) {
+    auto it = by_id.find(id.get<std::string>());
+    if (it == by_id.end()) continue;
+    c.by_id.emplace(it->first, c.episodes.size());
+    c.episodes.push_back(std::move(it->second));
+  }
+  return c;
+}
+
+RunData load_run(const fs::path& dir, const std::string& only_folder) {
+  RunData run;
+  run.dir = dir;
+  const json manifest = base::read_json(dir / "experiment.json");
+  run.experiment = manifest.value("experiment", "");
+  run.data_root = manifest.value("data_root", "");
+  for (const auto& c : manifest.at("cells")) {
+    const std::string folder = c.at("folder").get<std::string>();
+    if (!only_folder.empty() && folder != only_folder) continue;
+    if (!fs::exists(dir / folder / "config.json")) continue;
+    run.cells.push_back(load_cell(dir / folder));
+  }
+  if (!only_folder.empty() && run.cells.empty()) {
+    throw base::InputError((dir / "experiment.json").string(), "cells", "a cell in folder " + only_folder +
+                                                                            " with a config.json (not part of this run?)");
+  }
+  return run;
+}
+
+std::shared_ptr<const World> load_world(const RunData& run, const std::string& data_root, const std::string& cache_dir) {
+  const bool recorded = data_root.empty() && !run.data_root.empty() && fs::is_directory(run.data_root);
+  DataPaths data = DataPaths::under(recorded ? fs::path(run.data_root) : DataPaths::default_root(data_root));
+  std::vector<std::string> splits;
+  for (const auto& cell : run.cells) {
+    if (cell.config.at("config").contains("data")) {
+      for (const auto& [k, v] : cell.config["config"]["data"].items()) data.files[k] = v.get<std::string>();
+    }
+    if (std::find(splits.begin(), splits.end(), cell.split) == splits.end()) splits.push_back(cell.split);
+  }
+  WorldCacheOptions cache;
+  cache.root = cache_dir;
+  return World::load(data, splits, false, cache);
+}
+
+}  // namespace mic::core::report

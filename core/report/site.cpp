@@ -1,0 +1,189 @@
+#include "report/site.hpp"
+
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <unistd.h>
+
+#include "mic/base/io.hpp"
+#include "report/cell_pages.hpp"
+#include "report/episode_page.hpp"
+#include "report/html.hpp"
+#include "runner/report.hpp"
+#include "world/parallel.hpp"
+
+namespace mic::core::report {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kMarker = ".mic-report";  // a folder holding it was written here, and may be replaced
+
+class Writer {
+ public:
+  explicit Writer(fs::path root) : root_(std::move(root)) {}
+  void write(const std::string& rel, const std::string& content) {
+    const fs::path file = root_ / rel;
+    fs::create_directories(file.parent_path());
+    std::ofstream f(file, std::ios::binary);
+    f << content;
+    if (!f.flush()) throw std::runtime_error(file.string() + ": cannot write");
+    std::lock_guard<std::mutex> lock(mutex_);
+    stats.pages++, stats.bytes += content.size();
+  }
+  SiteStats stats;
+
+ private:
+  fs::path root_;
+  std::mutex mutex_;
+};
+
+// Floors per scan, computed once.
+class FloorCache {
+ public:
+  explicit FloorCache(const World& world) {
+    for (const auto& [name, scan] : world.scans()) floors_.emplace(name, split_floors(scan->graph));
+  }
+  const Floors& at(const std::string& scan) const { return floors_.at(scan); }
+
+ private:
+  std::map<std::string, Floors> floors_;
+};
+
+const Episode& episode_of(const World& world, const CellRun& cell, const std::string& id) {
+  const Episode* ep = world.find_episode(cell.split, id);
+  if (!ep) throw std::runtime_error("cell " + cell.folder + ": episode " + id + " is not in split " + cell.split);
+  return *ep;
+}
+
+CellAnalysis analyse(const World& world, const CellRun& cell) {
+  CellAnalysis a;
+  a.cell = &cell;
+  a.facts.resize(cell.episodes.size());
+  parallel_for(cell.episodes.size(), [&](size_t i) {
+    const EpisodeResult& r = cell.episodes[i].result;
+    a.facts[i] = episode_facts(world, episode_of(world, cell, r.instr_id), r);
+  });
+  return a;
+}
+
+size_t find_cell(const std::vector<CellAnalysis>& cells, const std::string& name) {
+  for (size_t i = 0; i < cells.size(); ++i) {
+    if (cells[i].cell->name == name || cells[i].cell->folder == name) return i;
+  }
+  throw std::invalid_argument("mic report: --compare: no cell named " + name);
+}
+
+std::vector<std::pair<size_t, size_t>> compared_pairs(const std::vector<CellAnalysis>& cells, const SiteOptions& opt) {
+  std::vector<std::pair<size_t, size_t>> out;
+  for (const auto& [a, b] : opt.pairs) out.emplace_back(find_cell(cells, a), find_cell(cells, b));
+  if (!opt.pairs.empty()) return out;
+  for (size_t i = 0; i < cells.size(); ++i) {
+    for (size_t j = i + 1; j < cells.size(); ++j) {
+      if (cells.size() <= 6 || i == 0) out.emplace_back(i, j);
+    }
+  }
+  return out;
+}
+
+void write_pair(const World& world, const FloorCache& floors, const CellAnalysis& a, const CellAnalysis& b, Writer& w) {
+  const std::string key = pair_key(*a.cell, *b.cell);
+  w.write("compare/" + key + ".html", compare_page(a, b));
+  std::vector<std::string> ids = solved_only_by(a, b);
+  for (const auto& id : solved_only_by(b, a)) ids.push_back(id);
+  parallel_for(ids.size(), [&](size_t k) {
+    const size_t ia = a.cell->by_id.at(ids[k]), ib = b.cell->by_id.at(ids[k]);
+    const Episode& ep = episode_of(world, *a.cell, ids[k]);
+    const std::vector<EpisodePanel> panels = {{a.cell, &a.cell->episodes[ia], a.facts[ia]},
+                                              {b.cell, &b.cell->episodes[ib], b.facts[ib]}};
+    w.write("compare/" + key + "/" + file_safe(ids[k]) + ".html", episode_page(world, ep, floors.at(ep.scan), panels, "../../"));
+  });
+}
+
+void write_cell(const World& world, const FloorCache& floors, const CellAnalysis& c, bool episode_pages, Writer& w) {
+  w.write(cell_dir_href(*c.cell) + "index.html", cell_page(c, episode_pages));
+  if (!episode_pages) return;
+  parallel_for(c.facts.size(), [&](size_t i) {
+    const Episode& ep = episode_of(world, *c.cell, c.facts[i].instr_id);
+    w.write(episode_href(*c.cell, ep.instr_id),
+            episode_page(world, ep, floors.at(ep.scan), {{c.cell, &c.cell->episodes[i], c.facts[i]}}, "../../"));
+  });
+}
+
+// Replaces `out` by `fresh` (a report folder written before, or nothing).
+void move_into_place(const fs::path& fresh, const fs::path& out) {
+  if (fs::exists(out)) {
+    if (!fs::is_directory(out) || (!fs::is_empty(out) && !fs::exists(out / kMarker))) {
+      fs::remove_all(fresh);
+      throw std::runtime_error(out.string() + " exists and is not a report folder mic wrote: choose another --out");
+    }
+    fs::remove_all(out);
+  }
+  fs::rename(fresh, out);
+}
+
+}  // namespace
+
+SiteStats write_report_site(const fs::path& run_dir, const fs::path& out, const SiteOptions& opt) {
+  const RunData run = load_run(run_dir);
+  const auto world = load_world(run, opt.data_root, opt.cache_dir);
+  const FloorCache floors(*world);
+  std::vector<CellAnalysis> cells;
+  for (const auto& c : run.cells) cells.push_back(analyse(*world, c));
+  const auto pairs = compared_pairs(cells, opt);
+
+  const fs::path fresh = out.parent_path() / (out.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  fs::remove_all(fresh);
+  Writer w(fresh);
+  w.write(kMarker, "written by mic report; the folder is replaced when the report is written again\n");
+  ReportOptions ro;
+  ro.samples = opt.samples;
+  for (const auto& c : cells) ro.cell_links[c.cell->folder] = cell_dir_href(*c.cell) + "index.html";
+  ro.extra_html = "<p><a href='analysis.html'>Analysis</a>: outcomes per cell, SR per goal distance and per scan, "
+                  "cells compared episode by episode.</p>\n";
+  w.write("index.html", render_report(run_dir, ro));
+  w.write("analysis.html", analysis_page(run.experiment, cells, pairs));
+  for (const auto& c : cells) write_cell(*world, floors, c, opt.episode_pages, w);
+  for (const auto& [i, j] : pairs) write_pair(*world, floors, cells[i], cells[j], w);
+  move_into_place(fresh, out);
+  SiteStats stats = w.stats;
+  stats.cells = cells.size();
+  for (const auto& c : cells) stats.episodes += c.facts.size();
+  return stats;
+}
+
+ShownEpisode show_episode(const fs::path& cell_dir, const std::string& instr_id, const std::string& data_root,
+                          const std::string& cache_dir, const fs::path& vs_dir, const fs::path& out) {
+  fs::path dir = fs::absolute(cell_dir).lexically_normal();
+  if (!dir.has_filename()) dir = dir.parent_path();  // "RUN/CELL/"
+  const fs::path run_dir = dir.parent_path();
+  RunData run;
+  run.dir = run_dir;
+  if (fs::exists(run_dir / "experiment.json")) run.data_root = base::read_json(run_dir / "experiment.json").value("data_root", "");
+  run.cells.push_back(load_cell(dir));
+  if (!vs_dir.empty()) run.cells.push_back(load_cell(fs::absolute(vs_dir).lexically_normal()));
+  const auto world = load_world(run, data_root, cache_dir);
+  std::vector<EpisodePanel> panels;
+  for (const auto& c : run.cells) {
+    const EpisodeRecord* rec = c.find(instr_id);
+    if (!rec) throw std::runtime_error(c.folder + "/episodes.jsonl: no episode " + instr_id + " (not finished, or not in this cell)");
+    panels.push_back({&c, rec, episode_facts(*world, episode_of(*world, c, instr_id), rec->result)});
+  }
+  const Episode& ep = episode_of(*world, run.cells.front(), instr_id);
+  const std::string rel = panels.size() == 1 ? episode_href(*panels[0].cell, instr_id)
+                                             : "compare/" + pair_key(*panels[0].cell, *panels[1].cell) + "/" + file_safe(instr_id) + ".html";
+  ShownEpisode shown;
+  shown.page = out.empty() ? run_dir / "report" / rel : out;
+  const Floors floors = split_floors(world->scan(ep.scan).graph);
+  // Relative links reach the report folder only where `mic report` puts pages.
+  if (out.empty() && !fs::exists(run_dir / "report" / kMarker)) {
+    mic::base::write_atomic(run_dir / "report" / kMarker, "written by mic show; mic report replaces this folder\n");
+  }
+  mic::base::write_atomic(shown.page, episode_page(*world, ep, floors, panels, out.empty() ? "../../" : ""));
+  for (const auto& p : panels) shown.summary += episode_summary(ep, p);
+  return shown;
+}
+
+}  // namespace mic::core::report
