@@ -121,7 +121,10 @@ std::string seed_spread_charts(const std::vector<CellAnalysis>& cells) {
   std::map<std::string, std::vector<const CellAnalysis*>> groups;
   for (const auto& c : cells) groups[c.cell->group].push_back(&c);
   std::ostringstream s;
+  size_t shown = 0;
   for (const auto& [group, members] : groups) {
+    if (members.size() < 2) continue;  // one cell: its SR per distance is in the table below
+    ++shown;
     std::vector<Bar> bars;
     for (size_t b = 0; b < distance_bin_labels().size(); ++b) {
       std::vector<double> srs;
@@ -131,10 +134,10 @@ std::string seed_spread_charts(const std::vector<CellAnalysis>& cells) {
       }
       if (!srs.empty()) bars.push_back({distance_bin_labels()[b], mean_of(srs), sample_std(srs), ""});
     }
-    s << bar_chart_svg("SR per goal distance: " + group +
-                           (members.size() > 1 ? " (mean ± std over " + std::to_string(members.size()) + " seeds)" : ""),
+    s << bar_chart_svg("SR per goal distance: " + group + " (mean ± std over " + std::to_string(members.size()) + " seeds)",
                        bars, 100);
   }
+  if (!shown) s << "<p class='meta'>No cells here differ only in their seed: no spread to draw.</p>";
   return s.str();
 }
 
@@ -219,7 +222,7 @@ std::string analysis_page(const std::string& experiment, const std::vector<CellA
       << " vs " << esc(cells[j].cell->name) << "</a>: " << solved_only_by(cells[i], cells[j]).size() << " / "
       << solved_only_by(cells[j], cells[i]).size() << " solved by one only</li>";
   }
-  s << "</ul><h2>Outcomes</h2>" << outcome_chart(cells) << "<h2>SR per goal distance</h2>" << seed_spread_charts(cells);
+  s << "</ul><h2>Outcomes</h2>" << outcome_chart(cells) << "<h2>Seeds' spread</h2>" << seed_spread_charts(cells);
   std::vector<const CellAnalysis*> all;
   for (const auto& c : cells) all.push_back(&c);
   s << sr_tables(all, "") << page_foot();

@@ -18,6 +18,12 @@ std::string labels_text(const std::vector<mic::ScoredLabel>& labels) {
   return s;
 }
 
+// A viewpoint id (32 hex digits in Matterport3D) shortened, the whole id in its tooltip.
+std::string vp_html(const std::string& vp) {
+  if (vp.size() <= 10) return esc(vp);
+  return "<span title='" + esc(vp) + "'>" + esc(vp.substr(0, 8)) + "…</span>";
+}
+
 std::string action_text(const mic::Action& a) {
   if (a.kind == mic::Action::Kind::Move) return "move to " + a.viewpoint;
   return a.obj_id >= 0 ? "stop, ground object " + std::to_string(a.obj_id) : "stop, no object";
@@ -62,9 +68,11 @@ std::string toward_html(const StepRecord& st) {
   const auto& toward = st.perception.toward_candidates;
   const size_t n = std::max(st.candidates.size(), toward.size());
   for (size_t c = 0; c < n; ++c) {
-    const std::string vp = c < st.candidates.size() ? st.candidates[c] : "candidate " + std::to_string(c);
-    const bool chosen = st.action.kind == mic::Action::Kind::Move && st.action.viewpoint == vp;
-    s << "<div" << (chosen ? " style='font-weight:600'" : "") << ">" << esc(vp) << (chosen ? " ←" : "") << ": "
+    const bool known = c < st.candidates.size();  // older records do not name the candidates
+    const std::string vp = known ? st.candidates[c] : "";
+    const bool chosen = known && st.action.kind == mic::Action::Kind::Move && st.action.viewpoint == vp;
+    s << "<div" << (chosen ? " style='font-weight:600'" : "") << ">" << (known ? vp_html(vp) : "candidate " + std::to_string(c))
+      << (chosen ? " ←" : "") << ": "
       << esc(c < toward.size() ? labels_text(toward[c]) : "") << "</div>";
   }
   return s.str();
@@ -82,13 +90,13 @@ std::string steps_html(const EpisodeResult& r, const EpisodeFacts& f, const std:
     const StepRecord& st = r.steps[i];
     const int walked = (i + 1 < f.decision_index.size() ? f.decision_index[i + 1]
                                                         : static_cast<int>(r.trajectory.size()) - 1) - f.decision_index[i];
-    s << "<tr><td class='n'>" << st.step << "</td><td>" << esc(st.viewpoint) << "</td><td>"
+    s << "<tr><td class='n'>" << st.step << "</td><td>" << vp_html(st.viewpoint) << "</td><td>"
       << esc(st.perception.room) << (st.perception.room.empty() ? "" : " " + num(st.perception.room_score)) << "; "
       << esc(labels_text(st.perception.objects)) << "</td><td>" << toward_html(st) << "</td><td>"
       << (replanned.count(st.step) ? "<a href='#" + id + "w" + std::to_string(st.step) + "'>re-planned</a>" : "")
       << "</td><td>";
     for (size_t k : prompts_at[st.step]) s << "<a href='#" << id << "p" << k << "'>#" << k << "</a> ";
-    s << "</td><td>" << esc(action_text(st.action))
+    s << "</td><td>" << (st.action.kind == mic::Action::Kind::Move ? "move to " + vp_html(st.action.viewpoint) : esc(action_text(st.action)))
       << (walked > 1 ? " <small>(global: " + std::to_string(walked) + " hops walked)</small>" : "") << "</td></tr>";
   }
   s << "</table>";

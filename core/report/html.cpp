@@ -7,8 +7,9 @@
 namespace mic::core::report {
 
 std::string esc(const std::string& s) {
+  if (s.find_first_of("&<>\"'") == std::string::npos) return s;
   std::string out;
-  out.reserve(s.size());
+  out.reserve(s.size() + 16);
   for (char c : s) {
     switch (c) {
       case '&': out += "&amp;"; break;

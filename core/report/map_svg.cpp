@@ -9,6 +9,33 @@
 
 namespace mic::core::report {
 
+namespace {
+// SVG user units are metres, y up in the world, down in SVG.
+std::string xy(const Position& p, const char* xa = "x", const char* ya = "y") {
+  return std::string(" ") + xa + "='" + num(p.x) + "' " + ya + "='" + num(-p.y) + "'";
+}
+
+// The house: edges within the floor as one path, viewpoints as dots.
+void draw_house(const NavGraph& g, Floors& f, int floor) {
+  std::ostringstream edges, dots;
+  Floors::Box& b = f.box[floor];
+  for (int i = 0; i < g.size(); ++i) {
+    if (f.floor_of[i] != floor) continue;
+    const Position& a = g.position(i);
+    b.min_x = std::min(b.min_x, a.x), b.max_x = std::max(b.max_x, a.x);
+    b.min_y = std::min(b.min_y, a.y), b.max_y = std::max(b.max_y, a.y);
+    dots << "M" << num(a.x) << " " << num(-a.y) << "h0";
+    for (const auto& e : g.neighbors(i)) {
+      if (e.to < i || f.floor_of[e.to] != floor) continue;
+      const Position& c = g.position(e.to);
+      edges << "M" << num(a.x) << " " << num(-a.y) << "L" << num(c.x) << " " << num(-c.y);
+    }
+  }
+  f.house[floor] = "<path class='house' stroke-width='0.06' d='" + edges.str() +
+                   "'/><path class='vps' stroke-width='0.22' d='" + dots.str() + "'/>";
+}
+}  // namespace
+
 Floors split_floors(const NavGraph& graph) {
   Floors f;
   const int n = graph.size();
@@ -49,40 +76,19 @@ Floors split_floors(const NavGraph& graph) {
     }
     f.floor_of[i] = static_cast<int>(best);
   }
+  f.house.resize(f.mean_z.size());
+  f.box.resize(f.mean_z.size());
+  for (int k = 0; k < f.count(); ++k) draw_house(graph, f, k);
   return f;
 }
 
 namespace {
 
-// SVG user units are metres, y up in the world, down in SVG.
-std::string xy(const Position& p, const char* xa = "x", const char* ya = "y") {
-  return std::string(" ") + xa + "='" + num(p.x) + "' " + ya + "='" + num(-p.y) + "'";
-}
-
 struct Panel {
   int floor;
-  double min_x = 1e18, max_x = -1e18, min_y = 1e18, max_y = -1e18;
+  Floors::Box box;
   std::ostringstream body;
 };
-
-// The house: edges within the floor as one path, viewpoints as dots.
-void draw_house(const NavGraph& g, const Floors& floors, Panel& p) {
-  std::ostringstream edges, dots;
-  for (int i = 0; i < g.size(); ++i) {
-    if (floors.floor_of[i] != p.floor) continue;
-    const Position& a = g.position(i);
-    p.min_x = std::min(p.min_x, a.x), p.max_x = std::max(p.max_x, a.x);
-    p.min_y = std::min(p.min_y, a.y), p.max_y = std::max(p.max_y, a.y);
-    dots << "M" << num(a.x) << " " << num(-a.y) << "h0";
-    for (const auto& e : g.neighbors(i)) {
-      if (e.to < i || floors.floor_of[e.to] != p.floor) continue;
-      const Position& b = g.position(e.to);
-      edges << "M" << num(a.x) << " " << num(-a.y) << "L" << num(b.x) << " " << num(-b.y);
-    }
-  }
-  p.body << "<path class='house' stroke-width='0.06' d='" << edges.str() << "'/><path class='vps' stroke-width='0.22' d='"
-         << dots.str() << "'/>";
-}
 
 void draw_marker(const Position& a, const char* cls, double r, const std::string& title, Panel& p) {
   p.body << "<circle class='" << cls << "'" << xy(a, "cx", "cy") << " r='" << num(r) << "' stroke-width='0.05'><title>"
@@ -167,16 +173,17 @@ std::string map_svg(const NavGraph& g, const Floors& floors, const MapOverlay& o
   for (int floor : touched) {
     Panel p;
     p.floor = floor;
-    draw_house(g, floors, p);
+    p.box = floors.box[floor];
     draw_points(g, floors, o, p);
-    const double pad = 1.0, w = p.max_x - p.min_x + 2 * pad, h = p.max_y - p.min_y + 2 * pad;
+    const double pad = 1.0, w = p.box.max_x - p.box.min_x + 2 * pad, h = p.box.max_y - p.box.min_y + 2 * pad;
     const double scale = std::min(40.0, 520.0 / std::max(w, h));
     s << "<figure class='floor'><figcaption>floor " << floor + 1 << " of " << floors.count() << " (z ≈ "
       << num(floors.mean_z[floor], 1) << " m)</figcaption><svg class='map' xmlns='http://www.w3.org/2000/svg' width='"
       << static_cast<int>(w * scale) << "' height='" << static_cast<int>(h * scale) << "' viewBox='"
-      << num(p.min_x - pad) << " " << num(-p.max_y - pad) << " " << num(w) << " " << num(h)
+      << num(p.box.min_x - pad) << " " << num(-p.box.max_y - pad) << " " << num(w) << " " << num(h)
       << "'><defs><marker id='" << o.id << "arrow' viewBox='0 0 10 10' refX='9' refY='5' markerWidth='4' "
-      << "markerHeight='4' orient='auto'><path d='M0 0L10 5L0 10z' fill='#1f5fbf'/></marker></defs>" << p.body.str()
+      << "markerHeight='4' orient='auto'><path d='M0 0L10 5L0 10z' fill='#1f5fbf'/></marker></defs>" << floors.house[floor]
+      << p.body.str()
       << "</svg></figure>";
   }
   s << "</div>";

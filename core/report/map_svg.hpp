@@ -17,9 +17,16 @@ namespace mic::core::report {
 // Floors by z: viewpoints sorted by height, a new level where the gap to the
 // next is over 1 m; levels holding under 5% of the viewpoints (stairs,
 // landings) join the nearest level by mean height. Floor 0 is the lowest.
+// Each floor's house layer (edges and viewpoints) is drawn once here and
+// shared by every map of the scan.
 struct Floors {
-  std::vector<int> floor_of;     // per graph node
-  std::vector<double> mean_z;    // per floor
+  struct Box {
+    double min_x = 1e18, max_x = -1e18, min_y = 1e18, max_y = -1e18;
+  };
+  std::vector<int> floor_of;        // per graph node
+  std::vector<double> mean_z;       // per floor
+  std::vector<std::string> house;   // per floor: its SVG layer
+  std::vector<Box> box;             // per floor: its viewpoints' extent (metres)
   int count() const { return static_cast<int>(mean_z.size()); }
 };
 Floors split_floors(const NavGraph& graph);

@@ -4,6 +4,7 @@
 
 #include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
+#include "world/parallel.hpp"
 
 namespace mic::core::report {
 
@@ -58,12 +59,14 @@ RunData load_run(const fs::path& dir, const std::string& only_folder) {
   const json manifest = base::read_json(dir / "experiment.json");
   run.experiment = manifest.value("experiment", "");
   run.data_root = manifest.value("data_root", "");
+  std::vector<std::string> folders;
   for (const auto& c : manifest.at("cells")) {
     const std::string folder = c.at("folder").get<std::string>();
     if (!only_folder.empty() && folder != only_folder) continue;
-    if (!fs::exists(dir / folder / "config.json")) continue;
-    run.cells.push_back(load_cell(dir / folder));
+    if (fs::exists(dir / folder / "config.json")) folders.push_back(folder);
   }
+  run.cells.resize(folders.size());
+  parallel_for(folders.size(), [&](size_t i) { run.cells[i] = load_cell(dir / folders[i]); });
   if (!only_folder.empty() && run.cells.empty()) {
     throw base::InputError((dir / "experiment.json").string(), "cells", "a cell in folder " + only_folder +
                                                                             " with a config.json (not part of this run?)");

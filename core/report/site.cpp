@@ -140,6 +140,20 @@ SiteStats write_report_site(const fs::path& run_dir, const fs::path& out, const 
   w.write(kMarker, "written by mic report; the folder is replaced when the report is written again\n");
   ReportOptions ro;
   ro.samples = opt.samples;
+  // The index's sample episodes (the first cell's first ids), from the records in memory.
+  std::vector<std::string> sample_ids;
+  for (size_t k = 0; !run.cells.empty() && k < run.cells[0].episodes.size() && k < opt.samples; ++k)
+    sample_ids.push_back(run.cells[0].episodes[k].result.instr_id);
+  ro.read_log = [&](const fs::path& log) {
+    std::vector<nlohmann::json> out;
+    for (const auto& c : run.cells) {
+      if (c.folder != log.parent_path().filename().string()) continue;
+      for (const auto& id : sample_ids) {
+        if (const EpisodeRecord* r = c.find(id)) out.push_back(r->result.to_json(r->has_timings));
+      }
+    }
+    return out;
+  };
   for (const auto& c : cells) ro.cell_links[c.cell->folder] = cell_dir_href(*c.cell) + "index.html";
   ro.extra_html = "<p><a href='analysis.html'>Analysis</a>: outcomes per cell, SR per goal distance and per scan, "
                   "cells compared episode by episode.</p>\n";

@@ -146,7 +146,7 @@ std::string render_report(const fs::path& out, const ReportOptions& options) {
   for (const auto& c : manifest.at("cells")) {
     const fs::path dir = out / c.at("folder").get<std::string>();
     std::map<std::string, json> by_id;
-    for (auto& r : read_episode_log(dir / "episodes.jsonl")) {
+    for (auto& r : options.read_log ? options.read_log(dir / "episodes.jsonl") : read_episode_log(dir / "episodes.jsonl")) {
       std::string id = r["instr_id"].get<std::string>();
       by_id.emplace(std::move(id), std::move(r));
     }

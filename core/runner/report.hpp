@@ -5,8 +5,12 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 namespace mic::core {
 
@@ -14,6 +18,9 @@ struct ReportOptions {
   std::size_t samples = 3;  // episodes shown (the same ids for every cell)
   std::map<std::string, std::string> cell_links;  // cell folder -> href of its page (core/report)
   std::string extra_html;  // inserted after the table (links to the other pages)
+  // Reads a cell's episodes.jsonl (default: read_episode_log); a caller that
+  // holds the records already may return them (the sample ids' suffice).
+  std::function<std::vector<nlohmann::json>(const std::filesystem::path& log)> read_log;
 };
 
 std::string render_report(const std::filesystem::path& out, const ReportOptions& options = {});

@@ -1,7 +1,7 @@
 #!/bin/bash
 # Runs an experiment matrix on a SLURM cluster as N shards, then merges them.
 #   examples/slurm/submit.sh configs/paper_table2_offline.yaml 8 [OUT]
-# Results: OUT/merged/table.md, OUT/merged/report.html (OUT: results/<name>).
+# Results: OUT/merged/table.md, OUT/merged/report/index.html (OUT: results/<name>).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 EXPERIMENT=${1:?usage: submit.sh EXPERIMENT.yaml SHARDS [OUT]}

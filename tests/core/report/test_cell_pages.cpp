@@ -81,4 +81,6 @@ TEST(CellPages, AnalysisChartsOutcomesAndTheSeedsSpread) {
   EXPECT_NE(html.find(">50.0 ± 70.7%</text>"), std::string::npos) << html;
   EXPECT_NE(html.find(">75.0 ± 35.4%</text>"), std::string::npos);
   EXPECT_EQ(count(html, "<line class='err'"), 2u) << "error bars for the seed group only";
+  EXPECT_EQ(html.find("SR per goal distance: random"), std::string::npos) << "one cell: no spread chart";
+  EXPECT_NE(analysis_page("exp", {c.aa, c.ac}, {}).find("No cells here differ only in their seed"), std::string::npos);
 }
