@@ -51,5 +51,7 @@ int main(int argc, char** argv) {
               static_cast<double>(stats.bytes) / (1024.0 * 1024.0));
   std::printf("read the episode files: %.2f s   mic report: %.2f s   ratio %.1fx   (best of %d)\n", best_read,
               best_report, best_report / best_read, repeat);
+  std::printf("last report: read %.2f s, world %.2f s, scores %.2f s, pages %.2f s\n", stats.read_s, stats.world_s,
+              stats.analyse_s, stats.pages_s);
   return 0;
 }

@@ -57,7 +57,8 @@ int run_report(const std::vector<std::string>& args) {
   const auto stats = mic::core::report::write_report_site(dir, folder, options);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cerr << "mic report: " << stats.cells << " cell(s), " << stats.episodes << " episode(s): " << stats.pages
-            << " files, " << stats.bytes / (1024 * 1024) << " MiB in " << s << " s\n";
+            << " files, " << stats.bytes / (1024 * 1024) << " MiB in " << s << " s (read " << stats.read_s << " s, world "
+            << stats.world_s << " s, scores " << stats.analyse_s << " s, pages " << stats.pages_s << " s)\n";
   std::cout << (folder / "index.html").string() << "\n";
   return 0;
 }

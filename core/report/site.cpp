@@ -1,5 +1,6 @@
 #include "report/site.hpp"
 
+#include <chrono>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -127,12 +128,22 @@ void move_into_place(const fs::path& fresh, const fs::path& out) {
 }  // namespace
 
 SiteStats write_report_site(const fs::path& run_dir, const fs::path& out, const SiteOptions& opt) {
+  auto t = std::chrono::steady_clock::now();
+  auto lap = [&t](double& into) {
+    const auto now = std::chrono::steady_clock::now();
+    into = std::chrono::duration<double>(now - t).count();
+    t = now;
+  };
+  SiteStats times;
   const RunData run = load_run(run_dir);
+  lap(times.read_s);
   const auto world = load_world(run, opt.data_root, opt.cache_dir);
   const FloorCache floors(*world);
+  lap(times.world_s);
   std::vector<CellAnalysis> cells;
   for (const auto& c : run.cells) cells.push_back(analyse(*world, c));
   const auto pairs = compared_pairs(cells, opt);
+  lap(times.analyse_s);
 
   const fs::path fresh = out.parent_path() / (out.filename().string() + ".tmp-" + std::to_string(::getpid()));
   fs::remove_all(fresh);
@@ -162,7 +173,9 @@ SiteStats write_report_site(const fs::path& run_dir, const fs::path& out, const 
   for (const auto& c : cells) write_cell(*world, floors, c, opt.episode_pages, w);
   for (const auto& [i, j] : pairs) write_pair(*world, floors, cells[i], cells[j], w);
   move_into_place(fresh, out);
+  lap(times.pages_s);
   SiteStats stats = w.stats;
+  stats.read_s = times.read_s, stats.world_s = times.world_s, stats.analyse_s = times.analyse_s, stats.pages_s = times.pages_s;
   stats.cells = cells.size();
   for (const auto& c : cells) stats.episodes += c.facts.size();
   return stats;
@@ -170,14 +183,19 @@ SiteStats write_report_site(const fs::path& run_dir, const fs::path& out, const 
 
 ShownEpisode show_episode(const fs::path& cell_dir, const std::string& instr_id, const std::string& data_root,
                           const std::string& cache_dir, const fs::path& vs_dir, const fs::path& out) {
-  fs::path dir = fs::absolute(cell_dir).lexically_normal();
+  fs::path dir = cell_dir.lexically_normal();  // as given: the page's path is printed relative to it
   if (!dir.has_filename()) dir = dir.parent_path();  // "RUN/CELL/"
-  const fs::path run_dir = dir.parent_path();
+  if (dir.filename() == "." || dir.filename() == "..") dir = fs::absolute(dir).lexically_normal();
+  if (!dir.has_filename()) dir = dir.parent_path();
+  const fs::path run_dir = dir.parent_path();  // "" when CELL is a folder of the current one
   RunData run;
   run.dir = run_dir;
   if (fs::exists(run_dir / "experiment.json")) run.data_root = base::read_json(run_dir / "experiment.json").value("data_root", "");
   run.cells.push_back(load_cell(dir));
-  if (!vs_dir.empty()) run.cells.push_back(load_cell(fs::absolute(vs_dir).lexically_normal()));
+  if (!vs_dir.empty()) {
+    fs::path vs = vs_dir.lexically_normal();
+    run.cells.push_back(load_cell(vs.has_filename() ? vs : vs.parent_path()));
+  }
   const auto world = load_world(run, data_root, cache_dir);
   std::vector<EpisodePanel> panels;
   for (const auto& c : run.cells) {

@@ -29,6 +29,7 @@ struct SiteOptions {
 
 struct SiteStats {
   std::size_t cells = 0, episodes = 0, pages = 0, bytes = 0;
+  double read_s = 0, world_s = 0, analyse_s = 0, pages_s = 0;  // where the time went
 };
 
 // Writes the folder `out` (replacing a report folder written before; any
