@@ -166,15 +166,16 @@ def main():
     if index.count(">episodes</a>") != len(manifest["cells"]):
         fail("index.html does not link every cell's page")
     analysis = open(pages[1]).read()
-    if "class='err'" not in analysis or "<rect class='outcome " not in analysis:
-        fail("analysis.html has no seed error bars or no outcome chart")
+    # (the error bars' lengths are the unit tests' business: here the seeds may agree)
+    if analysis.count("(mean ± std over 2 seeds)") != 2 or "<rect class='outcome " not in analysis:
+        fail("analysis.html has no chart per seed group or no outcome chart")
 
     # The longest walk of the first cell, and a side-by-side page.
     folder = manifest["cells"][0]["folder"]
     records = [json.loads(l) for l in open(os.path.join(out, folder, "episodes.jsonl"))]
     record = max(records, key=lambda r: len(r["trajectory"]))
     cell_page = os.path.join(report, "cells", folder, "index.html")
-    chromium(["--dump-dom"], cell_page)
+    check_links(cell_page, open(cell_page).read().replace("'", '"'))  # its links (no need for a browser here)
     check_episode_page(os.path.join(report, "cells", folder, record["instr_id"] + ".html"), record)
     side = [os.path.join(d, f) for d, _, fs in os.walk(os.path.join(report, "compare")) for f in fs if d.count("--")]
     if not side:
