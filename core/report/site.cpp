@@ -168,10 +168,16 @@ SiteStats write_report_site(const fs::path& run_dir, const fs::path& out, const 
   for (const auto& c : cells) ro.cell_links[c.cell->folder] = cell_dir_href(*c.cell) + "index.html";
   ro.extra_html = "<p><a href='analysis.html'>Analysis</a>: outcomes per cell, SR per goal distance and per scan, "
                   "cells compared episode by episode.</p>\n";
-  w.write("index.html", render_report(run_dir, ro));
-  w.write("analysis.html", analysis_page(run.experiment, cells, pairs));
-  for (const auto& c : cells) write_cell(*world, floors, c, opt.episode_pages, w);
-  for (const auto& [i, j] : pairs) write_pair(*world, floors, cells[i], cells[j], w);
+  try {
+    w.write("index.html", render_report(run_dir, ro));
+    w.write("analysis.html", analysis_page(run.experiment, cells, pairs));
+    for (const auto& c : cells) write_cell(*world, floors, c, opt.episode_pages, w);
+    for (const auto& [i, j] : pairs) write_pair(*world, floors, cells[i], cells[j], w);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(fresh, ec);  // no half-written folder left beside the report
+    throw;
+  }
   move_into_place(fresh, out);
   lap(times.pages_s);
   SiteStats stats = w.stats;

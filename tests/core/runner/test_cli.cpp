@@ -169,6 +169,14 @@ TEST(Cli, ShardsMergedEqualOneRun) {
   EXPECT_GT(pages, 2u + 12u) << "index, analysis, a page per cell and per episode";
   EXPECT_GT(links, pages);
 
+  // Written again, the folder is replaced; a folder mic did not write is not.
+  ASSERT_EQ(mic({"report", (dir / "one").string(), "--cache-dir", cache}, dir / "report.log"), 0) << text(dir / "report.log");
+  fs::create_directories(dir / "mine");
+  mic::testing::write_file(dir / "mine" / "notes.txt", "keep me");
+  EXPECT_EQ(mic({"report", (dir / "one").string(), "--cache-dir", cache, "--out", (dir / "mine").string()}, dir / "r2.log"), 1);
+  EXPECT_NE(text(dir / "r2.log").find("is not a report folder mic wrote"), std::string::npos) << text(dir / "r2.log");
+  EXPECT_EQ(text(dir / "mine" / "notes.txt"), "keep me");
+
   // `mic show`: one episode's page where the report put it, and a summary.
   const auto manifest = mic::base::read_json(dir / "one" / "experiment.json");
   const fs::path cell = dir / "one" / manifest["cells"][0]["folder"].get<std::string>();
