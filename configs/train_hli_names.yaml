@@ -17,6 +17,6 @@ defaults:
     # each), so that the cosine schedule ends where training does; about 25 min
     # on the 2-core machine (budget_minutes: a round that would end past 28 min
     # does not start, for a loaded machine)
-    params: {object_names: annotations, rounds: 4, updates: 300, batch_size: 64, warmup: 150, dagger_episodes: 800,
+    params: {object_names: annotations, rounds: 6, updates: 500, batch_size: 64, warmup: 150, dagger_episodes: 800,
              val_episodes: 500, budget_minutes: 28}
   seed: 0

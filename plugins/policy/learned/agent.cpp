@@ -29,6 +29,10 @@ TrainingParams TrainingParams::from(const mic::Params& p) {
   t.train_episodes = static_cast<int>(p.get_int("train_episodes"));
   t.val_episodes = static_cast<int>(p.get_int("val_episodes"));
   t.select_on = p.get_string("select_on");
+  t.teacher_stop = p.get_string("teacher_stop");
+  if (t.teacher_stop != "visible" && t.teacher_stop != "path_end")
+    throw std::invalid_argument("learned: parameter 'teacher_stop': expected visible or path_end, got '" +
+                                t.teacher_stop + "'");
   t.min_count = static_cast<int>(p.get_int("min_count"));
   if (t.select_on != "train_heldout" && t.select_on != "val_seen")
     throw std::invalid_argument("learned: parameter 'select_on': expected train_heldout or val_seen, got '" +
@@ -57,6 +61,7 @@ nlohmann::json TrainingParams::to_json() const {
           {"train_episodes", train_episodes},
           {"val_episodes", val_episodes},
           {"select_on", select_on},
+          {"teacher_stop", teacher_stop},
           {"min_count", min_count},
           {"max_actions", max_actions},
           {"glove_npy", glove_npy},

@@ -13,9 +13,10 @@ namespace mic_learned {
 
 namespace {
 
-// DUET's teacher: STOP at the goal, else the frontier node nearest the goal.
-int teacher_label(const mic::TrainingEpisode& ep, const StepInput& input) {
-  if (ep.teacher().empty()) return 0;
+// DUET's teacher: STOP at the goal, else the frontier node nearest the goal;
+// with `stop_where_visible` STOP wherever the target is in view (`target_here`).
+int teacher_label(const mic::TrainingEpisode& ep, const StepInput& input, bool target_here) {
+  if (ep.teacher().empty() || target_here) return 0;
   int best = 0;
   double best_d = std::numeric_limits<double>::infinity();
   for (size_t n = 1; n < input.nodes.size(); ++n) {
@@ -40,12 +41,12 @@ int sample(const torch::Tensor& probs, std::mt19937_64& rng) {
   return last;
 }
 
-Decision labelled(const mic::TrainingEpisode& ep, StepInput input) {
+Decision labelled(const mic::TrainingEpisode& ep, StepInput input, bool stop_where_visible) {
   Decision d;
-  d.action = teacher_label(ep, input);
   const int target = ep.target_obj_id();
   for (size_t m = 0; m < input.objects.size(); ++m)
     if (input.objects[m].obj_id == target) d.object = static_cast<int>(m);
+  d.action = teacher_label(ep, input, stop_where_visible && d.object >= 0);
   for (const auto& n : input.nodes)
     if (n.type == kCurrentNode) {
       const double g = ep.goal_distance(n.viewpoint);
@@ -109,7 +110,7 @@ void collect(mic::TrainingWorld& world, Agent& agent, const std::vector<std::str
       }
       for (size_t k = 0; k < r.active.size(); ++k) {
         mic::TrainingEpisode& ep = *r.eps[r.active[k]];
-        Decision d = labelled(ep, std::move(r.inputs[k]));
+        Decision d = labelled(ep, std::move(r.inputs[k]), spec.stop_where_visible);
         int chosen = d.action;
         std::vector<int>* trace = spec.mode == RolloutMode::Teacher ? nullptr : &traces[at + r.active[k]];
         if (spec.mode == RolloutMode::Policy) {

@@ -106,6 +106,7 @@ class Trainer {
     spec_.max_actions = p.max_actions;
     spec_.sources = sources;
     spec_.sample_prob = p.sample_prob;
+    spec_.stop_where_visible = p.teacher_stop == "visible";
     optimizer_ = std::make_unique<torch::optim::AdamW>(
         a.net->parameters(), torch::optim::AdamWOptions(p.lr).weight_decay(p.weight_decay));
   }

@@ -327,3 +327,26 @@ TEST(LearnedPolicy, AViewpointMissingFromTheViewFeaturesIsAnErrorNamingFileAndKe
     EXPECT_NE(std::string(e.what()).find("scanB_scanB_v4"), std::string::npos) << e.what();
   }
 }
+
+// A checkpoint whose tensors do not fit the model config.json describes (a
+// folder of another version of the model) is refused when it loads, naming
+// the tensor, not at the first act() of every episode.
+TEST(LearnedPolicy, ACheckpointOfAnotherShapeIsRefusedNamingTheTensor) {
+  Fixture f("shape");
+  auto world = f.training();
+  f.policy()->as_trainable()->train(*world);
+  nlohmann::json config;
+  {
+    std::ifstream in(f.dir / "config.json");
+    config = nlohmann::json::parse(in);
+  }
+  config["model"]["max_text"] = config["model"]["max_text"].get<int>() - 10;  // the position table's rows
+  std::ofstream(f.dir / "config.json") << config.dump();
+  try {
+    f.policy();
+    FAIL() << "a checkpoint of another shape loaded";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("best.pt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("positions.weight"), std::string::npos) << e.what();
+  }
+}
