@@ -119,14 +119,30 @@ void bind_instruction(py::module_& m) {
                                                  : "Action.move('" + a.viewpoint + "')";
       });
   py::class_<mic::PromptRecord>(m, "PromptRecord")
-      .def(py::init([](std::string source, std::string prompt, std::string completion, bool cached) {
-             return mic::PromptRecord{std::move(source), std::move(prompt), std::move(completion), cached};
+      .def(py::init([](std::string source, std::string prompt, std::string completion, bool cached,
+                       std::int64_t prompt_tokens, std::int64_t completion_tokens, double cost, double seconds) {
+             return mic::PromptRecord{std::move(source), std::move(prompt), std::move(completion), cached,
+                                      prompt_tokens, completion_tokens, cost, seconds};
            }),
-           py::arg("source"), py::arg("prompt"), py::arg("completion"), py::arg("cached") = false)
+           py::arg("source"), py::arg("prompt"), py::arg("completion"), py::arg("cached") = false,
+           py::arg("prompt_tokens") = mic::kUnknownTokens, py::arg("completion_tokens") = mic::kUnknownTokens,
+           py::arg("cost") = mic::kUnpriced, py::arg("seconds") = 0.0)
+      // The record of an answer: its text, cache flag, counts, cost and seconds.
+      .def_static(
+          "of",
+          [](std::string source, std::string prompt, const mic::LmCompletion& c) {
+            return mic::PromptRecord{std::move(source), std::move(prompt), c.text, c.cached,
+                                     c.prompt_tokens, c.completion_tokens, c.cost, c.seconds};
+          },
+          py::arg("source"), py::arg("prompt"), py::arg("completion"))
       .def_readwrite("source", &mic::PromptRecord::source)
       .def_readwrite("prompt", &mic::PromptRecord::prompt)
       .def_readwrite("completion", &mic::PromptRecord::completion)
-      .def_readwrite("cached", &mic::PromptRecord::cached);
+      .def_readwrite("cached", &mic::PromptRecord::cached)
+      .def_readwrite("prompt_tokens", &mic::PromptRecord::prompt_tokens)
+      .def_readwrite("completion_tokens", &mic::PromptRecord::completion_tokens)
+      .def_readwrite("cost", &mic::PromptRecord::cost)
+      .def_readwrite("seconds", &mic::PromptRecord::seconds);
 }
 
 void bind_models(py::module_& m) {
@@ -156,7 +172,11 @@ void bind_models(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("text", &mic::LmCompletion::text)
       .def_readwrite("finish_reason", &mic::LmCompletion::finish_reason)
-      .def_readwrite("cached", &mic::LmCompletion::cached);
+      .def_readwrite("cached", &mic::LmCompletion::cached)
+      .def_readwrite("prompt_tokens", &mic::LmCompletion::prompt_tokens)  // -1: unknown
+      .def_readwrite("completion_tokens", &mic::LmCompletion::completion_tokens)
+      .def_readwrite("cost", &mic::LmCompletion::cost)  // -1: unpriced
+      .def_readwrite("seconds", &mic::LmCompletion::seconds);
   py::class_<mic::GroundTruth>(m, "GroundTruth")
       .def_readonly("path", &mic::GroundTruth::path)
       .def_readonly("obj_id", &mic::GroundTruth::obj_id);

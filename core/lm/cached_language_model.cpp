@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lm/lm_usage.hpp"
 #include "mic/base/sha256.hpp"
 
 namespace mic::core {
@@ -128,14 +129,38 @@ struct CachedLanguageModel::Db {
         "CREATE TABLE IF NOT EXISTS completions ("
         " key TEXT PRIMARY KEY, backend TEXT NOT NULL, model TEXT NOT NULL, decoding TEXT NOT NULL,"
         " prompt TEXT NOT NULL, completion TEXT NOT NULL, finish_reason TEXT NOT NULL,"
-        " created TEXT NOT NULL)");
+        " created TEXT NOT NULL, prompt_tokens INTEGER, completion_tokens INTEGER)");
     check_columns();
     return {};
   }
 
-  // CREATE TABLE IF NOT EXISTS keeps a table of another shape: check it.
+  // CREATE TABLE IF NOT EXISTS keeps a table of another shape: check it. A
+  // cache from before token accounting (no count columns) gains them, its
+  // rows' counts unknown (NULL).
   void check_columns() {
-    static const char* const kWant = "key backend model decoding prompt completion finish_reason created";
+    static const std::string kBefore = "key backend model decoding prompt completion finish_reason created";
+    static const std::string kWant = kBefore + " prompt_tokens completion_tokens";
+    std::string got = columns();
+    if (got == kBefore) {
+      exec("BEGIN IMMEDIATE");
+      try {
+        if (columns() == kBefore) {  // another process may have added them meanwhile
+          exec("ALTER TABLE completions ADD COLUMN prompt_tokens INTEGER");
+          exec("ALTER TABLE completions ADD COLUMN completion_tokens INTEGER");
+        }
+        exec("COMMIT");
+      } catch (...) {
+        sqlite3_exec(handle, "ROLLBACK", nullptr, nullptr, nullptr);
+        throw;
+      }
+      got = columns();
+    }
+    if (got != kWant)
+      throw std::runtime_error("LM cache " + file.string() + ": table `completions` has the columns (" + got +
+                               "), expected (" + kWant + "): not a mic LM cache; point --lm-cache elsewhere or move it aside");
+  }
+
+  std::string columns() {
     sqlite3_stmt* st = nullptr;
     if (sqlite3_prepare_v2(handle, "PRAGMA table_info(completions)", -1, &st, nullptr) != SQLITE_OK) fail("table_info");
     std::string got;
@@ -144,9 +169,7 @@ struct CachedLanguageModel::Db {
       got += (got.empty() ? "" : " ") + std::string(name ? name : "?");
     }
     sqlite3_finalize(st);
-    if (got != kWant)
-      throw std::runtime_error("LM cache " + file.string() + ": table `completions` has the columns (" + got +
-                               "), expected (" + kWant + "): not a mic LM cache; point --lm-cache elsewhere or move it aside");
+    return got;
   }
 
   void open() {
@@ -171,12 +194,14 @@ struct CachedLanguageModel::Db {
 
   struct Row {
     std::string backend, model, decoding, prompt, completion, finish_reason;
+    std::int64_t prompt_tokens = mic::kUnknownTokens, completion_tokens = mic::kUnknownTokens;
   };
 
   bool find(const std::string& key, Row& row) {
     sqlite3_stmt* st = nullptr;
     if (sqlite3_prepare_v2(handle,
-                           "SELECT backend, model, decoding, prompt, completion, finish_reason FROM completions "
+                           "SELECT backend, model, decoding, prompt, completion, finish_reason, prompt_tokens,"
+                           " completion_tokens FROM completions "
                            "WHERE key = ?1",
                            -1, &st, nullptr) != SQLITE_OK) {
       fail("prepare lookup");
@@ -188,7 +213,10 @@ struct CachedLanguageModel::Db {
         const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(st, i));
         return std::string(p ? p : "", static_cast<std::size_t>(sqlite3_column_bytes(st, i)));
       };
-      row = {col(0), col(1), col(2), col(3), col(4), col(5)};
+      auto count = [st](int i) {
+        return sqlite3_column_type(st, i) == SQLITE_NULL ? mic::kUnknownTokens : sqlite3_column_int64(st, i);
+      };
+      row = {col(0), col(1), col(2), col(3), col(4), col(5), count(6), count(7)};
     }
     sqlite3_finalize(st);
     if (rc != SQLITE_ROW && rc != SQLITE_DONE) fail("lookup");
@@ -201,7 +229,8 @@ struct CachedLanguageModel::Db {
       sqlite3_stmt* st = nullptr;
       if (sqlite3_prepare_v2(handle,
                              "INSERT OR IGNORE INTO completions (key, backend, model, decoding, prompt, completion,"
-                             " finish_reason, created) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                             " finish_reason, created, prompt_tokens, completion_tokens)"
+                             " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
                              -1, &st, nullptr) != SQLITE_OK) {
         fail("prepare insert");
       }
@@ -211,6 +240,11 @@ struct CachedLanguageModel::Db {
                                        &r.finish_reason, &created};
         for (int i = 0; i < 8; ++i) {
           sqlite3_bind_text(st, i + 1, fields[i]->data(), static_cast<int>(fields[i]->size()), SQLITE_TRANSIENT);
+        }
+        const std::int64_t counts[] = {r.prompt_tokens, r.completion_tokens};
+        for (int i = 0; i < 2; ++i) {
+          if (counts[i] < 0) sqlite3_bind_null(st, 9 + i);
+          else sqlite3_bind_int64(st, 9 + i, counts[i]);
         }
         if (sqlite3_step(st) != SQLITE_DONE) {
           sqlite3_finalize(st);
@@ -248,6 +282,7 @@ LmCacheStats CachedLanguageModel::stats() const {
 }
 
 std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<mic::LmRequest>& batch) {
+  const auto started = std::chrono::steady_clock::now();
   const std::size_t n = batch.size();
   std::vector<mic::LmCompletion> out(n);
   std::vector<Db::Row> rows(n);
@@ -264,7 +299,7 @@ std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<m
         found.prompt != want.prompt) {
       throw std::runtime_error("LM cache " + file_.string() + ": SHA-256 collision on key " + keys[i]);
     }
-    out[i] = {found.completion, found.finish_reason, true};
+    out[i] = {found.completion, found.finish_reason, true, found.prompt_tokens, found.completion_tokens};
     answered[i] = true;
     return true;
   };
@@ -337,7 +372,8 @@ std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<m
       std::vector<std::pair<std::string, Db::Row>> to_store;
       for (std::size_t j = 0; j < ask.size(); ++j) {
         const std::size_t i = ask[j];
-        out[i] = {got[j].text, got[j].finish_reason, false};
+        out[i] = got[j];
+        out[i].cached = false;
         if (got[j].text.find_first_not_of(" \t\r\n") == std::string::npos) {
           ++empty_;  // returned to the caller (and recorded with its episode), never cached
           continue;
@@ -345,6 +381,8 @@ std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<m
         Db::Row r = rows[i];
         r.completion = got[j].text;
         r.finish_reason = got[j].finish_reason;
+        r.prompt_tokens = got[j].prompt_tokens;
+        r.completion_tokens = got[j].completion_tokens;
         to_store.emplace_back(keys[i], std::move(r));
       }
       if (!to_store.empty()) {
@@ -368,8 +406,12 @@ std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<m
     if (f.error) std::rethrow_exception(f.error);
     out[i] = f.result;
     out[i].cached = true;
+    out[i].cost = mic::kUnpriced;  // paid once, by the caller that asked the model
     ++shared_;
   }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  for (auto& c : out) c.seconds = seconds;
+  LmUsageScope::record(out, seconds);
   return out;
 }
 

@@ -22,7 +22,9 @@
 // aside to "<file>.corrupt-<UTC timestamp>", a warning naming both paths is
 // printed on stderr, and a fresh file is started: never silently used. A
 // valid database whose `completions` table has other columns (not a mic
-// cache, or another version) is refused at construction, naming the columns.
+// cache, or another version) is refused at construction, naming the columns;
+// a cache from before token accounting gains the two count columns (its
+// answers' counts stay unknown).
 #pragma once
 
 #include <atomic>
@@ -69,7 +71,10 @@ class CachedLanguageModel : public mic::LanguageModel {
 
   // Looks every request up; sends only the misses to the inner model, as one
   // batch, and stores their completions. Cached answers come back with
-  // LmCompletion::cached = true. Inner errors propagate (nothing is stored).
+  // LmCompletion::cached = true, the token counts stored with them (as the
+  // model reported them when it computed the answer) and no cost. Every
+  // answer's `seconds` is this call's wall time; the call is added to the
+  // thread's LmUsageScope (lm_usage.hpp). Inner errors propagate (nothing is stored).
   // An empty (or all-blank) completion is returned but not stored: a server
   // that answers "" must not poison the cache for later runs. A cache file
   // that fails while in use throws mic::InfrastructureError (the episode is

@@ -145,8 +145,16 @@ json EpisodeResult::to_json(bool with_timings) const {
   }
   json prompts_j = json::array();
   for (const auto& p : prompts) {
-    json pj = {{"source", p.source}, {"prompt", p.prompt}, {"completion", p.completion}};
-    if (with_timings) pj["cached"] = p.cached;
+    json pj = {{"source", p.source},
+               {"prompt", p.prompt},
+               {"completion", p.completion},
+               {"prompt_tokens", p.prompt_tokens},
+               {"completion_tokens", p.completion_tokens}};
+    if (with_timings) {
+      pj["cached"] = p.cached;
+      pj["cost"] = p.cost;
+      pj["seconds"] = p.seconds;
+    }
     prompts_j.push_back(pj);
   }
   json out = {{"instr_id", instr_id}, {"trajectory", traj},   {"pred_obj_id", pred_obj_id},
@@ -159,6 +167,7 @@ json EpisodeResult::to_json(bool with_timings) const {
                       {"perceiver_s", timings.perceiver_s},
                       {"policy_s", timings.policy_s},
                       {"environment_s", timings.environment_s}};
+    out["lm"] = lm.to_json();
   }
   return out;
 }
@@ -189,9 +198,13 @@ EpisodeResult EpisodeResult::from_json(const json& j) {
     r.steps.push_back(std::move(st));
   }
   for (const auto& p : j.at("prompts")) {
+    // Records from before token accounting have no counts: unknown.
     r.prompts.push_back({p.at("source").get<std::string>(), p.at("prompt").get<std::string>(),
-                         p.at("completion").get<std::string>(), p.value("cached", false)});
+                         p.at("completion").get<std::string>(), p.value("cached", false),
+                         p.value("prompt_tokens", mic::kUnknownTokens), p.value("completion_tokens", mic::kUnknownTokens),
+                         p.value("cost", mic::kUnpriced), p.value("seconds", 0.0)});
   }
+  r.lm = LmUsage::of_record(j);
   if (j.contains("timings")) {
     const json& t = j.at("timings");
     r.timings = {t.value("total_s", 0.0), t.value("planner_s", 0.0), t.value("perceiver_s", 0.0),

@@ -25,6 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lm/lm_usage.hpp"
 #include "mic/mic.hpp"
 #include "world/environment.hpp"
 #include "world/world.hpp"
@@ -73,11 +74,13 @@ struct EpisodeResult {
   std::vector<StepRecord> steps;
   std::vector<mic::PromptRecord> prompts;
   EpisodeTimings timings;
+  LmUsage lm;  // every LM call its plugins made (counted by the core's cache wrapper)
 
   bool failed() const { return !error.empty(); }
   bool unfinished() const { return !infrastructure_error.empty(); }
   // One line of episodes.jsonl. `with_timings` false leaves out what differs
-  // between identical runs (timings, cache hits), for comparisons.
+  // between identical runs (timings, cache hits, costs, the "lm" totals),
+  // for comparisons; prompts keep their token counts, which do not differ.
   nlohmann::json to_json(bool with_timings = true) const;
   static EpisodeResult from_json(const nlohmann::json& j);  // throws nlohmann::json::exception on bad input
 };
@@ -158,6 +161,7 @@ bool EpisodeStepper::guarded(const std::string& label, double& seconds, Fn&& fn)
     explicit Stage(const std::string& label) { set_crash_stage(label.c_str()); }
     ~Stage() { set_crash_stage(nullptr); }
   } stage(label);
+  LmUsageScope lm_scope(result_.lm);
   try {
     timed(seconds, fn);
     return true;

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <sstream>
+#include <utility>
 
 namespace mic::core {
 
@@ -25,9 +26,9 @@ std::string duration_text(double s) {
 }
 }  // namespace
 
-Progress::Progress(std::size_t total, std::ostream& out, bool tty, std::chrono::milliseconds interval)
+Progress::Progress(std::size_t total, std::ostream& out, bool tty, std::chrono::milliseconds interval, Clock clock)
     : total_(total), out_(out), tty_(tty), interval_(tty ? std::chrono::milliseconds(250) : interval),
-      start_(std::chrono::steady_clock::now()) {
+      clock_(std::move(clock)) {
   if (total_ > 0) thread_ = std::thread([this] { loop(); });
 }
 
@@ -48,6 +49,20 @@ void Progress::set_cell(const std::string& name) {
   cell_ = name;
 }
 
+void Progress::episodes_begin() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (running_) return;
+  running_ = true;
+  running_since_ = clock_();
+}
+
+void Progress::episodes_end() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!running_) return;
+  running_ = false;
+  counted_ += clock_() - running_since_;
+}
+
 void Progress::tick(bool failed) {
   ++done_;
   if (failed) ++failed_;
@@ -55,7 +70,12 @@ void Progress::tick(bool failed) {
 
 std::string Progress::line() const {
   const std::size_t done = done_;
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  std::chrono::steady_clock::duration counted;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    counted = counted_ + (running_ ? clock_() - running_since_ : std::chrono::steady_clock::duration::zero());
+  }
+  const double elapsed = std::chrono::duration<double>(counted).count();
   const double rate = elapsed > 0 ? done / elapsed : 0;
   std::ostringstream s;
   if (tty_) {

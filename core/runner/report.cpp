@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lm/lm_usage.hpp"
 #include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
 #include "runner/table.hpp"
@@ -111,6 +112,45 @@ std::string w_html(const json& w) {
   return s.str() + "</div>";
 }
 
+// LM usage per finished cell (summary.json's "lm") and in all: answers,
+// tokens and seconds of the model's calls and of the cache's answers, and the
+// estimated cost when the LM is priced. "" when no cell used a language model.
+std::string lm_usage_html(const fs::path& out, const json& manifest) {
+  std::vector<std::pair<std::string, LmUsage>> rows;
+  LmUsage total;
+  for (const auto& c : manifest.at("cells")) {
+    const json summary = finished_summary(out / c.at("folder").get<std::string>());
+    if (summary.is_null()) continue;
+    const LmUsage u = LmUsage::of_record(summary);
+    if (u.empty()) continue;
+    rows.emplace_back(c.at("name").get<std::string>(), u);
+    total += u;
+  }
+  if (rows.empty()) return "";
+  const bool priced = total.model.priced > 0;
+  rows.emplace_back("all cells", total);
+  auto tokens = [](const LmTally& t) {
+    return thousands(t.prompt_tokens) + " + " + thousands(t.completion_tokens) +
+           (t.uncounted ? " <small>(" + thousands(t.uncounted) + " uncounted)</small>" : "");
+  };
+  std::ostringstream s;
+  s << "<h2>LM usage</h2>\n<table class='lm'><thead><tr><th>Cell</th><th>Model answers</th><th>Model tokens "
+       "(prompt + completion)</th><th>Model s</th><th>Cache answers</th><th>Cache tokens</th>"
+    << (priced ? "<th>Est. cost</th>" : "") << "</tr></thead><tbody>\n";
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const auto& [name, u] = rows[i];
+    s << "<tr" << (i + 1 == rows.size() ? " class='agg'" : "") << "><td>" << esc(name) << "</td><td>"
+      << thousands(u.model.answers) << "</td><td>" << tokens(u.model) << "</td><td>" << num(u.model.seconds, 1)
+      << "</td><td>" << thousands(u.cache.answers) << "</td><td>" << tokens(u.cache) << "</td>";
+    if (priced) s << "<td>" << (u.model.priced ? "$" + num(u.model.cost, 4) : std::string("-")) << "</td>";
+    s << "</tr>\n";
+  }
+  s << "</tbody></table>\n<p class='meta'>Token counts are the models' own (their tokenizer, or the server's "
+       "usage); a cache answer counts the tokens of its first computation and costs nothing again. The cost is an "
+       "estimate from the LM plugin's price per 1,000 tokens.</p>\n";
+  return s.str();
+}
+
 }  // namespace
 
 std::string render_report(const fs::path& out, const ReportOptions& options) {
@@ -136,6 +176,7 @@ std::string render_report(const fs::path& out, const ReportOptions& options) {
   if (!table.rows.empty()) {
     for (size_t k = 0; k < 6; ++k) s << bar_chart(table, k);
   }
+  s << lm_usage_html(out, manifest);
 
   // Sample episodes: the first ids of the first cell, shown for every cell.
   std::vector<std::pair<std::string, std::map<std::string, json>>> cells;  // name -> id -> record

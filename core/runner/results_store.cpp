@@ -168,6 +168,7 @@ json finalize_cell(const World& world, const json& config, const std::vector<jso
   json failures = json::array();
   json time = {{"total_s", 0.0}, {"planner_s", 0.0}, {"perceiver_s", 0.0}, {"policy_s", 0.0}, {"environment_s", 0.0}};
   size_t prompts = 0;
+  LmUsage lm;
   for (const auto& r : records) {
     SubmissionEntry e;
     e.instr_id = r.at("instr_id").get<std::string>();
@@ -181,13 +182,15 @@ json finalize_cell(const World& world, const json& config, const std::vector<jso
       for (auto& [k, v] : time.items()) v = v.get<double>() + r["timings"].value(k, 0.0);
     }
     prompts += r.at("prompts").size();
+    lm += LmUsage::of_record(r);
   }
   write_atomic(dir / "submission.json", submission_to_json(entries).dump(2) + "\n");
   json summary = {{"name", config.at("name")},     {"group", config.at("group")},
                   {"marks", config.at("marks")},   {"hash", config.at("hash")},
                   {"split", split},                {"episodes", records.size()},
                   {"failed_episodes", failures.size()}, {"failures", failures},
-                  {"prompts", prompts},            {"time", time}};
+                  {"prompts", prompts},            {"time", time},
+                  {"lm", lm.to_json()}};
   const auto& all = world.episodes(split);
   if (!all.empty() && !all.front().has_goal()) {
     // No ground truth (test): the submission is the result; metrics.json says why there are none.

@@ -6,7 +6,8 @@
 //   <out>/<cell>-<hash>/episodes.jsonl   append-only, one fsync'd line per finished episode
 //   <out>/<cell>-<hash>/submission.json  the official REVERIE submission (canonical order)
 //   <out>/<cell>-<hash>/metrics.json     {"TL", "OSR", "SR", "SPL", "RGS", "RGSPL"}
-//   <out>/<cell>-<hash>/summary.json     metrics + counts, failures, per-episode scores, timings
+//   <out>/<cell>-<hash>/summary.json     metrics + counts, failures, per-episode scores, timings,
+//                                        "lm": LM token totals (lm/lm_usage.hpp)
 //
 // A killed run loses only the episodes in flight: the log is appended one
 // line at a time and fsync'd; a torn last line is cut off when it is reopened.

@@ -168,6 +168,7 @@ struct CellRun {
   std::atomic<bool> halt{false};  // a fatal or infrastructure error: start no more episodes
   std::mutex mutex;
   std::string fatal, infrastructure;
+  LmUsage lm;  // of the episodes kept (guarded by mutex)
 };
 
 void work_episodes(CellRun& run, Agent& agent, CrashSlot& slot, EpisodeLog& episode_log, const World& world,
@@ -187,6 +188,10 @@ void work_episodes(CellRun& run, Agent& agent, CrashSlot& slot, EpisodeLog& epis
         if (run.infrastructure.empty()) run.infrastructure = "episode " + r.instr_id + ": " + r.infrastructure_error;
       } else {
         episode_log.append(r.to_json());
+        {
+          std::lock_guard<std::mutex> lock(run.mutex);
+          run.lm += r.lm;
+        }
         ++run.ran;
         if (r.failed()) ++run.failed;
         progress.tick(r.failed());
@@ -234,6 +239,12 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
   if (!make_agents(cell, ctx, agents, *model_dir, outcome)) return;
 
   CellRun run(pending);
+  // The ETA counts from here: not the model's training or the plugins' loading above.
+  struct Running {
+    Progress& p;
+    explicit Running(Progress& progress) : p(progress) { p.episodes_begin(); }
+    ~Running() { p.episodes_end(); }
+  } running(progress);
   std::deque<CrashSlot> slots;
   for (int w = 0; w < workers; ++w) slots.emplace_back(plan.dir, w);
   std::vector<std::thread> threads;
@@ -248,6 +259,7 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
   outcome.unfinished = run.unfinished;
   outcome.infrastructure = run.infrastructure;
   outcome.error = run.fatal;
+  outcome.lm = run.lm;
   outcome.finished = run.fatal.empty() && run.infrastructure.empty() && outcome.reused + outcome.ran == plan.share.size();
 }
 
@@ -447,6 +459,7 @@ void print_outcomes(const RunResult& result, const LanguageModelPool& lms, std::
     log << "LM batching: " << b.requests << " prompt(s) in " << b.batches << " model call(s), largest " << b.largest
         << ", " << b.model_seconds << " s in the model\n";
   }
+  log << usage_text(result.lm_usage);
   if (result.lm.empty)
     log << "warning: " << result.lm.empty << " empty completion(s) from a model were used but not cached\n";
 }
@@ -505,6 +518,7 @@ RunResult run_experiment(const RunOptions& opt, PluginRegistry& registry) {
   }
   result.interrupted = opt.stop && opt.stop->load();
   result.lm = lms.stats();
+  for (const auto& c : result.cells) result.lm_usage += c.lm;
   print_outcomes(result, lms, log);
   bool all_finished = !result.interrupted;
   for (const auto& c : result.cells) all_finished = all_finished && c.finished;

@@ -22,6 +22,7 @@
 
 #include "lm/batching_language_model.hpp"
 #include "lm/cached_language_model.hpp"
+#include "lm/lm_usage.hpp"
 #include "plugins/registry.hpp"
 #include "runner/cell_context.hpp"
 #include "runner/experiment.hpp"
@@ -78,6 +79,7 @@ struct CellOutcome {
   std::string infrastructure;  // the first such failure (then the cell stopped)
   bool finished = false;     // every episode of the share is logged
   std::string error;         // the cell could not run (e.g. a model's weights are missing)
+  LmUsage lm;                // the LM calls of the episodes this run ran (not of reused ones)
 };
 
 struct RunResult {
@@ -85,6 +87,7 @@ struct RunResult {
   std::vector<CellOutcome> cells;
   bool interrupted = false;
   LmCacheStats lm;
+  LmUsage lm_usage;   // the LM calls of this run's episodes, over every cell
   std::string table;  // the Markdown table, when every cell is finished (not for shards)
   // 0 when every cell finished, 130 when interrupted, 1 when a cell failed.
   int exit_code() const;

@@ -5,6 +5,7 @@
 #include <map>
 #include <sstream>
 
+#include "lm/lm_usage.hpp"
 #include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
 
@@ -58,6 +59,10 @@ MatrixTable make_matrix_table(const std::string& experiment, const std::vector<s
     r.failed = summary.value("failed_episodes", size_t{0});
     r.scored = !summary.at("metrics").is_null();
     for (size_t k = 0; k < 6 && r.scored; ++k) r.mean[k] = summary.at("metrics").at(kMetricKeys[k]).get<double>();
+    const LmUsage lm = LmUsage::of_record(summary);
+    r.lm_answers = lm.model.answers + lm.cache.answers;
+    r.lm_prompt_tokens = lm.model.prompt_tokens + lm.cache.prompt_tokens;
+    r.lm_completion_tokens = lm.model.completion_tokens + lm.cache.completion_tokens;
     if (!r.scored) {  // nothing to average: a row of its own
       t.rows.push_back(r);
       continue;
@@ -76,6 +81,9 @@ MatrixTable make_matrix_table(const std::string& experiment, const std::vector<s
     for (size_t idx : groups[key]) {
       g.episodes += t.rows[idx].episodes;
       g.failed += t.rows[idx].failed;
+      g.lm_answers += t.rows[idx].lm_answers;
+      g.lm_prompt_tokens += t.rows[idx].lm_prompt_tokens;
+      g.lm_completion_tokens += t.rows[idx].lm_completion_tokens;
       for (size_t k = 0; k < 6; ++k) g.mean[k] += t.rows[idx].mean[k] / g.seeds;
     }
     for (size_t k = 0; k < 6; ++k) {
@@ -119,13 +127,13 @@ std::string MatrixTable::csv() const {
   s << "cell,marks,split,aggregate,seeds,episodes,failed";
   for (const char* k : kMetricKeys) s << "," << k;
   for (const char* k : kMetricKeys) s << "," << k << "_std";
-  s << "\n";
+  s << ",lm_answers,lm_prompt_tokens,lm_completion_tokens\n";
   for (const auto& r : rows) {
     s << csv_field(r.cell) << "," << csv_field(r.marks) << "," << csv_field(r.split) << ","
       << (r.aggregate ? "mean" : "") << "," << r.seeds << "," << r.episodes << "," << r.failed;
     for (size_t k = 0; k < 6; ++k) s << "," << (r.scored ? fixed(r.mean[k], 4) : "");
     for (size_t k = 0; k < 6; ++k) s << "," << (r.aggregate ? fixed(r.std[k], 4) : "");
-    s << "\n";
+    s << "," << r.lm_answers << "," << r.lm_prompt_tokens << "," << r.lm_completion_tokens << "\n";
   }
   return s.str();
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -26,6 +27,10 @@ struct TableRow {
   std::size_t episodes = 0, failed = 0;
   std::array<double, 6> mean{};  // TL in metres, the rest in percent (as metrics.json)
   std::array<double, 6> std{};   // sample standard deviation over seeds (aggregate rows)
+  // LM totals from summary.json's "lm" (summed over seeds in aggregate rows):
+  // every answer, model's or cache's, and their tokens: what the cell needs,
+  // whatever the cache held (summary.json splits them, with the cost).
+  std::uint64_t lm_answers = 0, lm_prompt_tokens = 0, lm_completion_tokens = 0;
 };
 
 struct MatrixTable {

@@ -5,13 +5,15 @@
 //
 // History: 1 = the first contract; 2 = observations without annotated names
 // (mic::Annotations), a structured W (mic::Goal, mic::Step), capabilities as
-// descriptor data (mic::Capability), max_actions()/model_dir() in the context.
+// descriptor data (mic::Capability), max_actions()/model_dir() in the context;
+// 3 = token counts, cost and seconds on mic::LmCompletion and mic::PromptRecord
+// (LM token accounting).
 #pragma once
 
-#define MIC_PLUGIN_ABI_VERSION 2u
+#define MIC_PLUGIN_ABI_VERSION 3u
 
-// Every public type lives in mic::v2, reached as mic::. A plugin built
-// against v1 names mic::v1 symbols and fails to link or is refused by the
+// Every public type lives in mic::v3, reached as mic::. A plugin built
+// against v2 names mic::v2 symbols and fails to link or is refused by the
 // loader instead of misbehaving.
-#define MIC_ABI_NAMESPACE_BEGIN inline namespace v2 {
+#define MIC_ABI_NAMESPACE_BEGIN inline namespace v3 {
 #define MIC_ABI_NAMESPACE_END }

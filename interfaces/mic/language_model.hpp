@@ -1,7 +1,10 @@
 // LanguageModel: batched prompts -> completions. Shared by all workers of a
 // cell (complete() must be thread-safe). The core puts the shared SQLite
 // response cache in front of it, keyed by (backend, model_id, decoding,
-// prompt), so implementations need not cache.
+// prompt), so implementations need not cache. An implementation sets each
+// completion's prompt_tokens and completion_tokens when it can tell (its
+// tokenizer, a server's usage) and cost when it is priced; the core sets
+// cached and seconds.
 #pragma once
 
 #include <string>

@@ -198,18 +198,36 @@ struct LmRequest {
   Decoding decoding;
 };
 
+// Token counts are the model's own (its tokenizer, or the server's `usage`);
+// kUnknownTokens when the model cannot tell. A cache answer carries the
+// counts recorded when it was first computed.
+inline constexpr std::int64_t kUnknownTokens = -1;
+inline constexpr double kUnpriced = -1.0;
+
 struct LmCompletion {
   std::string text;
   std::string finish_reason;  // "stop", "length", ...
   bool cached = false;        // answered by the response cache
+  std::int64_t prompt_tokens = kUnknownTokens;      // set by the LM plugin
+  std::int64_t completion_tokens = kUnknownTokens;  // set by the LM plugin
+  // Estimated price of this answer (the plugin's price parameters' currency,
+  // e.g. USD), set by a priced LM plugin; kUnpriced otherwise. Cache answers
+  // cost nothing: the core sets kUnpriced on them.
+  double cost = kUnpriced;
+  double seconds = 0.0;  // set by the core: how long the caller waited for this answer
 };
 
-// A prompt/completion pair kept with the episode result.
+// A prompt/completion pair kept with the episode result; the counts and
+// cost and seconds are copied from the LmCompletion (mic_support::ask does).
 struct PromptRecord {
   std::string source;  // planner name, e.g. "gosp/object"
   std::string prompt;
   std::string completion;
   bool cached = false;
+  std::int64_t prompt_tokens = kUnknownTokens;
+  std::int64_t completion_tokens = kUnknownTokens;
+  double cost = kUnpriced;
+  double seconds = 0.0;
 };
 
 // FNV-1a (64 bit): the one cheap, stable fingerprint of strings and bytes

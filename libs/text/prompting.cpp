@@ -55,7 +55,8 @@ std::string ask(mic::LanguageModel& lm, const std::string& source, const std::st
     throw std::runtime_error(source + ": the language model '" + lm.model_id() + "' returned " +
                              std::to_string(out.size()) + " completions for 1 prompt");
   }
-  prompts.push_back({source, prompt, out[0].text, out[0].cached});
+  prompts.push_back({source, prompt, out[0].text, out[0].cached, out[0].prompt_tokens, out[0].completion_tokens,
+                     out[0].cost, out[0].seconds});
   return out[0].text;
 }
 

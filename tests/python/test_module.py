@@ -67,6 +67,17 @@ def test_w_is_edited_in_place():
         w.steps.append("not a step")
 
 
+def test_prompt_records_carry_an_answers_token_counts_and_cost():
+    c = mic.LmCompletion()
+    assert (c.prompt_tokens, c.completion_tokens, c.cost, c.seconds) == (-1, -1, -1.0, 0.0)  # unknown, unpriced
+    c.text, c.prompt_tokens, c.completion_tokens, c.cost, c.seconds = " sofa", 12, 2, 0.5, 0.25
+    r = mic.PromptRecord.of("gosp/object", "Where?", c)
+    assert (r.completion, r.cached, r.prompt_tokens, r.completion_tokens, r.cost, r.seconds) == (" sofa", False, 12, 2, 0.5, 0.25)
+    plain = mic.PromptRecord("x", "p", "c")
+    assert (plain.prompt_tokens, plain.completion_tokens, plain.cost) == (-1, -1, -1.0)
+    assert mic.PromptRecord("x", "p", "c", True, prompt_tokens=3, completion_tokens=1).prompt_tokens == 3
+
+
 def test_a_refused_action_says_why(world):
     env = mic.Environment(world)
     env.reset(world.episodes("val_seen")[0].instr_id)

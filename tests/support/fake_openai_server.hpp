@@ -6,6 +6,9 @@
 // RATE (429 while rate_limited_left > 0), EMPTY (a "" completion), NOTJSON
 // (200 with an HTML body); `down` answers 500 to everything; anything else
 // is echoed (" echo:PROMPT\nStep 9", or "chat:PROMPT" on the chat endpoint).
+// Echoes on /completions report `usage` (prompt_tokens = the prompt's bytes,
+// completion_tokens = 3); the chat endpoint reports none, as some servers;
+// BADUSAGE reports a usage whose prompt_tokens is not a count.
 #pragma once
 
 #include <arpa/inet.h>
@@ -140,6 +143,8 @@ class FakeOpenAiServer {
     } else if (prompt == "RATE" && rate_limited_left > 0) {
       --rate_limited_left;
       out = reply(429, "Too Many Requests", R"({"error": {"message": "slow down"}})", "Retry-After: 0\r\n");
+    } else if (prompt == "BADUSAGE") {
+      out = reply(200, "OK", R"({"choices": [{"text": "x", "finish_reason": "stop"}], "usage": {"prompt_tokens": "many", "completion_tokens": 1}})");
     } else if (chat) {
       out = reply(200, "OK",
                   json{{"choices", {{{"message", {{"role", "assistant"}, {"content", "chat:" + prompt}}},
@@ -148,7 +153,10 @@ class FakeOpenAiServer {
     } else {
       // Like some servers, include the stop string in the text.
       out = reply(200, "OK",
-                  json{{"choices", {{{"text", " echo:" + prompt + "\nStep 9"}, {"finish_reason", "length"}}}}}.dump());
+                  json{{"choices", {{{"text", " echo:" + prompt + "\nStep 9"}, {"finish_reason", "length"}}}},
+                       {"usage", {{"prompt_tokens", prompt.size()}, {"completion_tokens", 3},
+                                  {"total_tokens", prompt.size() + 3}}}}
+                      .dump());
     }
     ::send(c, out.data(), out.size(), MSG_NOSIGNAL);
   }

@@ -246,7 +246,11 @@ class Gpt2LanguageModel : public mic::LanguageModel {
       logits = model_->forward(next, torch::ones({B, 1}, torch::kBool), cache, true).to(torch::kCPU);
     }
     std::vector<mic::LmCompletion> out;
-    for (auto& r : rows) out.push_back({mic_support::valid_utf8(r.text), r.finish, false});
+    // Token counts: the prompt's ids as fed, and the tokens generated (the
+    // end-of-text token not among them; tokens past a stop string are).
+    for (auto& r : rows)
+      out.push_back({mic_support::valid_utf8(r.text), r.finish, false, static_cast<std::int64_t>(r.prompt.size()),
+                     static_cast<std::int64_t>(r.generated.size())});
     return out;
   }
 
@@ -260,7 +264,7 @@ class Gpt2LanguageModel : public mic::LanguageModel {
 
 }  // namespace
 
-MIC_PLUGIN(Gpt2LanguageModel, "gpt2", "1.0.0", "GPT-2 (124M-1.5B) in libtorch from a Hugging Face checkpoint folder",
+MIC_PLUGIN(Gpt2LanguageModel, "gpt2", "1.1.0", "GPT-2 (124M-1.5B) in libtorch from a Hugging Face checkpoint folder",
            mic::required("model_dir", mic::ParamType::String,
                          "folder with config.json and model.safetensors (absolute, or relative to the data root)"),
            mic::param("tokenizer_dir", "",

@@ -10,6 +10,10 @@
 // for breaker_s seconds every request fails at once with the same reason,
 // instead of sending each prompt of each cell through its retries to a dead
 // server.
+//
+// Token counts are the server's `usage` ({"prompt_tokens", "completion_tokens"});
+// a server that sends none leaves them unknown. With price_prompt_per_1k /
+// price_completion_per_1k set, each answer carries its estimated cost.
 #include <curl/curl.h>
 
 #include <algorithm>
@@ -85,7 +89,9 @@ class OpenAiLanguageModel : public mic::LanguageModel {
         retries_(static_cast<int>(p.get_int("retries"))),
         backoff_s_(p.get_double("backoff_s")),
         parallel_(static_cast<int>(p.get_int("parallel"))),
-        breaker_s_(p.get_double("breaker_s")) {
+        breaker_s_(p.get_double("breaker_s")),
+        price_prompt_per_1k_(p.get_double("price_prompt_per_1k")),
+        price_completion_per_1k_(p.get_double("price_completion_per_1k")) {
     while (!base_url_.empty() && base_url_.back() == '/') base_url_.pop_back();
     if (base_url_.rfind("http://", 0) != 0 && base_url_.rfind("https://", 0) != 0) {
       throw std::runtime_error("openai: base_url: expected http://... or https://..., got '" + base_url_ + "'");
@@ -98,6 +104,11 @@ class OpenAiLanguageModel : public mic::LanguageModel {
                                std::to_string(timeout_s_) + ", " + std::to_string(retries_) + ", " +
                                std::to_string(backoff_s_) + ", " + std::to_string(breaker_s_) + ", " +
                                std::to_string(parallel_) + ")");
+    }
+    if (!(price_prompt_per_1k_ >= 0) || !(price_completion_per_1k_ >= 0)) {
+      throw std::runtime_error("openai: price_prompt_per_1k and price_completion_per_1k must be >= 0 (got " +
+                               std::to_string(price_prompt_per_1k_) + ", " + std::to_string(price_completion_per_1k_) +
+                               ")");
     }
     const std::string host = base_url_.substr(base_url_.find("://") + 3);
     if (host.empty() || host[0] == '/' || host[0] == ':') {
@@ -264,7 +275,29 @@ class OpenAiLanguageModel : public mic::LanguageModel {
                              ? c["finish_reason"].get<std::string>()
                              : "stop";
     // Servers differ on whether the stop string is included; cut it here too.
-    return {cut_at_stop(text->get<std::string>(), r.decoding.stop), finish, false};
+    mic::LmCompletion out{cut_at_stop(text->get<std::string>(), r.decoding.stop), finish, false};
+    read_usage(j, where, out);
+    return out;
+  }
+
+  // The server's token counts, when it reports them; then the cost, when priced.
+  void read_usage(const json& j, const std::string& where, mic::LmCompletion& out) const {
+    if (!j.contains("usage") || j["usage"].is_null()) return;
+    const json& u = j["usage"];
+    auto count = [&](const char* field) {
+      if (!u.is_object() || !u.contains(field) || !u[field].is_number_integer() || u[field].get<std::int64_t>() < 0) {
+        throw mic::InfrastructureError(where + ": response: usage." + field + ": expected a count (an integer >= 0), got " +
+                                       (u.is_object() && u.contains(field) ? u[field].dump() : std::string("none")) +
+                                       " in " + u.dump().substr(0, 200));
+      }
+      return u[field].get<std::int64_t>();
+    };
+    out.prompt_tokens = count("prompt_tokens");
+    out.completion_tokens = count("completion_tokens");
+    if (price_prompt_per_1k_ > 0 || price_completion_per_1k_ > 0) {
+      out.cost = static_cast<double>(out.prompt_tokens) * price_prompt_per_1k_ / 1000.0 +
+                 static_cast<double>(out.completion_tokens) * price_completion_per_1k_ / 1000.0;
+    }
   }
 
   std::string base_url_, model_, api_, url_, api_key_;
@@ -273,6 +306,7 @@ class OpenAiLanguageModel : public mic::LanguageModel {
   double backoff_s_;
   int parallel_;
   double breaker_s_;
+  double price_prompt_per_1k_, price_completion_per_1k_;
   std::mutex breaker_mutex_;
   std::chrono::steady_clock::time_point open_until_{};
   std::string last_failure_;
@@ -280,7 +314,7 @@ class OpenAiLanguageModel : public mic::LanguageModel {
 
 }  // namespace
 
-MIC_PLUGIN(OpenAiLanguageModel, "openai", "1.0.0",
+MIC_PLUGIN(OpenAiLanguageModel, "openai", "1.1.0",
            "an OpenAI-compatible server (llama.cpp, vLLM, Ollama, hosted APIs) over HTTP",
            mic::param("base_url", "http://127.0.0.1:8080/v1", "the server's API root, ending in /v1"),
            mic::param("model", "", "model name sent to the server (llama.cpp ignores it; others need it)"),
@@ -290,4 +324,7 @@ MIC_PLUGIN(OpenAiLanguageModel, "openai", "1.0.0",
            mic::param("retries", 4, "retries on HTTP 429 / 5xx and refused connections"),
            mic::param("backoff_s", 1.0, "first retry delay, doubled each retry (Retry-After wins when longer)"),
            mic::param("parallel", 4, "requests of a batch in flight at once"),
-           mic::param("breaker_s", 30.0, "after a failed request, fail every request at once for this long"));
+           mic::param("breaker_s", 30.0, "after a failed request, fail every request at once for this long"),
+           mic::param("price_prompt_per_1k", 0.0,
+                      "price (USD) per 1,000 prompt tokens, for the cost estimate (0 and the next 0: no estimate)"),
+           mic::param("price_completion_per_1k", 0.0, "price (USD) per 1,000 completion tokens, for the cost estimate"));

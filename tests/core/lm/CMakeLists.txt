@@ -11,3 +11,5 @@ if(MIC_WITH_TORCH)
   add_dependencies(test_lm_batching_plugins mic_lm_gpt2)
   target_compile_definitions(test_lm_batching_plugins PRIVATE MIC_TEST_HAS_GPT2=1)
 endif()
+# core/lm: token accounting (tallies, sums, scopes, the printed lines).
+mic_test(test_lm_usage test_lm_usage.cpp LIBS mic_lm_cache Threads::Threads)

@@ -15,6 +15,7 @@
 #include <sqlite3.h>
 
 #include "lm/cached_language_model.hpp"
+#include "lm/lm_usage.hpp"
 #include "mic/base/sha256.hpp"
 
 namespace fs = std::filesystem;
@@ -306,4 +307,134 @@ TEST(LmCache, ACacheThatFailsInUseIsAnInfrastructureError) {
   CachedLanguageModel lm(inner, "counting", file);
   sql(file, "DROP TABLE completions");
   EXPECT_THROW(lm.complete({req("a")}), mic::InfrastructureError);
+}
+
+// --- Token accounting (issue 16) ---------------------------------------------
+
+namespace {
+// Answers with token counts of its own (the prompt's length; `completion`)
+// and a cost, as a priced model does.
+class TokenModel : public mic::LanguageModel {
+ public:
+  explicit TokenModel(std::int64_t completion, double cost = 0.25) : completion_(completion), cost_(cost) {}
+  std::string model_id() const override { return "tokens@1"; }
+  std::vector<mic::LmCompletion> complete(const std::vector<mic::LmRequest>& batch) override {
+    ++calls;
+    if (delay.count() > 0) std::this_thread::sleep_for(delay);
+    std::vector<mic::LmCompletion> out;
+    for (const auto& r : batch) {
+      mic::LmCompletion c{r.prompt + "!", "stop", false};
+      c.prompt_tokens = static_cast<std::int64_t>(r.prompt.size());
+      c.completion_tokens = completion_;
+      c.cost = cost_;
+      out.push_back(c);
+    }
+    return out;
+  }
+  std::atomic<int> calls{0};
+  std::chrono::milliseconds delay{0};
+
+ private:
+  std::int64_t completion_;
+  double cost_;
+};
+}  // namespace
+
+TEST(LmCache, CacheAnswersKeepTheTokenCountsOfTheirFirstComputation) {
+  const fs::path file = fresh_dir("tokens") / "lm.sqlite";
+  mic::core::LmUsage first_run, second_run;
+  {
+    CachedLanguageModel lm(std::make_shared<TokenModel>(3), "tokens", file);
+    mic::core::LmUsageScope scope(first_run);
+    const auto a = lm.complete({req("four"), req("sixsix")});
+    EXPECT_FALSE(a[0].cached);
+    EXPECT_EQ(a[0].prompt_tokens, 4);
+    EXPECT_EQ(a[1].prompt_tokens, 6);
+    EXPECT_EQ(a[0].completion_tokens, 3);
+    EXPECT_DOUBLE_EQ(a[0].cost, 0.25);
+    EXPECT_GT(a[0].seconds, 0.0);
+    EXPECT_EQ(a[0].seconds, a[1].seconds) << "both waited for the one call";
+  }
+  // Another model behind the same key would count otherwise: the cache's
+  // answer carries the counts stored when it was first computed, and no cost.
+  auto other = std::make_shared<TokenModel>(99);
+  CachedLanguageModel lm(other, "tokens", file);
+  {
+    mic::core::LmUsageScope scope(second_run);
+    const auto b = lm.complete({req("sixsix"), req("four")});
+    EXPECT_TRUE(b[0].cached && b[1].cached);
+    EXPECT_EQ(b[0].prompt_tokens, 6);
+    EXPECT_EQ(b[1].prompt_tokens, 4);
+    EXPECT_EQ(b[0].completion_tokens, 3);
+    EXPECT_EQ(b[0].cost, mic::kUnpriced);
+  }
+  EXPECT_EQ(other->calls, 0);
+  EXPECT_EQ(first_run.model.answers, 2u);
+  EXPECT_EQ(first_run.model.calls, 1u);
+  EXPECT_EQ(first_run.model.prompt_tokens, 10u);
+  EXPECT_EQ(first_run.model.completion_tokens, 6u);
+  EXPECT_DOUBLE_EQ(first_run.model.cost, 0.5);
+  EXPECT_EQ(first_run.cache.answers, 0u);
+  EXPECT_EQ(second_run.model.answers, 0u);
+  EXPECT_EQ(second_run.cache.answers, 2u);
+  EXPECT_EQ(second_run.cache.prompt_tokens, 10u);
+  EXPECT_EQ(second_run.cache.completion_tokens, 6u);
+  EXPECT_EQ(second_run.cache.priced, 0u);
+  // Outside any scope nothing is collected, and nothing breaks.
+  EXPECT_TRUE(lm.complete({req("four")})[0].cached);
+  EXPECT_EQ(second_run.cache.answers, 2u);
+}
+
+TEST(LmCache, AnAnswerSharedInFlightIsACacheAnswerWithTheCountsAndNoCost) {
+  auto inner = std::make_shared<TokenModel>(2, 1.0);
+  inner->delay = std::chrono::milliseconds(300);
+  auto lm = std::make_shared<CachedLanguageModel>(inner, "tokens", fresh_dir("tokens_flight") / "lm.sqlite");
+  std::vector<mic::core::LmUsage> usage(3);
+  std::vector<std::thread> workers;
+  for (int t = 0; t < 3; ++t) {
+    workers.emplace_back([&, t] {
+      mic::core::LmUsageScope scope(usage[t]);  // each thread collects its own calls
+      lm->complete({req("same")});
+    });
+  }
+  for (auto& w : workers) w.join();
+  EXPECT_EQ(inner->calls, 1);
+  mic::core::LmUsage total;
+  for (const auto& u : usage) {
+    EXPECT_EQ(u.model.answers + u.cache.answers, 1u);
+    total += u;
+  }
+  EXPECT_EQ(total.model.answers, 1u);
+  EXPECT_EQ(total.cache.answers, 2u);
+  EXPECT_EQ(total.cache.prompt_tokens, 8u);
+  EXPECT_EQ(total.cache.completion_tokens, 4u);
+  EXPECT_DOUBLE_EQ(total.model.cost, 1.0) << "paid once";
+  EXPECT_EQ(total.cache.priced, 0u);
+}
+
+TEST(LmCache, ACacheFromBeforeTokenAccountingGainsTheCountColumns) {
+  const fs::path file = fresh_dir("tokens_old") / "lm.sqlite";
+  {
+    CachedLanguageModel lm(std::make_shared<TokenModel>(3), "tokens", file);
+    lm.complete({req("old")});
+  }
+  // The table as it was before token accounting, holding that answer.
+  sql(file,
+      "CREATE TABLE before (key TEXT PRIMARY KEY, backend TEXT NOT NULL, model TEXT NOT NULL, decoding TEXT NOT NULL,"
+      " prompt TEXT NOT NULL, completion TEXT NOT NULL, finish_reason TEXT NOT NULL, created TEXT NOT NULL);"
+      "INSERT INTO before SELECT key, backend, model, decoding, prompt, completion, finish_reason, created"
+      " FROM completions; DROP TABLE completions; ALTER TABLE before RENAME TO completions");
+  auto inner = std::make_shared<TokenModel>(5);
+  CachedLanguageModel lm(inner, "tokens", file);
+  const auto old = lm.complete({req("old")});
+  EXPECT_TRUE(old[0].cached);
+  EXPECT_EQ(old[0].text, "old!");
+  EXPECT_EQ(old[0].prompt_tokens, mic::kUnknownTokens) << "not recorded then";
+  EXPECT_EQ(old[0].completion_tokens, mic::kUnknownTokens);
+  lm.complete({req("new")});
+  CachedLanguageModel again(std::make_shared<TokenModel>(7), "tokens", file);
+  const auto fresh = again.complete({req("new")});
+  EXPECT_TRUE(fresh[0].cached);
+  EXPECT_EQ(fresh[0].completion_tokens, 5) << "stored in the added column";
+  EXPECT_EQ(inner->calls, 1);
 }

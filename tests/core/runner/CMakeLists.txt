@@ -1,8 +1,10 @@
 # The runner's tests. They run on a fixture world the tests write and on
 # fixture plugins (fixtures/), built into this folder, not the real plugin
 # folder, so that `mic plugins` never lists them.
-mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp test_report.cpp LIBS mic_runner)
+mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp test_report.cpp
+         test_lm_accounting.cpp LIBS mic_runner)
 mic_test(test_table test_table.cpp LIBS mic_runner)
+mic_test(test_progress test_progress.cpp LIBS mic_runner)
 mic_test(test_configs test_configs.cpp LIBS mic_runner)
 
 # Integration: the main job's config end to end on a few real val_seen

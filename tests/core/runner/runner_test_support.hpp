@@ -116,7 +116,10 @@ inline nlohmann::json run_content(const std::filesystem::path& out) {
     json records = json::array();
     for (auto r : mic::core::read_episode_log(dir / "episodes.jsonl")) {
       r.erase("timings");
-      for (auto& p : r["prompts"]) p.erase("cached");
+      r.erase("lm");  // model calls vs cache answers depend on the cache
+      for (auto& p : r["prompts"]) {
+        for (const char* k : {"cached", "cost", "seconds"}) p.erase(k);
+      }
       records.push_back(r);
     }
     // The log is in finishing order; compare in canonical order.

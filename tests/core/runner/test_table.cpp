@@ -63,10 +63,10 @@ TEST(MatrixTable, SeedGroupsGetTheirMeanAndSampleStdAndOtherCellsDoNot) {
   EXPECT_NE(md.find("Not finished (no results yet): hli_seed3;"), std::string::npos) << md;
   const std::string csv = t.csv();
   EXPECT_NE(csv.find("hli,,val_seen,mean,3,36,3,21.3333,22.3333,23.3333,24.3333,25.3333,26.3333,15.2753,15.2753,15.2753,"
-                     "15.2753,15.2753,15.2753\n"),
+                     "15.2753,15.2753,15.2753,0,0,0\n"),
             std::string::npos)
       << csv;
-  EXPECT_NE(csv.find("gosp_seed0,,val_seen,,1,10,0,50.0000,51.0000,52.0000,53.0000,54.0000,55.0000,,,,,,\n"),
+  EXPECT_NE(csv.find("gosp_seed0,,val_seen,,1,10,0,50.0000,51.0000,52.0000,53.0000,54.0000,55.0000,,,,,,,0,0,0\n"),
             std::string::npos)
       << csv;
 }
@@ -82,4 +82,30 @@ TEST(MatrixTable, TwoSeedsOfEqualMetricsHaveZeroStdAndMarksCarryOver) {
     EXPECT_EQ(t.rows[2].std[k], 0.0);
   }
   EXPECT_NE(t.markdown().find("| **o** (mean ± std, 2 seeds) (oracle) | 5.00 ± 0.00 |"), std::string::npos) << t.markdown();
+}
+
+TEST(MatrixTable, LmTotalsFromSummariesAreTabulatedAndSummedOverSeeds) {
+  auto with_lm = [](json s, std::uint64_t model_answers, std::uint64_t cache_answers, std::uint64_t tokens) {
+    s["lm"] = {{"model", {{"answers", model_answers}, {"calls", model_answers}, {"prompt_tokens", tokens},
+                          {"completion_tokens", 2 * model_answers}, {"uncounted", 0}, {"priced", 0}, {"cost", 0.0},
+                          {"seconds", 1.0}}},
+               {"cache", {{"answers", cache_answers}, {"calls", cache_answers}, {"prompt_tokens", 10 * cache_answers},
+                          {"completion_tokens", 2 * cache_answers}, {"uncounted", 0}, {"priced", 0}, {"cost", 0.0},
+                          {"seconds", 0.0}}}};
+    return s;
+  };
+  const auto t = mic::core::make_matrix_table("exp", {{config("g_seed0", "gosp", 0, "g"), with_lm(summary(1), 4, 0, 40)},
+                                                      {config("g_seed1", "gosp", 1, "g"), with_lm(summary(1), 1, 3, 10)}});
+  ASSERT_EQ(t.rows.size(), 3u);
+  EXPECT_EQ(t.rows[0].lm_answers, 4u);
+  EXPECT_EQ(t.rows[0].lm_prompt_tokens, 40u);
+  EXPECT_EQ(t.rows[1].lm_answers, 4u) << "model and cache answers together";
+  EXPECT_EQ(t.rows[1].lm_prompt_tokens, 40u);
+  EXPECT_EQ(t.rows[1].lm_completion_tokens, 8u);
+  EXPECT_EQ(t.rows[2].lm_answers, 8u);
+  EXPECT_EQ(t.rows[2].lm_prompt_tokens, 80u);
+  const std::string csv = t.csv();
+  EXPECT_NE(csv.find(",lm_answers,lm_prompt_tokens,lm_completion_tokens\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",4,40,8\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",8,80,16\n"), std::string::npos) << csv;
 }

@@ -75,6 +75,26 @@ TEST(Gpt2Plugin, GreedyIsDeterministicAndBatchesEqualSinglePrompts) {
   EXPECT_EQ(lm->complete({req("", 3)}).size(), 1u);  // an empty prompt starts from <|endoftext|>
 }
 
+TEST(Gpt2Plugin, TokenCountsAreTheTokenizersAndWhatWasGenerated) {
+  mic::testing::TestContext ctx;
+  auto lm = load(ctx, model_a());
+  mic_support::Gpt2Tokenizer tok(std::string(MIC_TEST_DATA) + "/tokenizers/gpt2/encoder.json",
+                                 std::string(MIC_TEST_DATA) + "/tokenizers/gpt2/vocab.bpe");
+  const std::vector<mic::LmRequest> prompts = {req("Go to the kitchen and stop by the fridge", 6), req("Hi", 4)};
+  const auto out = lm->complete(prompts);
+  for (std::size_t i = 0; i < prompts.size(); ++i) {
+    EXPECT_EQ(out[i].prompt_tokens, static_cast<std::int64_t>(tok.encode(prompts[i].prompt).size())) << prompts[i].prompt;
+    // No stop string: generation ends at the limit or at <|endoftext|>, which is not counted.
+    EXPECT_GE(out[i].completion_tokens, 0);
+    EXPECT_LE(out[i].completion_tokens, prompts[i].decoding.max_new_tokens);
+    if (out[i].finish_reason == "length") EXPECT_EQ(out[i].completion_tokens, prompts[i].decoding.max_new_tokens);
+    EXPECT_EQ(out[i].cost, mic::kUnpriced) << "a local model has no price";
+  }
+  EXPECT_EQ(out[0].prompt_tokens, 9) << "GPT-2 BPE: one token per word here";
+  EXPECT_EQ(lm->complete({req("", 3)})[0].prompt_tokens, 1) << "an empty prompt is fed as <|endoftext|>";
+  EXPECT_EQ(lm->complete({req("anything", 0)})[0].completion_tokens, 0);
+}
+
 TEST(Gpt2Plugin, StopStringsCutTheCompletion) {
   mic::testing::TestContext ctx;
   auto lm = load(ctx, model_a());

@@ -201,3 +201,35 @@ TEST(OpenAi, BadParametersAreRefusedWhenTheModelIsMade) {
     EXPECT_THROW(load(ctx, params), std::runtime_error) << params;
   }
 }
+
+TEST(OpenAi, TokenCountsAreTheServersUsageAndThePriceGivesTheCost) {
+  FakeOpenAiServer server;
+  mic::testing::TestContext ctx;
+  // Unpriced: the counts, no cost.
+  auto plain = load(ctx, "{base_url: '" + server.base_url() + "'}");
+  auto a = plain->complete({req("twelve bytes"), req("x")});
+  EXPECT_EQ(a[0].prompt_tokens, 12);
+  EXPECT_EQ(a[0].completion_tokens, 3);
+  EXPECT_EQ(a[1].prompt_tokens, 1);
+  EXPECT_EQ(a[0].cost, mic::kUnpriced);
+  // Priced per 1,000 tokens: 12 * 1.5 / 1000 + 3 * 2 / 1000.
+  auto priced = load(ctx, "{base_url: '" + server.base_url() + "', price_prompt_per_1k: 1.5, price_completion_per_1k: 2}");
+  auto b = priced->complete({req("twelve bytes")});
+  EXPECT_DOUBLE_EQ(b[0].cost, 0.018 + 0.006);
+  // A server that reports no usage (the fake's chat endpoint): counts unknown, no cost.
+  auto chat = load(ctx, "{base_url: '" + server.base_url() + "', api: chat, price_prompt_per_1k: 1.5}");
+  auto c = chat->complete({req("hello")});
+  EXPECT_EQ(c[0].prompt_tokens, mic::kUnknownTokens);
+  EXPECT_EQ(c[0].completion_tokens, mic::kUnknownTokens);
+  EXPECT_EQ(c[0].cost, mic::kUnpriced);
+  // A usage that is not counts is an error naming the field, not a guess.
+  try {
+    plain->complete({req("BADUSAGE")});
+    FAIL() << "a bad usage was accepted";
+  } catch (const mic::InfrastructureError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("usage.prompt_tokens: expected a count"), std::string::npos) << what;
+    EXPECT_NE(what.find("\"many\""), std::string::npos) << what;
+  }
+  EXPECT_THROW(load(ctx, "{base_url: '" + server.base_url() + "', price_prompt_per_1k: -1}"), std::runtime_error);
+}

@@ -17,6 +17,9 @@ class Answers:
             c = mic.LmCompletion()
             c.text = " living room." if "usually appear" in request.prompt else " sofa."
             c.finish_reason = "stop"
+            # Token counts as a model reports them: the prompt's words, 2 for the answer.
+            c.prompt_tokens = len(request.prompt.split())
+            c.completion_tokens = 2
             out.append(c)
         return out
 

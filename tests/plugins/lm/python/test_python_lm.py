@@ -24,6 +24,12 @@ def test_gosp_asks_a_python_model(tmp_path):
         assert not r["error"], r["error"]
         assert (r["w"]["goal"]["object"], r["w"]["goal"]["room"]) == ("sofa", "living room")
         assert [p["completion"] for p in r["prompts"]] == [" sofa.", " living room."]
+        # The model's token counts reach each prompt and the episode's totals.
+        assert [p["prompt_tokens"] for p in r["prompts"]] == [len(p["prompt"].split()) for p in r["prompts"]]
+        assert [p["completion_tokens"] for p in r["prompts"]] == [2, 2]
+        lm = r["lm"]
+        assert lm["model"]["answers"] + lm["cache"]["answers"] == 2
+        assert lm["model"]["prompt_tokens"] + lm["cache"]["prompt_tokens"] == sum(p["prompt_tokens"] for p in r["prompts"])
 
 
 def test_a_wrong_number_of_completions_is_an_error(tmp_path):

@@ -68,4 +68,4 @@ class AsksModel:
         prompt = "Task: " + episode.instruction + ". Goal: The target object is:"
         (answer,) = self.lm.complete([mic.LmRequest(prompt)])
         w.goal = mic.Goal(object=answer.text.strip(), source="fixture/lm")
-        prompts.append(mic.PromptRecord("fixture/lm", prompt, answer.text, answer.cached))
+        prompts.append(mic.PromptRecord.of("fixture/lm", prompt, answer))
