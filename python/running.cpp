@@ -38,7 +38,7 @@ std::vector<fs::path> plugin_search_path() {
 py::dict outcome_dict(const CellOutcome& c) {
   return py::dict("name"_a = c.name, "dir"_a = c.dir.string(), "episodes"_a = c.episodes, "reused"_a = c.reused,
                   "ran"_a = c.ran, "failed"_a = c.failed, "unfinished"_a = c.unfinished, "finished"_a = c.finished,
-                  "error"_a = c.error, "infrastructure"_a = c.infrastructure);
+                  "error"_a = c.error, "infrastructure"_a = c.infrastructure, "lm"_a = to_python(c.lm.to_json()));
 }
 
 py::dict run(const fs::path& experiment, int jobs, const std::string& out, const std::string& data,
@@ -65,13 +65,14 @@ py::dict run(const fs::path& experiment, int jobs, const std::string& out, const
   py::list cells;
   for (const auto& c : r.cells) cells.append(outcome_dict(c));
   return py::dict("out"_a = r.out.string(), "table"_a = r.table, "exit_code"_a = r.exit_code(),
-                  "interrupted"_a = r.interrupted, "cells"_a = cells);
+                  "interrupted"_a = r.interrupted, "cells"_a = cells, "lm"_a = to_python(r.lm_usage.to_json()));
 }
 
 py::dict table_row(const TableRow& r) {
   py::dict d("cell"_a = r.cell, "marks"_a = r.marks, "split"_a = r.split, "folder"_a = r.folder,
              "aggregate"_a = r.aggregate, "scored"_a = r.scored, "seeds"_a = r.seeds, "episodes"_a = r.episodes,
-             "errors"_a = r.failed);
+             "errors"_a = r.failed, "lm_answers"_a = r.lm_answers, "lm_prompt_tokens"_a = r.lm_prompt_tokens,
+             "lm_completion_tokens"_a = r.lm_completion_tokens);
   for (std::size_t k = 0; k < 6; ++k) {
     d[kMetricKeys[k]] = r.mean[k];
     if (r.aggregate) d[(std::string(kMetricKeys[k]) + "_std").c_str()] = r.std[k];
@@ -215,7 +216,8 @@ void bind_agent(py::module_& m) {
 void bind_running(py::module_& m) {
   m.def("run", &run, py::arg("experiment"), py::arg("jobs") = 0, py::arg("out") = "", py::arg("data") = "",
         py::arg("lm") = "", py::arg("dry_run") = false, py::arg("train") = true,
-        "runs an experiment file as `mic run` does; returns {out, table, exit_code, interrupted, cells}");
+        "runs an experiment file as `mic run` does; returns {out, table, exit_code, interrupted, cells, lm} (lm: "
+        "this run's LM token totals, {model, cache})");
   m.def("read_table", &read_table, py::arg("out"),
         "a run folder's matrix table: {experiment, rows: [{cell, marks, TL, OSR, SR, SPL, RGS, RGSPL, ...}], "
         "unfinished, markdown}");

@@ -102,6 +102,9 @@ def test_run_and_read_the_results(tmp_path):
     rows = {r["cell"]: r for r in table["rows"]}
     assert set(rows) == {"explorer", "oracle"} and rows["oracle"]["marks"] == "(oracle)"
     assert rows["oracle"]["SR"] > 90 and rows["explorer"]["episodes"] == 16
+    # No language model in these cells: the LM totals are there, and zero.
+    assert result["lm"]["model"]["answers"] == result["lm"]["cache"]["answers"] == 0
+    assert rows["explorer"]["lm_answers"] == 0 and result["cells"][0]["lm"]["model"]["calls"] == 0
     metrics = json.loads((tmp_path / "out" / rows["explorer"]["folder"] / "metrics.json").read_text())
     assert metrics["SPL"] == rows["explorer"]["SPL"]
     records = mic.read_episodes(str(tmp_path / "out" / rows["explorer"]["folder"]))
