@@ -1,6 +1,8 @@
 // replay: answers from a JSONL file of {"prompt": ..., "completion": ...}
 // lines recorded by an earlier run (other fields, such as "finish_reason",
-// "source" or "cached", are kept or ignored). A prompt that is not in the
+// "source" or "cached", are kept or ignored; "prompt_tokens" and
+// "completion_tokens", as episodes.jsonl records them, are the answer's token
+// counts, unknown without them). A prompt that is not in the
 // file is an error, never a guess: replaying reproduces a run exactly or
 // says where it diverged.
 #include <fstream>
@@ -40,6 +42,15 @@ class ReplayLanguageModel : public mic::LanguageModel {
       }
       mic::LmCompletion c{j["completion"].get<std::string>(),
                           j.value("finish_reason", std::string("stop")), false};
+      for (auto [field, count] :
+           {std::pair{"prompt_tokens", &c.prompt_tokens}, std::pair{"completion_tokens", &c.completion_tokens}}) {
+        if (!j.contains(field)) continue;
+        if (!j[field].is_number_integer() || j[field].get<std::int64_t>() < mic::kUnknownTokens) {
+          throw std::runtime_error("replay: " + where + field + ": expected a token count (an integer, -1: unknown), got " +
+                                   j[field].dump());
+        }
+        *count = j[field].get<std::int64_t>();
+      }
       const std::string prompt = j["prompt"].get<std::string>();
       auto [it, added] = answers_.emplace(prompt, std::make_pair(c, line_no));
       if (!added && it->second.first.text != c.text) {
@@ -75,6 +86,6 @@ class ReplayLanguageModel : public mic::LanguageModel {
 
 }  // namespace
 
-MIC_PLUGIN(ReplayLanguageModel, "replay", "1.0.0",
+MIC_PLUGIN(ReplayLanguageModel, "replay", "1.1.0",
            "answers from a JSONL file of {prompt, completion} recorded by an earlier run; unknown prompts are errors",
            mic::required("file", mic::ParamType::String, "the JSONL file (relative paths: to the working directory)"));

@@ -39,6 +39,23 @@ TEST(Replay, AnswersRecordedPrompts) {
   EXPECT_EQ(out[1].text, " In a kitchen.");
   EXPECT_EQ(out[1].finish_reason, "stop");
   EXPECT_EQ(lm->model_id().rfind("replay@", 0), 0u);
+  EXPECT_EQ(out[0].prompt_tokens, mic::kUnknownTokens) << "not recorded: unknown";
+}
+
+TEST(Replay, RecordedTokenCountsComeBackAndBadOnesAreNamed) {
+  mic::testing::TestContext ctx;
+  auto lm = load(ctx, write("counts", "{\"prompt\": \"a\", \"completion\": \"b\", \"prompt_tokens\": 7, "
+                                      "\"completion_tokens\": 2}\n"));
+  const auto out = lm->complete({req("a")});
+  EXPECT_EQ(out[0].prompt_tokens, 7);
+  EXPECT_EQ(out[0].completion_tokens, 2);
+  const std::string bad = write("bad_counts", "{\"prompt\": \"a\", \"completion\": \"b\", \"prompt_tokens\": \"7\"}\n");
+  try {
+    load(ctx, bad);
+    FAIL() << "a count that is not an integer was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(bad + ":1: prompt_tokens: expected a token count"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Replay, UnknownPromptIsAnError) {
