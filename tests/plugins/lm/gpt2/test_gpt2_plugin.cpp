@@ -87,7 +87,9 @@ TEST(Gpt2Plugin, TokenCountsAreTheTokenizersAndWhatWasGenerated) {
     // No stop string: generation ends at the limit or at <|endoftext|>, which is not counted.
     EXPECT_GE(out[i].completion_tokens, 0);
     EXPECT_LE(out[i].completion_tokens, prompts[i].decoding.max_new_tokens);
-    if (out[i].finish_reason == "length") EXPECT_EQ(out[i].completion_tokens, prompts[i].decoding.max_new_tokens);
+    if (out[i].finish_reason == "length") {
+      EXPECT_EQ(out[i].completion_tokens, prompts[i].decoding.max_new_tokens);
+    }
     EXPECT_EQ(out[i].cost, mic::kUnpriced) << "a local model has no price";
   }
   EXPECT_EQ(out[0].prompt_tokens, 9) << "GPT-2 BPE: one token per word here";
