@@ -12,7 +12,7 @@ defaults:
   demo_selector: tfidf
   policy:
     name: learned
-    params: {object_names: annotations, rounds: 6, updates: 500, batch_size: 64, warmup: 150, dagger_episodes: 800,
+    params: {object_names: annotations, rounds: 6, updates: 400, batch_size: 64, warmup: 150, dagger_episodes: 800,
              val_episodes: 500, budget_minutes: 28}
 matrix:
   planner: [[hli], [hli, gosp-prior], [hli, sodp-retrieval], [hli, gosp-prior, sodp-retrieval]]

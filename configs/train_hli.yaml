@@ -14,10 +14,10 @@ defaults:
   perceiver: roasp-clip-labels
   policy:
     name: learned
-    # 4 rounds of 300 updates of 64 decisions (whole episodes, W encoded once
-    # each), so that the cosine schedule ends where training does; about 25 min
-    # on the 2-core machine (budget_minutes: a round that would end past 28 min
-    # does not start, for a loaded machine)
-    params: {object_names: none, rounds: 6, updates: 500, batch_size: 64, warmup: 150, dagger_episodes: 800,
+    # 6 rounds of 400 updates of 64 decisions (whole episodes, W encoded once
+    # each), so that the cosine schedule ends where the training does; about
+    # 25 min with one thread on the 2-core machine (budget_minutes: a round
+    # that would end past 28 min does not start, for a loaded machine)
+    params: {object_names: none, rounds: 6, updates: 400, batch_size: 64, warmup: 150, dagger_episodes: 800,
              val_episodes: 500, budget_minutes: 28}
   seed: 0

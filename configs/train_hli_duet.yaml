@@ -19,6 +19,6 @@ defaults:
     name: learned
     params: {object_names: none, view_features: duet/features/pth_vit_base_patch16_224_imagenet.hdf5,
              image_feat_size: 768, object_features: duet/features/obj.avg.top3.min80_vit_base_patch16_224_imagenet.hdf5,
-             rounds: 6, updates: 500, batch_size: 64, warmup: 150, dagger_episodes: 800, val_episodes: 500,
+             rounds: 6, updates: 400, batch_size: 64, warmup: 150, dagger_episodes: 800, val_episodes: 500,
              budget_minutes: 28}
   seed: 0
