@@ -4,30 +4,13 @@
 #include <cstdio>
 #include <sstream>
 
+#include "mic/base/html.hpp"
+
 namespace mic::core::report {
 
-std::string esc(const std::string& s) {
-  if (s.find_first_of("&<>\"'") == std::string::npos) return s;
-  std::string out;
-  out.reserve(s.size() + 16);
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+std::string esc(const std::string& s) { return base::html_escape(s); }
 
-std::string num(double v, int decimals) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", decimals, v);
-  return b;
-}
+std::string num(double v, int decimals) { return base::fixed(v, decimals); }
 
 std::string file_safe(const std::string& id) {
   std::string out = id;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lm/lm_usage.hpp"
+#include "mic/base/html.hpp"
 #include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
 #include "runner/table.hpp"
@@ -20,24 +21,8 @@ using nlohmann::json;
 
 namespace {
 
-std::string esc(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-std::string num(double v, int d = 2) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", d, v);
-  return b;
-}
+std::string esc(const std::string& s) { return base::html_escape(s); }
+std::string num(double v, int d = 2) { return base::fixed(v, d); }
 std::string row_label(const TableRow& r) {
   return r.cell + (r.aggregate ? " (mean)" : "") + (r.marks.empty() ? "" : " " + r.marks);
 }
