@@ -1,8 +1,8 @@
 # mic train configs/train_teacher_stop.yaml --threads 1
 # Where the learned policy's teacher says STOP: wherever the target is in
-# view (teacher_stop: visible, REVERIE's success, the default) or only at the
-# annotated path's end (path_end, DUET's teacher), in both perception
-# settings. The `visible` cells are configs/train_hli_names.yaml and
+# view (teacher_stop: visible, REVERIE's success) or only at the annotated
+# path's end (path_end, DUET's teacher, the default), in both perception
+# settings. The `path_end` cells are configs/train_hli_names.yaml and
 # configs/train_hli.yaml (same hash: a finished model is reused, not retrained).
 name: train_teacher_stop
 description: learned policy, HLI planner setting, teacher STOP where the target is visible vs at the path end

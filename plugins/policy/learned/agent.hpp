@@ -56,10 +56,11 @@ struct TrainingParams {
   double progress_weight = 0.5;
   double grad_clip = 5.0;
   double sample_prob = 0.5;      // DAgger: per step, follow a sample of the policy (else the teacher)
-  // Where the teacher says STOP: "visible" (wherever the target is in view,
-  // which is what REVERIE scores as success) or "path_end" (DUET's teacher:
-  // only at the annotated path's last viewpoint).
-  std::string teacher_stop = "visible";
+  // Where the teacher says STOP: "path_end" (DUET's teacher: only at the
+  // annotated path's last viewpoint) or "visible" (wherever the target is in
+  // view, which is what REVERIE scores as success; worse in one training per
+  // setting, configs/train_teacher_stop.yaml).
+  std::string teacher_stop = "path_end";
   int dagger_episodes = 2000;    // training episodes rolled out per DAgger round (a fresh spread each round)
   int patience = 0;              // stop after this many rounds without a better `select_on` SPL (0: never)
   // Wall-clock budget of this session's training (0: none): no round starts

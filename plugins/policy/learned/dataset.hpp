@@ -29,7 +29,7 @@ struct RolloutSpec {
   RolloutMode mode = RolloutMode::Teacher;
   double sample_prob = 1.0;
   int max_actions = 15;
-  bool stop_where_visible = true;  // TrainingParams::teacher_stop == "visible"
+  bool stop_where_visible = false;  // TrainingParams::teacher_stop == "visible"
   FeatureSources sources;
 };
 

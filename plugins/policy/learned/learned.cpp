@@ -177,9 +177,9 @@ MIC_PLUGIN(LearnedPolicy, "learned", "2.1.0",
            mic::param("grounding_weight", 1.0, "weight of the object grounding loss (every step the target is in view)"),
            mic::param("progress_weight", 0.5, "weight of the distance-to-goal auxiliary loss"),
            mic::param("grad_clip", 5.0, "gradient norm clip"),
-           mic::param("teacher_stop", "visible",
-                      "where the teacher says STOP: visible (wherever the target is in view: REVERIE's success) "
-                      "or path_end (DUET's teacher: the annotated path's last viewpoint)"),
+           mic::param("teacher_stop", "path_end",
+                      "where the teacher says STOP: path_end (DUET's teacher: the annotated path's last viewpoint; "
+                      "better in both settings, configs/train_teacher_stop.yaml) or visible (wherever the target is in view)"),
            mic::param("sample_prob", 0.5, "DAgger: chance per step to follow a sample of the policy (else the teacher)"),
            mic::param("dagger_episodes", 2000, "training episodes rolled out per DAgger round (0: all)"),
            mic::param("patience", 0, "stop after this many rounds without a better select_on SPL (0: never)"),
