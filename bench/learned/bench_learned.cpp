@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
 
   std::vector<std::string> val = training.episodes("val_seen");
   t = Clock::now();
-  mic_learned::validate(training, agent, "val_seen", val, spec, 128);
+  mic_learned::validate(training, agent, "val_seen", val, spec, 128, mic_learned::StopRule{0.5});
   std::printf("greedy rollouts (batches of 128): %.1f episodes/s over %zu val_seen episodes\n", val.size() / since(t), val.size());
   spec.mode = mic_learned::RolloutMode::Policy;
   std::vector<mic_learned::Decision> dagger;

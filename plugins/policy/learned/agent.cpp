@@ -1,5 +1,6 @@
 #include "agent.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 
@@ -74,10 +75,10 @@ int best_object(const StepInput& input, const Scores& scores, int64_t row) {
   return input.objects[static_cast<size_t>(obj)].obj_id;
 }
 
-mic::Action decide(const StepInput& input, const Scores& scores, int64_t row) {
-  const int64_t best = scores.actions[row].argmax().item<int64_t>();
-  if (best > 0) return mic::Action::move(input.nodes[static_cast<size_t>(best)].viewpoint);
-  return mic::Action::stop(best_object(input, scores, row));
+mic::Action decide(Decider& decider, const StepInput& input, const Scores& scores, int64_t row) {
+  const torch::Tensor probs = torch::softmax(scores.actions[row].to(torch::kCPU, torch::kDouble), 0).contiguous();
+  const double* p = probs.data_ptr<double>();
+  return decider.decide(input, std::vector<double>(p, p + probs.numel()), best_object(input, scores, row));
 }
 
 void load_weights(PolicyNet& net, torch::serialize::InputArchive& archive, const std::string& file) {
@@ -132,6 +133,10 @@ Agent load_agent(const std::string& folder, const torch::Device& device) {
     throw mic::base::InputError(best_file, "", std::string("not a model checkpoint: ") + e.what_without_backtrace());
   }
   load_weights(a.net, archive, best_file);
+  const std::string decision_file = (fs::path(folder) / "decision.json").string();
+  if (!fs::is_regular_file(decision_file))
+    throw mic::base::InputError(decision_file, "", "missing (a model of learned before 2.2.0, whose training chose no stop rule: retrain it)");
+  a.stop = StopRule::from_json(mic::base::read_json(decision_file), decision_file);
   a.net->to(device);
   a.net->eval();
   return a;

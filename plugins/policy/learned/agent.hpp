@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <torch/torch.h>
 
+#include "decider.hpp"
 #include "features.hpp"
 #include "mic/params.hpp"
 #include "mic/training.hpp"
@@ -27,7 +28,11 @@ struct Agent {
   Vocabulary vocab;
   PolicyNet net{nullptr};
   torch::Device device{torch::kCPU};
+  StopRule stop;
 };
+
+// Decider::decide on row `row` of a batch's scores.
+mic::Action decide(Decider& decider, const StepInput& input, const Scores& scores, int64_t row);
 
 // Whether `folder` holds a model whose training finished (finished.json).
 bool finished_model(const std::string& folder);
@@ -36,13 +41,11 @@ bool finished_model(const std::string& folder);
 // and the tensor when a shape differs from the model's (another version).
 void load_weights(PolicyNet& net, torch::serialize::InputArchive& archive, const std::string& file);
 
-// Reads config.json, vocab.txt and best.pt of a checkpoint folder (FileError
-// naming the file when one is missing or malformed).
+// Reads config.json, vocab.txt, best.pt and decision.json of a checkpoint
+// folder (FileError naming the file when one is missing or malformed).
 Agent load_agent(const std::string& folder, const torch::Device& device);
 
-// The action for row `row` of a batch's scores: the best selectable node,
-// or STOP grounding the best-scored visible object (-1 when none is visible).
-mic::Action decide(const StepInput& input, const Scores& scores, int64_t row);
+// The best-scored visible object of row `row` (-1 when none is visible).
 int best_object(const StepInput& input, const Scores& scores, int64_t row);
 
 struct TrainingParams {

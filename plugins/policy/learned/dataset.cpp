@@ -154,15 +154,16 @@ std::vector<size_t> episode_order(const std::vector<Decision>& data, std::mt1993
 }
 
 mic::NavMetrics validate(mic::TrainingWorld& world, Agent& agent, const std::string& split,
-                         const std::vector<std::string>& ids, const RolloutSpec& spec, int batch) {
+                         const std::vector<std::string>& ids, const RolloutSpec& spec, int batch, StopRule rule) {
   std::vector<std::unique_ptr<mic::TrainingEpisode>> finished;
   for (size_t at = 0; at < ids.size(); at += static_cast<size_t>(batch)) {
     const size_t end = std::min(ids.size(), at + static_cast<size_t>(batch));
     Rollouts r(world, split, std::vector<std::string>(ids.begin() + at, ids.begin() + end), spec.sources);
+    std::vector<Decider> deciders(r.eps.size(), Decider(rule, spec.max_actions));
     while (r.next(agent, spec.max_actions)) {
       const Scores scores = r.score(agent);
       for (size_t k = 0; k < r.active.size(); ++k)
-        r.eps[r.active[k]]->step(decide(r.inputs[k], scores, static_cast<int64_t>(k)));
+        r.eps[r.active[k]]->step(decide(deciders[r.active[k]], r.inputs[k], scores, static_cast<int64_t>(k)));
     }
     for (auto& e : r.eps) finished.push_back(std::move(e));
   }

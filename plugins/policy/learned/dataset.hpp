@@ -46,9 +46,10 @@ void collect(mic::TrainingWorld& world, Agent& agent, const std::vector<std::str
 // (DUET's batches are episodes too).
 std::vector<size_t> episode_order(const std::vector<Decision>& data, std::mt19937_64& rng);
 
-// Greedy rollouts of `split` (no ground truth read) and their metrics.
+// Greedy rollouts of `split` (no ground truth read), deciding by `rule` as
+// the policy does (Decider), and their metrics.
 mic::NavMetrics validate(mic::TrainingWorld& world, Agent& agent, const std::string& split,
-                         const std::vector<std::string>& ids, const RolloutSpec& spec, int batch);
+                         const std::vector<std::string>& ids, const RolloutSpec& spec, int batch, StopRule rule);
 
 // Words of W and of what is perceived along the teacher's moves (for the vocabulary).
 void count_training_words(mic::TrainingWorld& world, const std::vector<std::string>& ids,

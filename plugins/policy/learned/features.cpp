@@ -289,6 +289,8 @@ StepInput EpisodeState::observe(const mic::Observation& obs, const mic::Percepti
   }
 
   StepInput in;
+  in.here = obs.viewpoint;
+  in.step = obs.step;
   if (!text_ || w != text_of_) {
     text_ = std::make_shared<const Text>(encode_instruction(w, vocab, max_text));
     text_of_ = w;

@@ -124,6 +124,8 @@ struct ImageRef {
 // The model input of one decision.
 struct StepInput {
   std::shared_ptr<const Text> text;  // shared by the decisions of an episode while W is unchanged
+  std::string here;                  // the current viewpoint
+  int step = 0;                      // Observation::step: moves made so far
   struct Node {
     std::string viewpoint;  // "" for STOP
     Label room;

@@ -9,6 +9,7 @@
 // dataset.*: labelled rollouts; trainer.cpp: training; agent.*: checkpoints.
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include <torch/torch.h>
 
@@ -104,6 +105,7 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
       throw std::runtime_error("learned policy: no finished model in '" + model_dir_ +
                                "' (train it with `mic train`; `mic run` trains a missing model first)");
     state_.reset();
+    decider_.emplace(agent_->stop, training_.max_actions);
   }
 
   mic::Action act(const mic::Observation& obs, const mic::Perception& perception, const mic::Instruction& w) override {
@@ -112,7 +114,7 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
     const mic_learned::StepInput input =
         state_.observe(obs, perception, w, agent_->vocab, agent_->config.max_text, training_.max_actions);
     const mic_learned::Scores scores = agent_->net->forward(mic_learned::collate({&input}, agent_->device));
-    return mic_learned::decide(input, scores, 0);
+    return mic_learned::decide(*decider_, input, scores, 0);
   }
 
   mic::Trainable* as_trainable() override { return this; }
@@ -135,13 +137,14 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
   std::unique_ptr<const mic::features::ObjectFeatureStore> objects_;  // null without object_features
   std::unique_ptr<mic_learned::Agent> agent_;
   mic_learned::EpisodeState state_;
+  std::optional<mic_learned::Decider> decider_;  // of the episode, from the model's stop rule
 };
 
 }  // namespace
 
 // The version is part of every training hash: bump it when the model or its
 // inputs change, so that a model of another version is never loaded.
-MIC_PLUGIN(LearnedPolicy, "learned", "2.1.0",
+MIC_PLUGIN(LearnedPolicy, "learned", "2.2.0",
            "graph transformer over W, the episode's graph memory and the visible objects, trained by `mic train`",
            mic::capability(mic::kTrainable),
            mic::capability_when(mic::kReadsAnnotations, "object_names", "annotations"),

@@ -113,6 +113,7 @@ class Trainer {
 
   void run(const std::vector<std::string>& train_ids, Progress progress, nlohmann::json history);
   void resume_state(Progress& progress);
+  void choose_stop_rule();
 
  private:
   Losses update(const std::vector<Decision>& data, int round, int64_t& step, int64_t total);
@@ -325,7 +326,7 @@ void Trainer::run(const std::vector<std::string>& train_ids, Progress progress, 
     for (const char* split : {"train_heldout", "val_seen"}) {
       const std::vector<std::string> ids = spread(world_.episodes(split), p_.val_episodes);
       if (ids.empty()) continue;
-      const mic::NavMetrics m = validate(world_, a_, split, ids, spec_, 128);
+      const mic::NavMetrics m = validate(world_, a_, split, ids, spec_, 128, StopRule{kRoundStopThreshold});
       record[split] = metrics_json(m);
       line += std::string(" | ") + split + " SR " + std::to_string(100 * m.sr) + " SPL " + std::to_string(100 * m.spl) +
               " RGS " + std::to_string(100 * m.rgs);
@@ -342,6 +343,46 @@ void Trainer::run(const std::vector<std::string>& train_ids, Progress progress, 
     save(progress, improved, history);
     world_.log(line + (improved ? " (best)" : ""));
   }
+}
+
+// The stop rule of the selected model (best.pt): each candidate threshold
+// (kStopThresholds, 0 = argmax) on the select_on split, the best SPL wins
+// (ties: the first). The rounds above are validated at kRoundStopThreshold.
+void Trainer::choose_stop_rule() {
+  torch::serialize::InputArchive archive;
+  archive.load_from(in(folder_, "best.pt"), a_.device);
+  load_weights(a_.net, archive, in(folder_, "best.pt"));
+  a_.net->eval();
+  const std::vector<std::string> ids = spread(world_.episodes(p_.select_on), p_.val_episodes);
+  const auto number = [](double v) {
+    std::ostringstream out;
+    out.precision(3);
+    out << v;
+    return out.str();
+  };
+  nlohmann::json sweep = nlohmann::json::array();
+  StopRule chosen;
+  double best_spl = -1;
+  std::string line = "learned: stop threshold on " + std::to_string(ids.size()) + " " + p_.select_on +
+                     " episodes (0 = argmax), SPL:";
+  for (const double t : kStopThresholds) {
+    if (ids.empty()) break;
+    const mic::NavMetrics m = validate(world_, a_, p_.select_on, ids, spec_, 128, StopRule{t});
+    nlohmann::json record = metrics_json(m);
+    record["stop_threshold"] = t;
+    sweep.push_back(record);
+    line += " " + number(t) + ": " + number(100 * m.spl);
+    if (m.spl > best_spl) {
+      best_spl = m.spl;
+      chosen.threshold = t;
+    }
+  }
+  if (ids.empty()) line += " no episodes, argmax kept";
+  nlohmann::json decision = chosen.to_json();
+  decision["select_on"] = p_.select_on;
+  decision["sweep"] = sweep;
+  mic::base::write_atomic(in(folder_, "decision.json"), decision.dump(2) + "\n");
+  world_.log(line + " -> " + number(chosen.threshold));
 }
 
 }  // namespace
@@ -403,6 +444,7 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
     a.net->save(out);
     save_archive(out, in(folder, "best.pt"));
   }
+  trainer.choose_stop_rule();
   const double minutes = seconds_since(started) / 60;
   mic::base::write_atomic(in(folder, "finished.json"), nlohmann::json({{"minutes_this_session", minutes}}).dump() + "\n");
   world.log("learned: training done in " + std::to_string(minutes) + " min");

@@ -148,7 +148,7 @@ TEST(LearnedPolicy, TrainingLowersTheLossAndAFreshInstanceActsTheSame) {
   const double first = history[0]["action_loss_first_tenth"], last = history[0]["action_loss_last_tenth"];
   EXPECT_LT(last, 0.7 * first) << history.dump();  // teacher-forced round
   EXPECT_GT(history[1]["decisions"].get<int>(), history[0]["decisions"].get<int>()) << "DAgger adds decisions";
-  for (const char* file : {"best.pt", "last.pt", "config.json", "vocab.txt", "traces.json", "finished.json"})
+  for (const char* file : {"best.pt", "last.pt", "config.json", "vocab.txt", "traces.json", "decision.json", "finished.json"})
     EXPECT_TRUE(fs::exists(f.dir / file)) << file;
 
   auto reloaded = f.policy();  // model_dir() holds the finished model now
@@ -157,12 +157,16 @@ TEST(LearnedPolicy, TrainingLowersTheLossAndAFreshInstanceActsTheSame) {
   // Through the core's episode stepper, too.
   const mic::NavMetrics m = world->evaluate(reloaded, "val_seen");
   EXPECT_EQ(m.episodes, world->episodes("val_seen").size());
-  // The selected round's batched validation (episodes with the same W share
-  // one encoded text there) scores what the stepper's one-at-a-time run does.
+  // The stop rule's batched validation of the selected model (episodes with
+  // the same W share one encoded text there) at the chosen threshold scores
+  // what the stepper's one-at-a-time run does.
+  const nlohmann::json decision = nlohmann::json::parse(std::ifstream(f.dir / "decision.json"));
+  ASSERT_GE(decision["sweep"].size(), 2u) << decision.dump();
+  EXPECT_EQ(decision["sweep"][0]["stop_threshold"], 0.0) << "the argmax is a candidate";
   nlohmann::json selected;
-  for (const auto& record : history)
-    if (record["best"].get<bool>()) selected = record["val_seen"];
-  ASSERT_FALSE(selected.is_null()) << history.dump();
+  for (const auto& record : decision["sweep"])
+    if (record["stop_threshold"] == decision["stop_threshold"]) selected = record;
+  ASSERT_FALSE(selected.is_null()) << decision.dump();
   EXPECT_NEAR(selected["SR"].get<double>(), 100 * m.sr, 1e-9);
   EXPECT_NEAR(selected["SPL"].get<double>(), 100 * m.spl, 1e-9);
   EXPECT_NEAR(selected["RGS"].get<double>(), 100 * m.rgs, 1e-9);
