@@ -3,7 +3,7 @@
 # batched rollouts (validation, DAgger). Compiles the plugin's sources in.
 if(MIC_WITH_TORCH)
   set(learned_dir ${PROJECT_SOURCE_DIR}/plugins/policy/learned)
-  add_executable(bench_learned bench_learned.cpp ${learned_dir}/features.cpp ${learned_dir}/batch.cpp
+  add_executable(bench_learned bench_learned.cpp ${learned_dir}/features.cpp ${learned_dir}/decider.cpp ${learned_dir}/batch.cpp
                  ${learned_dir}/model.cpp ${learned_dir}/dataset.cpp ${learned_dir}/agent.cpp ${learned_dir}/trainer.cpp)
   target_include_directories(bench_learned PRIVATE ${learned_dir})
   target_link_libraries(bench_learned PRIVATE mic_training mic_plugin_registry mic::base mic::formats mic::features mic::navigation mic::reverie mic::text ${TORCH_LIBRARIES})
