@@ -281,138 +281,152 @@ LmCacheStats CachedLanguageModel::stats() const {
           static_cast<double>(inner_ns_.load()) * 1e-9};
 }
 
-std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<mic::LmRequest>& batch) {
-  const auto started = std::chrono::steady_clock::now();
-  const std::size_t n = batch.size();
-  std::vector<mic::LmCompletion> out(n);
-  std::vector<Db::Row> rows(n);
-  std::vector<std::string> keys(n);
-  std::vector<bool> answered(n, false);
-
-  auto lookup = [&](std::size_t i) {
-    Db::Row found;
-    std::lock_guard<std::mutex> lock(db_->m);
-    if (!db_->find(keys[i], found)) return false;
-    const Db::Row& want = rows[i];
-    // The full key is compared: a hash collision is reported, never served.
-    if (found.backend != want.backend || found.model != want.model || found.decoding != want.decoding ||
-        found.prompt != want.prompt) {
-      throw std::runtime_error("LM cache " + file_.string() + ": SHA-256 collision on key " + keys[i]);
-    }
-    out[i] = {found.completion, found.finish_reason, true, found.prompt_tokens, found.completion_tokens};
-    answered[i] = true;
-    return true;
-  };
-
-  for (std::size_t i = 0; i < n; ++i) {
-    rows[i] = {backend_, model_id_, decoding_json(batch[i].decoding).dump(), batch[i].prompt, {}, {}};
-    keys[i] = sha256_hex(lm_cache_key_text(backend_, model_id_, batch[i].decoding, batch[i].prompt));
-    if (lookup(i)) ++hits_;
-  }
-
-  // Claim each missing key, or join the thread that already asks it. A key
-  // repeated within this batch is asked once.
-  std::vector<std::shared_ptr<Flight>> flights(n);
+// One complete() call: each request's cache row and key, whether the cache
+// answered it, and the flight it asks in or waits on.
+struct CachedLanguageModel::Call {
+  explicit Call(std::size_t n) : out(n), rows(n), keys(n), answered(n, false), flights(n) {}
+  std::vector<mic::LmCompletion> out;
+  std::vector<Db::Row> rows;
+  std::vector<std::string> keys;
+  std::vector<bool> answered;
+  std::vector<std::shared_ptr<Flight>> flights;
   std::vector<std::size_t> owned;  // indices this call asks the inner model
+  std::string flight_key(const std::filesystem::path& file, std::size_t i) const { return file.string() + '\n' + keys[i]; }
+};
+
+bool CachedLanguageModel::lookup(Call& c, std::size_t i) {
+  Db::Row found;
+  std::lock_guard<std::mutex> lock(db_->m);
+  if (!db_->find(c.keys[i], found)) return false;
+  const Db::Row& want = c.rows[i];
+  // The full key is compared: a hash collision is reported, never served.
+  if (found.backend != want.backend || found.model != want.model || found.decoding != want.decoding ||
+      found.prompt != want.prompt) {
+    throw std::runtime_error("LM cache " + file_.string() + ": SHA-256 collision on key " + c.keys[i]);
+  }
+  c.out[i] = {found.completion, found.finish_reason, true, found.prompt_tokens, found.completion_tokens};
+  c.answered[i] = true;
+  return true;
+}
+
+// Claims each missing key, or joins the thread that already asks it. A key
+// repeated within the batch is asked once.
+void CachedLanguageModel::claim(Call& c) {
+  std::lock_guard<std::mutex> lock(g_flights_mutex);
+  for (std::size_t i = 0; i < c.keys.size(); ++i) {
+    if (c.answered[i]) continue;
+    auto it = g_flights.find(c.flight_key(file_, i));
+    if (it != g_flights.end()) {
+      c.flights[i] = it->second;
+      continue;
+    }
+    c.flights[i] = std::make_shared<Flight>();
+    g_flights.emplace(c.flight_key(file_, i), c.flights[i]);
+    c.owned.push_back(i);
+  }
+}
+
+void CachedLanguageModel::finish(Call& c, std::size_t i, const mic::LmCompletion* result, std::exception_ptr error) {
+  Flight& f = *c.flights[i];
   {
-    std::lock_guard<std::mutex> lock(g_flights_mutex);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (answered[i]) continue;
-      const std::string flight_key = file_.string() + '\n' + keys[i];
-      auto it = g_flights.find(flight_key);
-      if (it != g_flights.end()) {
-        flights[i] = it->second;
+    std::lock_guard<std::mutex> lock(f.m);
+    if (result) f.result = *result;
+    f.error = error;
+    f.done = true;
+  }
+  f.cv.notify_all();
+  std::lock_guard<std::mutex> lock(g_flights_mutex);
+  g_flights.erase(c.flight_key(file_, i));
+}
+
+// Sends requests `ask` to the inner model as one batch and stores the
+// non-empty answers; every flight of `ask` ends, with the error if it fails.
+void CachedLanguageModel::ask_inner(Call& c, const std::vector<mic::LmRequest>& batch,
+                                    const std::vector<std::size_t>& ask) {
+  std::vector<mic::LmRequest> misses;
+  misses.reserve(ask.size());
+  for (std::size_t i : ask) misses.push_back(batch[i]);
+  try {
+    ++inner_calls_;
+    inner_requests_ += misses.size();
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<mic::LmCompletion> got = inner_->complete(misses);
+    inner_ns_ += static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
+    if (got.size() != misses.size()) {
+      throw std::runtime_error("language model '" + backend_ + "' returned " + std::to_string(got.size()) +
+                               " completions for " + std::to_string(misses.size()) + " prompts");
+    }
+    std::vector<std::pair<std::string, Db::Row>> to_store;
+    for (std::size_t j = 0; j < ask.size(); ++j) {
+      const std::size_t i = ask[j];
+      c.out[i] = got[j];
+      c.out[i].cached = false;
+      if (got[j].text.find_first_not_of(" \t\r\n") == std::string::npos) {
+        ++empty_;  // returned to the caller (and recorded with its episode), never cached
         continue;
       }
-      flights[i] = std::make_shared<Flight>();
-      g_flights.emplace(flight_key, flights[i]);
-      owned.push_back(i);
+      Db::Row r = c.rows[i];
+      r.completion = got[j].text;
+      r.finish_reason = got[j].finish_reason;
+      r.prompt_tokens = got[j].prompt_tokens;
+      r.completion_tokens = got[j].completion_tokens;
+      to_store.emplace_back(c.keys[i], std::move(r));
     }
+    if (!to_store.empty()) {
+      std::lock_guard<std::mutex> lock(db_->m);
+      db_->store(to_store);
+    }
+    for (std::size_t i : ask) finish(c, i, &c.out[i], nullptr);
+  } catch (...) {
+    auto error = std::current_exception();
+    for (std::size_t i : ask) finish(c, i, nullptr, error);
+    throw;
   }
-  auto finish = [&](std::size_t i, const mic::LmCompletion* result, std::exception_ptr error) {
-    {
-      std::lock_guard<std::mutex> lock(flights[i]->m);
-      if (result) flights[i]->result = *result;
-      flights[i]->error = error;
-      flights[i]->done = true;
-    }
-    flights[i]->cv.notify_all();
-    std::lock_guard<std::mutex> lock(g_flights_mutex);
-    g_flights.erase(file_.string() + '\n' + keys[i]);
-  };
+}
 
+// Waits for the requests another thread (or an earlier index of this batch) is asking.
+void CachedLanguageModel::join_others(Call& c) {
+  for (std::size_t i = 0; i < c.keys.size(); ++i) {
+    if (c.answered[i] || !c.flights[i] || std::find(c.owned.begin(), c.owned.end(), i) != c.owned.end()) continue;
+    Flight& f = *c.flights[i];
+    std::unique_lock<std::mutex> lock(f.m);
+    f.cv.wait(lock, [&f] { return f.done; });
+    if (f.error) std::rethrow_exception(f.error);
+    c.out[i] = f.result;
+    c.out[i].cached = true;
+    c.out[i].cost = mic::kUnpriced;  // paid once, by the caller that asked the model
+    ++shared_;
+  }
+}
+
+std::vector<mic::LmCompletion> CachedLanguageModel::complete(const std::vector<mic::LmRequest>& batch) {
+  const auto started = std::chrono::steady_clock::now();
+  Call c(batch.size());
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    c.rows[i] = {backend_, model_id_, decoding_json(batch[i].decoding).dump(), batch[i].prompt, {}, {}};
+    c.keys[i] = sha256_hex(lm_cache_key_text(backend_, model_id_, batch[i].decoding, batch[i].prompt));
+    if (lookup(c, i)) ++hits_;
+  }
+  claim(c);
   // A flight that ended between our lookup and our claim has stored its
   // answer already (store happens before the flight is released); so has
   // another process, possibly.
   std::vector<std::size_t> ask;
-  for (std::size_t i : owned) {
-    if (lookup(i)) {
+  for (std::size_t i : c.owned) {
+    if (lookup(c, i)) {
       ++hits_;
-      finish(i, &out[i], nullptr);
+      finish(c, i, &c.out[i], nullptr);
     } else {
       ask.push_back(i);
     }
   }
-
-  if (!ask.empty()) {
-    std::vector<mic::LmRequest> misses;
-    misses.reserve(ask.size());
-    for (std::size_t i : ask) misses.push_back(batch[i]);
-    try {
-      ++inner_calls_;
-      inner_requests_ += misses.size();
-      const auto t0 = std::chrono::steady_clock::now();
-      std::vector<mic::LmCompletion> got = inner_->complete(misses);
-      inner_ns_ += static_cast<std::uint64_t>(
-          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
-      if (got.size() != misses.size()) {
-        throw std::runtime_error("language model '" + backend_ + "' returned " + std::to_string(got.size()) +
-                                 " completions for " + std::to_string(misses.size()) + " prompts");
-      }
-      std::vector<std::pair<std::string, Db::Row>> to_store;
-      for (std::size_t j = 0; j < ask.size(); ++j) {
-        const std::size_t i = ask[j];
-        out[i] = got[j];
-        out[i].cached = false;
-        if (got[j].text.find_first_not_of(" \t\r\n") == std::string::npos) {
-          ++empty_;  // returned to the caller (and recorded with its episode), never cached
-          continue;
-        }
-        Db::Row r = rows[i];
-        r.completion = got[j].text;
-        r.finish_reason = got[j].finish_reason;
-        r.prompt_tokens = got[j].prompt_tokens;
-        r.completion_tokens = got[j].completion_tokens;
-        to_store.emplace_back(keys[i], std::move(r));
-      }
-      if (!to_store.empty()) {
-        std::lock_guard<std::mutex> lock(db_->m);
-        db_->store(to_store);
-      }
-      for (std::size_t i : ask) finish(i, &out[i], nullptr);
-    } catch (...) {
-      auto error = std::current_exception();
-      for (std::size_t i : ask) finish(i, nullptr, error);
-      throw;
-    }
-  }
-
-  // Requests another thread (or an earlier index of this batch) is asking.
-  for (std::size_t i = 0; i < n; ++i) {
-    if (answered[i] || !flights[i] || std::find(owned.begin(), owned.end(), i) != owned.end()) continue;
-    Flight& f = *flights[i];
-    std::unique_lock<std::mutex> lock(f.m);
-    f.cv.wait(lock, [&f] { return f.done; });
-    if (f.error) std::rethrow_exception(f.error);
-    out[i] = f.result;
-    out[i].cached = true;
-    out[i].cost = mic::kUnpriced;  // paid once, by the caller that asked the model
-    ++shared_;
-  }
+  if (!ask.empty()) ask_inner(c, batch, ask);
+  join_others(c);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  for (auto& c : out) c.seconds = seconds;
-  LmUsageScope::record(out, seconds);
-  return out;
+  for (auto& completion : c.out) completion.seconds = seconds;
+  LmUsageScope::record(c.out, seconds);
+  return std::move(c.out);
 }
 
 }  // namespace mic::core

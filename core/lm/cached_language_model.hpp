@@ -29,6 +29,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -88,6 +89,12 @@ class CachedLanguageModel : public mic::LanguageModel {
 
  private:
   struct Db;
+  struct Call;  // one complete() call's requests, their keys and claims
+  bool lookup(Call& c, std::size_t i);
+  void claim(Call& c);
+  void finish(Call& c, std::size_t i, const mic::LmCompletion* result, std::exception_ptr error);
+  void ask_inner(Call& c, const std::vector<mic::LmRequest>& batch, const std::vector<std::size_t>& ask);
+  void join_others(Call& c);
   std::shared_ptr<mic::LanguageModel> inner_;
   std::string backend_;
   std::string model_id_;
