@@ -1,0 +1,46 @@
+// A run's output folder: which cells run which episodes there (CellPlan),
+// its manifest (experiment.json), and what a dry run or a read-only finished
+// folder reports. Used by run_experiment (runner.cpp).
+#pragma once
+
+#include <filesystem>
+#include <ostream>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "runner/experiment.hpp"
+#include "runner/runner.hpp"
+#include "world/world.hpp"
+
+namespace mic::core {
+
+// What one cell runs in this folder.
+struct CellPlan {
+  const CellConfig* cell = nullptr;
+  std::vector<const Episode*> episodes;  // the whole cell, canonical order
+  std::vector<const Episode*> share;     // this shard's slice
+  std::filesystem::path dir;             // the cell's folder
+  nlohmann::json config;                 // its config.json
+};
+
+// results/<experiment name> unless --out gives one; a shard's own subfolder.
+std::filesystem::path output_folder(const RunOptions& opt, const Experiment& ex);
+// The folder must hold this kind of run (same sharding), or nothing yet.
+void check_manifest(const RunOptions& opt, const std::filesystem::path& out);
+// Every cell's episodes (and this shard's share of them), folder and config;
+// warns once per split when `episodes: N` exceeds it.
+std::vector<CellPlan> make_plans(const Experiment& ex, const World& world, const RunOptions& opt,
+                                 const std::filesystem::path& out, std::ostream& log);
+// experiment.json; notes cell folders that belong to no cell of this experiment.
+void write_manifest(const Experiment& ex, const RunOptions& opt, const std::filesystem::path& out,
+                    const std::vector<CellPlan>& plans, std::ostream& log);
+// Episodes of a plan's share that its log lacks (invalid records count as missing).
+size_t pending_episodes(const CellPlan& p);
+// Cuts a torn last line off a finished cell's log.
+void repair_finished_log(const std::filesystem::path& log_file);
+void dry_run_report(const std::vector<CellPlan>& plans, const RunOptions& opt, std::ostream& log);
+// A finished run in a folder this process cannot write: only the table can be had.
+bool read_only_finished(const std::vector<CellPlan>& plans, const RunOptions& opt, const std::filesystem::path& out);
+
+}  // namespace mic::core
