@@ -16,10 +16,12 @@ if(MIC_WITH_PYTHON)
 endif()
 
 # mic_pytest(<name>): the pytest files of the calling tests/ folder as one
-# ctest, run by the same interpreter against the build tree's module and CLI.
+# ctest, run by the same interpreter against the build tree's module and CLI;
+# tests/support/mic_testing.py is loaded as a pytest plugin (its
+# pytest_configure gives the process a temporary MIC_CACHE_DIR).
 function(mic_pytest name)
-  add_test(NAME ${name} COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}
+  add_test(NAME ${name} COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -p mic_testing ${CMAKE_CURRENT_SOURCE_DIR}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900 ENVIRONMENT
-    "PYTHONPATH=${MIC_PYTHON_OUTPUT_DIR}:${PROJECT_SOURCE_DIR}/tests/support;MIC_DATA=${MIC_TEST_DATA};MIC_CLI=$<TARGET_FILE:mic>;MIC_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;MIC_CACHE_DIR=${CMAKE_BINARY_DIR}/test_cache")
+    "PYTHONPATH=${MIC_PYTHON_OUTPUT_DIR}:${PROJECT_SOURCE_DIR}/tests/support;MIC_DATA=${MIC_TEST_DATA};MIC_CLI=$<TARGET_FILE:mic>;MIC_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
 endfunction()

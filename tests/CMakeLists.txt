@@ -4,11 +4,16 @@ include(GoogleTest)
 # mic_test(<name> <sources...> [LIBS <libs...>]): one GoogleTest executable,
 # each TEST registered with ctest. Tests find the data in MIC_TEST_DATA
 # (../shared/data beside the source checkout) and built plugins in
-# MIC_TEST_PLUGIN_DIR.
+# MIC_TEST_PLUGIN_DIR. Every program links support/scratch_cache.cpp: caches
+# of runs that give no --cache-dir go to the process's temporary scratch
+# folder, not the build tree or the user's ~/.cache/mic.
 set(MIC_TEST_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
+add_library(mic_test_scratch_cache OBJECT support/scratch_cache.cpp)
+target_link_libraries(mic_test_scratch_cache PRIVATE GTest::gtest)
+target_compile_options(mic_test_scratch_cache PRIVATE ${MIC_WARNINGS})
 function(mic_test name)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
-  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS} $<TARGET_OBJECTS:mic_test_scratch_cache>)
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main mic_interfaces ${T_LIBS})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_options(${name} PRIVATE ${MIC_WARNINGS})
@@ -18,10 +23,7 @@ function(mic_test name)
     MIC_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MIC_TEST_BINARY_DIR="${CMAKE_BINARY_DIR}"
     MIC_TEST_CLI="$<TARGET_FILE:mic>")
-  # Caches (world, LM, models) of runs that give no --cache-dir go to the
-  # build tree, not the user's ~/.cache/mic.
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT
-                       "MIC_DATA=${MIC_TEST_DATA};MIC_CACHE_DIR=${CMAKE_BINARY_DIR}/test_cache")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "MIC_DATA=${MIC_TEST_DATA}")
 endfunction()
 
 # The suite mirrors the sources: tests/core/<area>/, tests/libs/<lib>/,

@@ -2,12 +2,13 @@
 stepper, evaluation equal to `mic eval`, runs and their results, C++ plugins."""
 import json
 import math
+import os
 import subprocess
 
 import pytest
 
 import mic
-from mic_testing import CLI, DATA, write
+from mic_testing import CLI, DATA, SOURCE, write
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +29,15 @@ def test_the_world_holds_graphs_distances_and_objects(world):
     seen = [o.obj_id for o in world.objects(e.scan, goal)]
     assert e.obj_id in seen and world.object_name(e.scan, goal, e.obj_id)
     assert e.view().instr_id == e.instr_id and not hasattr(e.view(), "path")
+
+
+def test_caches_go_to_a_temporary_folder_not_the_trees(world):
+    # mic_testing's pytest_configure (issue 19): the world loaded above cached there.
+    cache = os.path.realpath(os.environ["MIC_CACHE_DIR"])
+    for tree in (SOURCE, os.path.dirname(os.path.dirname(CLI))):  # the source tree; build/bin/mic's build tree
+        tree = os.path.realpath(tree)
+        assert os.path.commonpath([cache, tree]) != tree, (cache, tree)
+    assert os.path.isdir(os.path.join(cache, "world-v1"))
 
 
 def shortest_path_submission(world):

@@ -1,13 +1,28 @@
 """Helpers of the pytest suites (tests/python, tests/plugins/*/python): the
-build's `mic` CLI, the data root, experiment files in temporary folders."""
+build's `mic` CLI, the data root, experiment files in temporary folders; and,
+loaded as a pytest plugin (`-p mic_testing`), a temporary cache folder."""
 import json
 import os
+import shutil
 import subprocess
+import tempfile
 import textwrap
 
 CLI = os.environ["MIC_CLI"]
 DATA = os.environ["MIC_DATA"]
 SOURCE = os.environ["MIC_SOURCE_DIR"]
+
+
+def pytest_configure(config):
+    """Caches of what the suite runs without a cache folder (mic.run, `mic run`
+    without --cache-dir, mic.World.load) go to a temporary folder of this
+    pytest process, removed at its end: not the build tree, not ~/.cache/mic.
+    A MIC_CACHE_DIR given to the test is kept."""
+    if os.environ.get("MIC_CACHE_DIR"):
+        return
+    folder = tempfile.mkdtemp(prefix="mic_pytest_cache_")
+    os.environ["MIC_CACHE_DIR"] = folder  # putenv: the module and `mic` children read it
+    config.add_cleanup(lambda: shutil.rmtree(folder, ignore_errors=True))
 
 
 def write(folder, name, text):

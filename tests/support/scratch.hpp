@@ -13,7 +13,9 @@
 
 namespace mic::testing {
 
-inline std::filesystem::path process_scratch() {
+// The folder's path, its removal at the end registered; not created (a
+// program that only lists its tests leaves nothing behind).
+inline const std::filesystem::path& process_scratch_path() {
   struct Cleanup : ::testing::Environment {
     explicit Cleanup(std::filesystem::path d) : dir(std::move(d)) {}
     void TearDown() override {
@@ -24,11 +26,15 @@ inline std::filesystem::path process_scratch() {
   };
   static const std::filesystem::path dir = [] {
     auto d = std::filesystem::temp_directory_path() / ("mic_test_" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d);
     ::testing::AddGlobalTestEnvironment(new Cleanup(d));  // gtest owns it
     return d;
   }();
   return dir;
+}
+
+inline std::filesystem::path process_scratch() {
+  std::filesystem::create_directories(process_scratch_path());
+  return process_scratch_path();
 }
 
 }  // namespace mic::testing

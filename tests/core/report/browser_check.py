@@ -8,7 +8,9 @@ scripts: any message is an error), every link is relative and reaches a
 file, the episode page's map has one line per walked hop of the episode's
 record, and its screenshot is not blank and shows the trajectory's colour.
 Standard library only. Usage:
-  browser_check.py --mic build/bin/mic --data ../shared/data --work DIR
+  browser_check.py --mic build/bin/mic --data ../shared/data [--work DIR]
+Without --work it works in a new temporary folder, removed when every check
+passed (kept, and named, when one failed).
 """
 import argparse
 import json
@@ -18,6 +20,7 @@ import shutil
 import struct
 import subprocess
 import sys
+import tempfile
 import zlib
 
 CONFIG = """name: browser_check
@@ -37,6 +40,7 @@ TRAJECTORY_RGB = (0x1F, 0x5F, 0xBF)  # svg.map .traj stroke (core/report/html.cp
 
 def fail(msg):
     print("FAIL: " + msg)
+    print("(its files are in %s)" % WORK)
     sys.exit(1)
 
 
@@ -144,12 +148,15 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--mic", required=True)
     ap.add_argument("--data", required=True)
-    ap.add_argument("--work", required=True)
+    ap.add_argument("--work", help="the folder to work in (emptied first); default: a new temporary one")
     ap.add_argument("--episodes", type=int, default=8)
     a = ap.parse_args()
-    WORK = os.path.abspath(a.work)
-    shutil.rmtree(WORK, ignore_errors=True)
-    os.makedirs(WORK)
+    if a.work:
+        WORK = os.path.abspath(a.work)
+        shutil.rmtree(WORK, ignore_errors=True)
+        os.makedirs(WORK)
+    else:
+        WORK = tempfile.mkdtemp(prefix="mic_browser_check_")
     cfg = os.path.join(WORK, "browser_check.yaml")
     open(cfg, "w").write(CONFIG.format(episodes=a.episodes))
     out, cache = os.path.join(WORK, "out"), os.path.join(WORK, "cache")
@@ -185,6 +192,8 @@ def main():
     if dom.count('<section class="panel">') != 2:
         fail(side[0] + " does not show two cells")
     print("ok %s" % os.path.relpath(side[0], report))
+    if not a.work:
+        shutil.rmtree(WORK, ignore_errors=True)
 
 
 if __name__ == "__main__":

@@ -200,3 +200,19 @@ TEST(WorldCacheReal, CachedValSeenEqualsParsed) {
 }
 
 }  // namespace
+
+// Tests given no cache folder cache in their process's temporary scratch
+// folder (tests/support/scratch_cache.cpp), never in the build or the source
+// tree, so that parallel ctest runs and read-only trees work (issue 19).
+TEST(WorldCacheRoot, ATestsDefaultCacheIsOutsideTheBuildAndSourceTrees) {
+  const fs::path root = default_cache_root();
+  const auto inside = [](const fs::path& p, const fs::path& tree) {
+    const fs::path rel = fs::weakly_canonical(p).lexically_relative(fs::weakly_canonical(tree));
+    return !rel.empty() && *rel.begin() != "..";
+  };
+  EXPECT_FALSE(inside(root, MIC_TEST_BINARY_DIR)) << root;
+  EXPECT_FALSE(inside(root, MIC_TEST_SOURCE_DIR)) << root;
+  TinyDataRoot data;
+  World::load(DataPaths::under(data.root), {"val_seen"});  // the default cache options
+  EXPECT_TRUE(fs::is_directory(root / "world-v1")) << "the default load cached elsewhere than " << root;
+}
