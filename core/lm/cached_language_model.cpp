@@ -11,6 +11,7 @@
 #include <map>
 #include <mutex>
 #include <stdexcept>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -94,6 +95,19 @@ struct CachedLanguageModel::Db {
     }
   }
 
+  // A new file's switch to WAL takes its exclusive lock, and SQLite answers
+  // BUSY at once, without the busy handler, while another process opens the
+  // same new file: retry for as long as the busy timeout would wait.
+  void set_wal() {
+    for (int waited_ms = 0; waited_ms < 60000; waited_ms += 10) {
+      const int rc = sqlite3_exec(handle, "PRAGMA journal_mode=WAL", nullptr, nullptr, nullptr);
+      if (rc == SQLITE_OK) return;
+      if ((rc & 0xff) != SQLITE_BUSY && (rc & 0xff) != SQLITE_LOCKED) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    exec("PRAGMA journal_mode=WAL");  // the error, named
+  }
+
   // Opens and checks the file; returns an empty string when it is usable,
   // otherwise why it is not (a corrupt file or not a database).
   std::string try_open() {
@@ -123,7 +137,7 @@ struct CachedLanguageModel::Db {
       if (code == SQLITE_BUSY || code == SQLITE_LOCKED) fail("database is busy");
       return problem;
     }
-    exec("PRAGMA journal_mode=WAL");
+    set_wal();
     exec("PRAGMA synchronous=NORMAL");
     exec(
         "CREATE TABLE IF NOT EXISTS completions ("
