@@ -25,6 +25,10 @@ foreach(f ${fixtures})
 endforeach()
 target_compile_definitions(test_runner PRIVATE MIC_RUNNER_FIXTURE_PLUGINS="${MIC_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_runner mic mic_planner_hli mic_policy_oracle mic_perceiver_annotations mic_perceiver_none mic_lm_openai)
+if(MIC_WITH_TORCH)  # --dry-run loads GPT-2 (test_failures.cpp)
+  add_dependencies(test_runner mic_lm_gpt2)
+  target_compile_definitions(test_runner PRIVATE MIC_TEST_HAS_GPT2=1)
+endif()
 
 # Every ready experiment in configs/ must expand and validate against the
 # real plugins.

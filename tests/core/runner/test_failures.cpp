@@ -11,6 +11,8 @@
 #include <iostream>
 #include <sstream>
 
+#include <sqlite3.h>
+
 #include "fake_openai_server.hpp"
 #include "runner/experiment.hpp"
 #include "runner/output_lock.hpp"
@@ -117,6 +119,11 @@ TEST(Failures, EmptyCompletionsAreWarnedAboutAndNotCached) {
   auto broken = run(dir, exp, "out1");
   EXPECT_GT(broken.result.lm.empty, 0u);
   EXPECT_NE(broken.log.find("empty completion(s)"), std::string::npos) << broken.log;
+  size_t recorded_empty = 0;
+  for (const auto& rec : mic::core::read_episode_log(broken.result.cells[1].dir / "episodes.jsonl")) {
+    for (const auto& p : rec["prompts"]) recorded_empty += p["completion"] == "" ? 1 : 0;
+  }
+  EXPECT_GT(recorded_empty, 0u) << "the empty answers are recorded with their episodes";
   const size_t calls = mic::testing::lm_calls(dir);
 
   mic::testing::write_file(dir / "fail.txt", "\n");  // fixed: a new run must ask again
@@ -139,6 +146,25 @@ TEST(Failures, ATrainablePolicyWithoutAFinishedModelDoesNotRun) {
   EXPECT_FALSE(r.result.cells[0].finished);
   EXPECT_NE(r.result.cells[0].error.find("found no finished model"), std::string::npos) << r.result.cells[0].error;
   EXPECT_EQ(logged(r.result.cells[0].dir), 0u);
+  EXPECT_EQ(r.result.exit_code(), 1);
+}
+
+TEST(Failures, AnLmCacheOfAnotherShapeStopsItsCellAndTheOthersRun) {
+  auto dir = mic::testing::scratch("cache_shape");
+  sqlite3* db = nullptr;  // a valid SQLite file, not a mic cache (the header's lm_cache)
+  ASSERT_EQ(sqlite3_open((dir / "lm_cache.sqlite").c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE completions (key TEXT PRIMARY KEY, answer TEXT)", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
+  auto r = run(dir, lm_matrix(mic::testing::counting_lm(dir)), "out");
+  ASSERT_EQ(r.result.cells.size(), 2u);
+  EXPECT_TRUE(r.result.cells[0].finished) << "the cell without an LM runs";
+  const auto& lm_cell = r.result.cells[1];
+  EXPECT_FALSE(lm_cell.finished);
+  EXPECT_NE((lm_cell.error + lm_cell.infrastructure).find("(key answer)"), std::string::npos)
+      << lm_cell.error << " | " << lm_cell.infrastructure;
+  EXPECT_EQ(logged(lm_cell.dir), 0u) << "no episode of a cell without its cache is kept";
+  EXPECT_EQ(mic::testing::lm_calls(dir), 0u);
   EXPECT_EQ(r.result.exit_code(), 1);
 }
 
@@ -198,21 +224,32 @@ TEST(Failures, ANativeCrashIsTheEpisodesErrorTheRestRunsAndARerunDoesNotLoop) {
 
 TEST(Failures, ABareRecordIsReportedWithFileAndLineMovedAsideAndRerun) {
   auto dir = mic::testing::scratch("bare");
-  auto first = run(dir, kPlain, "out");
+  // Two cells: the first one's log gets a bare record, the second one an
+  // episode left to run, which the damage next door must not stop.
+  const std::string exp = kPlain + "matrix:\n  seed: [0, 1]\n";
+  auto first = run(dir, exp, "out");
   ASSERT_EQ(first.result.exit_code(), 0);
-  const fs::path cell = first.result.cells[0].dir;
+  ASSERT_EQ(first.result.cells.size(), 2u);
+  const fs::path cell = first.result.cells[0].dir, other = first.result.cells[1].dir;
   std::string text = mic::base::read_text(cell / "episodes.jsonl");
   size_t second = text.find('\n') + 1, third = text.find('\n', second) + 1;
   const std::string id = json::parse(text.substr(second, third - second))["instr_id"];
   text.replace(second, third - second, json{{"instr_id", id}}.dump() + "\n");
   mic::testing::write_file(cell / "episodes.jsonl", text);
-  for (const char* f : {"submission.json", "metrics.json", "summary.json"}) fs::remove(cell / f);
+  std::string rest = mic::base::read_text(other / "episodes.jsonl");
+  rest.erase(rest.rfind('\n', rest.size() - 2) + 1);  // its last record
+  mic::testing::write_file(other / "episodes.jsonl", rest);
+  for (const fs::path& c : {cell, other})
+    for (const char* f : {"submission.json", "metrics.json", "summary.json"}) fs::remove(c / f);
 
-  auto again = run(dir, kPlain, "out");
+  auto again = run(dir, exp, "out");
   EXPECT_EQ(again.result.exit_code(), 0) << again.log;
   EXPECT_EQ(again.result.cells[0].ran, 1u);
+  EXPECT_EQ(again.result.cells[1].ran, 1u) << again.log;
   EXPECT_NE(again.log.find("episodes.jsonl:2: episode " + id), std::string::npos) << again.log;
   EXPECT_EQ(logged(cell), 12u);
+  EXPECT_EQ(logged(other), 12u);
+  EXPECT_TRUE(fs::exists(other / "summary.json"));
   EXPECT_NE(mic::base::read_text(cell / "episodes.rejected.jsonl").find(id), std::string::npos);
 }
 
@@ -226,6 +263,16 @@ TEST(Failures, DryRunChecksTheLanguageModelsParameters) {
       EXPECT_NE(std::string(e.what()).find("lm openai"), std::string::npos) << e.what();
     }
   }
+#ifdef MIC_TEST_HAS_GPT2
+  // Missing GPT-2 weights: the dry run loads the model as the run would.
+  try {
+    run(dir, lm_matrix("{name: gpt2, params: {model_dir: " + (dir / "no_weights").string() + "}}"), "out", 1, true);
+    ADD_FAILURE() << "--dry-run accepted gpt2 without weights";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("lm gpt2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find((dir / "no_weights" / "model.safetensors").string()), std::string::npos) << e.what();
+  }
+#endif
 }
 
 TEST(Failures, ATestSplitWritesTheSubmissionAndSaysItCannotBeScored) {

@@ -143,6 +143,19 @@ TEST(Gpt2Plugin, ClearErrors) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/gpt2-xl"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("config.json"), std::string::npos) << e.what();
   }
+  // Only the weights missing: the message names that file, not the other.
+  const fs::path half = fs::temp_directory_path() / ("mic_gpt2_plugin_half_" + std::to_string(::getpid()));
+  fs::remove_all(half);
+  fs::create_directories(half);
+  fs::copy_file(model_a() / "config.json", half / "config.json");
+  try {
+    load(ctx, half);
+    FAIL() << "a checkpoint without model.safetensors was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("missing: " + (half / "model.safetensors").string() + " ("), std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(half);
   EXPECT_THROW(load(ctx, model_a(), ", device: tpu"), std::exception);
   auto lm = load(ctx, model_a());
   std::string long_prompt;
