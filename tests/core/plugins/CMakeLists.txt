@@ -58,3 +58,9 @@ target_compile_definitions(test_install_example PRIVATE
   MIC_TEST_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}"
   MIC_TEST_INSTALL_PLUGIN_DIR="${MIC_PLUGIN_INSTALL_DIR}")
 add_dependencies(test_install_example mic ${in_tree_targets})
+if(MIC_WITH_PYTHON)
+  target_compile_definitions(test_install_example PRIVATE
+    MIC_TEST_PYTHON="${Python3_EXECUTABLE}"
+    MIC_TEST_INSTALL_PYTHON_DIR="${MIC_PYTHON_INSTALL_DIR}")
+  add_dependencies(test_install_example mic_python_module)
+endif()

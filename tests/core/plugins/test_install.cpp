@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include <nlohmann/json.hpp>
 
@@ -56,6 +57,22 @@ TEST_F(InstallTest, ExamplePlannerBuildsAgainstTheInstalledMicAndIsListed) {
   ASSERT_TRUE(fs::exists(installed_mic));
   EXPECT_TRUE(fs::exists(prefix / "include" / "mic" / "mic.hpp"));
   EXPECT_TRUE(fs::exists(prefix / MIC_TEST_INSTALL_LIBDIR / "cmake" / "mic" / "micConfig.cmake"));
+#ifdef MIC_TEST_PYTHON
+  // The Python module is installed too (issue 17), and imported from the
+  // prefix it finds the prefix's plugins (no MIC_PLUGIN_PATH): a dry run of
+  // an hli cell loads the installed hli's descriptor.
+  const fs::path site = prefix / MIC_TEST_INSTALL_PYTHON_DIR;
+  std::ofstream(root_ / "hli.yaml") << "name: hli\nsplit: val_seen\ndefaults: {planner: [hli], perceiver: none, "
+                                       "policy: explorer}\n";
+  const std::string script =
+      "import sys, mic; print(mic.__file__); "
+      "r = mic.run(sys.argv[1], out=sys.argv[2], data=sys.argv[3], dry_run=True); print('exit', r['exit_code'])";
+  step = run_command("env -u MIC_PLUGIN_PATH PYTHONPATH=" + shell_quote(site.string()) + " " + MIC_TEST_PYTHON + " -c " +
+                     shell_quote(script) + " " + shell_quote((root_ / "hli.yaml").string()) + " " +
+                     shell_quote((root_ / "dry").string()) + " " + shell_quote(MIC_TEST_DATA));
+  ASSERT_EQ(step.status, 0) << step.out << step.err;
+  EXPECT_EQ(step.out, (site / "mic" / "__init__.py").string() + "\nexit 0\n") << step.err;
+#endif
 
   step = run_command(cmake() + " -S " + shell_quote(std::string(MIC_TEST_SOURCE_DIR) + "/examples/keyword_planner") +
                      " -B " + shell_quote(build.string()) + " -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=" +
