@@ -23,13 +23,15 @@
 #include "mic/base/io.hpp"
 #include "runner/results_store.hpp"
 #include "runner/runner.hpp"
+#include "scratch.hpp"
 
 namespace mic::testing {
 
 // A fresh folder for one test, with the fixture world under data/ (and its
-// train split when `with_train`).
+// train split when `with_train`), in the process's scratch folder (removed
+// when the program ends).
 inline std::filesystem::path scratch(const std::string& name, bool with_train = false) {
-  auto dir = std::filesystem::temp_directory_path() / ("mic_runner_" + std::to_string(::getpid()) + "_" + name);
+  auto dir = process_scratch() / ("runner_" + name);
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   write_fixture_world(dir / "data", with_train);

@@ -13,7 +13,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path make_model(const std::string& name, unsigned seed) {
-  fs::path d = fs::temp_directory_path() / ("mic_gpt2_plugin_" + name + "_" + std::to_string(::getpid()));
+  fs::path d = mic::testing::process_scratch() / ("gpt2_" + name);  // a few MB each, removed at the end
   fs::remove_all(d);
   mic_test_gpt2::RandomGpt2 c;
   c.vocab_size = 50257;
@@ -144,7 +144,7 @@ TEST(Gpt2Plugin, ClearErrors) {
     EXPECT_NE(std::string(e.what()).find("config.json"), std::string::npos) << e.what();
   }
   // Only the weights missing: the message names that file, not the other.
-  const fs::path half = fs::temp_directory_path() / ("mic_gpt2_plugin_half_" + std::to_string(::getpid()));
+  const fs::path half = mic::testing::process_scratch() / "gpt2_half";
   fs::remove_all(half);
   fs::create_directories(half);
   fs::copy_file(model_a() / "config.json", half / "config.json");
