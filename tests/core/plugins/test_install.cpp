@@ -67,8 +67,8 @@ TEST_F(InstallTest, ExamplePlannerBuildsAgainstTheInstalledMicAndIsListed) {
   const std::string script =
       "import sys, mic; print(mic.__file__); "
       "r = mic.run(sys.argv[1], out=sys.argv[2], data=sys.argv[3], dry_run=True); print('exit', r['exit_code'])";
-  step = run_command("env -u MIC_PLUGIN_PATH PYTHONPATH=" + shell_quote(site.string()) + " " + MIC_TEST_PYTHON + " -c " +
-                     shell_quote(script) + " " + shell_quote((root_ / "hli.yaml").string()) + " " +
+  step = run_command("env -u MIC_PLUGIN_PATH PYTHONPATH=" + shell_quote(site.string()) + " " + MIC_TEST_PYTHON +
+                     " -c " + shell_quote(script) + " " + shell_quote((root_ / "hli.yaml").string()) + " " +
                      shell_quote((root_ / "dry").string()) + " " + shell_quote(MIC_TEST_DATA));
   ASSERT_EQ(step.status, 0) << step.out << step.err;
   EXPECT_EQ(step.out, (site / "mic" / "__init__.py").string() + "\nexit 0\n") << step.err;

@@ -270,7 +270,8 @@ TEST(Failures, DryRunChecksTheLanguageModelsParameters) {
     ADD_FAILURE() << "--dry-run accepted gpt2 without weights";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("lm gpt2"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find((dir / "no_weights" / "model.safetensors").string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find((dir / "no_weights" / "model.safetensors").string()), std::string::npos)
+        << e.what();
   }
 #endif
 }
