@@ -85,9 +85,10 @@ TEST(LearnedQuality, TrainedBeatsUntrainedAndARandomWalkByAWideMargin) {
   std::printf("val_seen SR: trained %.3f, untrained %.3f, best of 3 random walks %.3f (RGS trained %.3f)\n", trained.sr,
               untrained.sr, best_random, trained.rgs);
   // A policy blind to W ends at one node per start node, so it finds at most
-  // one of the two or three targets asked for from there: SR about 1/3. The
-  // current model finds 16 of 24 (SR 0.667) after 3 x 200 updates, as after
-  // 2 x 150; an untrained one 4, random walks 3 at best.
+  // one of the two or three targets asked for from there: SR about 1/3. At
+  // main f19eabf the model finds 20 of 24 (SR 0.833) after 3 x 200 updates,
+  // an untrained one none, random walks 3 at best (with the learning rate
+  // forced to 0 in the trainer, "trained" finds none: the test fails).
   EXPECT_GE(trained.sr, 0.6) << "more than a policy that ignores W can find";
   EXPECT_GE(trained.sr, untrained.sr + 0.4) << "training must matter";
   EXPECT_GE(trained.sr, best_random + 0.4) << "W must matter";
