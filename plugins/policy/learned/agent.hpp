@@ -6,8 +6,9 @@
 // selected model), last.pt (model + optimizer + round, for resuming),
 // traces.json (the actions of the DAgger rollouts, so that a resumed run
 // rebuilds the same training set without the models that chose them) and
-// history.json (per-round losses, speeds and validation metrics); finished.json
-// marks a training that ran to its end.
+// history.json (per-round losses, speeds and validation metrics) and
+// decision.json (the stop rule chosen after training, decider.hpp);
+// finished.json marks a training that ran to its end.
 #pragma once
 
 #include <string>
