@@ -92,10 +92,15 @@ Gpt2Model::Gpt2Model(const std::string& folder, torch::Device device)
   auto file = std::make_shared<mic_support::SafetensorsFile>(folder + "/model.safetensors");
   const std::string prefix = file->contains("transformer.wte.weight") ? "transformer." : "";
   const std::int64_t E = config_.n_embd, V = config_.vocab_size;
-  wte_ = load(file, prefix, "wte.weight", {V, E}, device);
+  // [E, V]: x @ wte^T with the vocabulary contiguous is 1.3-2x faster than
+  // over [V, E] (BLAS packs the transposed operand slowly; bench/RESULTS.md).
+  wte_t_ = load(file, prefix, "wte.weight", {V, E}, device).t().contiguous();
   wpe_ = load(file, prefix, "wpe.weight", {config_.n_positions, E}, device);
   lnf_w_ = load(file, prefix, "ln_f.weight", {E}, device);
   lnf_b_ = load(file, prefix, "ln_f.bias", {E}, device);
+  // 1/sqrt(head size) folded into the query weights: exact (a power of two)
+  // for GPT-2's head size 64, and no pass over the [T, S] scores.
+  const double scale = 1.0 / std::sqrt(static_cast<double>(E / config_.n_head));
   for (int i = 0; i < config_.n_layer; ++i) {
     const std::string h = "h." + std::to_string(i) + ".";
     Layer l;
@@ -103,6 +108,8 @@ Gpt2Model::Gpt2Model(const std::string& folder, torch::Device device)
     l.ln1_b = load(file, prefix, h + "ln_1.bias", {E}, device);
     l.attn_w = load(file, prefix, h + "attn.c_attn.weight", {E, 3 * E}, device);  // Conv1D: [in, out]
     l.attn_b = load(file, prefix, h + "attn.c_attn.bias", {3 * E}, device);
+    l.attn_w.narrow(1, 0, E).mul_(scale);
+    l.attn_b.narrow(0, 0, E).mul_(scale);
     l.proj_w = load(file, prefix, h + "attn.c_proj.weight", {E, E}, device);
     l.proj_b = load(file, prefix, h + "attn.c_proj.bias", {E}, device);
     l.ln2_w = load(file, prefix, h + "ln_2.weight", {E}, device);
@@ -132,12 +139,44 @@ KvCache Gpt2Model::new_cache(std::int64_t batch, std::int64_t capacity) const {
   return c;
 }
 
-torch::Tensor Gpt2Model::linear(const torch::Tensor& x2d, const torch::Tensor& w, const torch::Tensor& b) const {
+torch::Tensor Gpt2Model::linear(const torch::Tensor& x2d, const torch::Tensor& w, const torch::Tensor& b) {
   // One row (batch-1 decoding): a matrix-vector product streams the weight
   // once, where BLAS's GEMM would pack it first.
   if (x2d.size(0) == 1) return torch::addmv(b, w.t(), x2d[0]).unsqueeze(0);
   return torch::addmm(b, x2d, w);
 }
+
+void Gpt2Model::add_linear(torch::Tensor& x2d, const torch::Tensor& in2d, const torch::Tensor& w,
+                           const torch::Tensor& b) {
+  // The residual stream accumulates in place: no [rows, E] temporary and one
+  // pass less than x + (b + in w).
+  x2d.add_(b);
+  if (in2d.size(0) == 1) {
+    x2d[0].addmv_(w.t(), in2d[0]);
+  } else {
+    x2d.addmm_(in2d, w);
+  }
+}
+
+namespace {
+
+// Softmax attention of queries q [B, H, Tq, D] (already scaled) over keys and
+// values [B, H, S, D]; `mask` (additive, [B, 1, Tq, S]) may be undefined.
+torch::Tensor attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v, const torch::Tensor& mask) {
+  if (q.size(2) == 1) {
+    // One query a row (decoding, or a prompt's last position): products and
+    // sums stream the cache once, where matmul runs B x H tiny GEMMs, each
+    // paying BLAS's call and packing overhead (2-3x slower; bench/RESULTS.md).
+    torch::Tensor scores = (q * k).sum(-1).unsqueeze(2);  // [B, H, 1, S]
+    if (mask.defined()) scores.add_(mask);
+    return (scores.softmax(-1).transpose(2, 3) * v).sum(2, /*keepdim=*/true);  // [B, H, 1, D]
+  }
+  torch::Tensor scores = torch::matmul(q, k.transpose(2, 3));
+  if (mask.defined()) scores.add_(mask);
+  return torch::matmul(scores.softmax(-1), v);
+}
+
+}  // namespace
 
 torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tensor& real_in, KvCache& cache,
                                  bool last_only) const {
@@ -160,7 +199,7 @@ torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tenso
   cache.real.narrow(1, past, T).copy_(real);
   cache.length = S;
 
-  torch::Tensor x = wte_.index_select(0, ids.reshape({-1})).view({B, T, E}) +
+  torch::Tensor x = wte_t_.t().index_select(0, ids.reshape({-1})).view({B, T, E}) +
                     wpe_.index_select(0, positions.reshape({-1})).view({B, T, E});
 
   // Additive mask [B, 1, T, S]: causal, and no attention to padding. Padded
@@ -173,7 +212,6 @@ torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tenso
     mask = torch::zeros({B, 1, T, S}, x.options())
                .masked_fill_(allowed.logical_not().unsqueeze(1), std::numeric_limits<float>::lowest());
   }
-  const double scale = 1.0 / std::sqrt(static_cast<double>(D));
 
   for (std::size_t l = 0; l < layers_.size(); ++l) {
     const Layer& L = layers_[l];
@@ -186,19 +224,25 @@ torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tenso
     // over views of the preallocated cache takes a slow strided path (5x).
     torch::Tensor k = past == 0 ? qkv.select(2, 1).transpose(1, 2) : cache.keys[l].narrow(2, 0, S);
     torch::Tensor v = past == 0 ? qkv.select(2, 2).transpose(1, 2) : cache.values[l].narrow(2, 0, S);
-    torch::Tensor scores = torch::matmul(q, k.transpose(2, 3)).mul_(scale);
-    if (mask.defined()) scores.add_(mask);
-    torch::Tensor att = torch::matmul(scores.softmax(-1), v);  // [B, H, T, D]
-    x = x + linear(att.transpose(1, 2).reshape({B * T, E}), L.proj_w, L.proj_b).view({B, T, E});
+    torch::Tensor layer_mask = mask;
+    if (last_only && T > 1 && l + 1 == layers_.size()) {
+      // The last layer's keys and values cover every position (the cache
+      // needs them); the rest of it only the position whose logits are asked.
+      q = q.narrow(2, T - 1, 1);
+      if (layer_mask.defined()) layer_mask = layer_mask.narrow(2, T - 1, 1);
+      x = x.narrow(1, T - 1, 1).contiguous();
+    }
+    const std::int64_t rows = x.size(0) * x.size(1);
+    torch::Tensor x2d = x.view({rows, E});
+    add_linear(x2d, attend(q, k, v, layer_mask).transpose(1, 2).reshape({rows, E}), L.proj_w, L.proj_b);
     h = torch::layer_norm(x, {E}, L.ln2_w, L.ln2_b, config_.layer_norm_epsilon);
-    torch::Tensor m = gelu_new(linear(h.view({B * T, E}), L.fc_w, L.fc_b));
-    x = x + linear(m, L.fc2_w, L.fc2_b).view({B, T, E});
+    add_linear(x2d, gelu_new(linear(h.view({rows, E}), L.fc_w, L.fc_b)), L.fc2_w, L.fc2_b);
   }
-  if (last_only) x = x.narrow(1, T - 1, 1);
+  if (last_only && x.size(1) > 1) x = x.narrow(1, x.size(1) - 1, 1);
   x = torch::layer_norm(x, {E}, lnf_w_, lnf_b_, config_.layer_norm_epsilon);
   const std::int64_t rows = x.size(0) * x.size(1);
   torch::Tensor x2d = x.reshape({rows, E});
-  torch::Tensor logits = rows == 1 ? torch::mv(wte_, x2d[0]).unsqueeze(0) : torch::matmul(x2d, wte_.t());
+  torch::Tensor logits = rows == 1 ? torch::mv(wte_t_.t(), x2d[0]).unsqueeze(0) : torch::mm(x2d, wte_t_);
   return logits.view({x.size(0), x.size(1), config_.vocab_size});
 }
 

@@ -131,6 +131,32 @@ TEST(Gpt2Model, LeftPaddedBatchEqualsSingleRows) {
   }
 }
 
+// last_only skips the last layer's work for all but the last position: with
+// padding, and for a second chunk after a filled cache, its logits must be
+// those of the full computation.
+TEST(Gpt2Model, LastOnlyPrefillEqualsFullLogitsWithPaddingAndAfterACache) {
+  Gpt2Model model(tiny_model().string(), torch::kCPU);
+  const std::vector<std::vector<std::int64_t>> rows = {{7, 8, 9}, {1, 2, 3, 4, 5, 6, 7}, {50}};
+  const std::vector<std::vector<std::int64_t>> more = {{11, 12}, {13, 14}, {15, 16}};
+  torch::Tensor real;
+  torch::Tensor ids = ids_tensor(rows, &real);
+  auto cache = model.new_cache(3, 10);
+  torch::Tensor last = model.forward(ids, real, cache, true);
+  ASSERT_EQ(last.size(1), 1);
+  torch::Tensor chunk = model.forward(torch::tensor({{more[0][0], more[0][1]}, {more[1][0], more[1][1]},
+                                                     {more[2][0], more[2][1]}}),
+                                      torch::ones({3, 2}, torch::kBool), cache, true);
+  ASSERT_EQ(chunk.size(1), 1);
+  for (std::size_t b = 0; b < rows.size(); ++b) {
+    std::vector<std::int64_t> extended = rows[b];
+    extended.insert(extended.end(), more[b].begin(), more[b].end());
+    torch::Tensor single = full_logits(model, extended);
+    const long n = static_cast<long>(rows[b].size());
+    EXPECT_LT(max_diff(last[static_cast<long>(b)][0], single[n - 1]), 1e-4) << "row " << b;
+    EXPECT_LT(max_diff(chunk[static_cast<long>(b)][0], single[n + 1]), 1e-4) << "row " << b << " second chunk";
+  }
+}
+
 TEST(Gpt2Model, ReadsHalfPrecisionAndPrefixedNames) {
   const fs::path f32 = temp_dir("f32"), f16 = temp_dir("f16"), bf16 = temp_dir("bf16");
   mic_test_gpt2::RandomGpt2 c;
