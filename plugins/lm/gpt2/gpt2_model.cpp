@@ -74,14 +74,14 @@ torch::Tensor load(const std::shared_ptr<mic_support::SafetensorsFile>& file, co
 }
 
 // GPT-2's "gelu_new", 0.5 x (1 + tanh(c (x + 0.044715 x^3))), written as the
-// identical x * sigmoid(2 c (x + 0.044715 x^3)) in place: libtorch 1.13's
-// fused gelu(x, "tanh") runs scalar on this CPU, ~40x slower (a quarter of
-// the whole prefill; bench/RESULTS.md).
-torch::Tensor gelu_new(const torch::Tensor& x) {
+// identical x * sigmoid(2 c (x + 0.044715 x^3)), in place in `x` with
+// `scratch` (same shape): libtorch 1.13's fused gelu(x, "tanh") runs scalar on
+// this CPU, ~40x slower (a quarter of the whole prefill; bench/RESULTS.md).
+void gelu_new_(torch::Tensor& x, torch::Tensor scratch) {
   constexpr double c = 0.7978845608028654;  // sqrt(2 / pi)
-  torch::Tensor y = x * x;
-  y.mul_(2 * 0.044715 * c).add_(2 * c).mul_(x);
-  return y.sigmoid_().mul_(x);
+  torch::mul_out(scratch, x, x);
+  scratch.mul_(2 * 0.044715 * c).add_(2 * c).mul_(x).sigmoid_();
+  x.mul_(scratch);
 }
 
 }  // namespace
@@ -139,11 +139,17 @@ KvCache Gpt2Model::new_cache(std::int64_t batch, std::int64_t capacity) const {
   return c;
 }
 
-torch::Tensor Gpt2Model::linear(const torch::Tensor& x2d, const torch::Tensor& w, const torch::Tensor& b) {
+torch::Tensor Gpt2Model::linear(torch::Tensor out, const torch::Tensor& x2d, const torch::Tensor& w,
+                                const torch::Tensor& b) {
   // One row (batch-1 decoding): a matrix-vector product streams the weight
   // once, where BLAS's GEMM would pack it first.
-  if (x2d.size(0) == 1) return torch::addmv(b, w.t(), x2d[0]).unsqueeze(0);
-  return torch::addmm(b, x2d, w);
+  if (x2d.size(0) == 1) {
+    torch::Tensor row = out[0];
+    torch::addmv_out(row, b, w.t(), x2d[0]);
+  } else {
+    torch::addmm_out(out, b, x2d, w);
+  }
+  return out;
 }
 
 void Gpt2Model::add_linear(torch::Tensor& x2d, const torch::Tensor& in2d, const torch::Tensor& w,
@@ -162,18 +168,45 @@ namespace {
 
 // Softmax attention of queries q [B, H, Tq, D] (already scaled) over keys and
 // values [B, H, S, D]; `mask` (additive, [B, 1, Tq, S]) may be undefined.
-torch::Tensor attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v, const torch::Tensor& mask) {
+// Several queries a row write their scores and probabilities into
+// `scores_buf` and `probs_buf` ([B, H, Tq, S], reused by every layer).
+torch::Tensor attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v, const torch::Tensor& mask,
+                     torch::Tensor& scores_buf, torch::Tensor& probs_buf) {
   if (q.size(2) == 1) {
     // One query a row (decoding, or a prompt's last position): products and
-    // sums stream the cache once, where matmul runs B x H tiny GEMMs, each
-    // paying BLAS's call and packing overhead (2-3x slower; bench/RESULTS.md).
-    torch::Tensor scores = (q * k).sum(-1).unsqueeze(2);  // [B, H, 1, S]
-    if (mask.defined()) scores.add_(mask);
-    return (scores.softmax(-1).transpose(2, 3) * v).sum(2, /*keepdim=*/true);  // [B, H, 1, D]
+    // sums over the cache, one batch row at a time so that the products stay
+    // in cache. matmul runs B x H tiny GEMMs, each paying BLAS's call and
+    // packing overhead; products over the whole batch make a [B, H, S, D]
+    // temporary that goes through memory (both ~1.4x slower per decode step
+    // at batch 8; bench/RESULTS.md).
+    torch::Tensor out = torch::empty({q.size(0), q.size(1), 1, q.size(3)}, q.options());
+    for (std::int64_t b = 0; b < q.size(0); ++b) {
+      torch::Tensor scores = (k[b] * q[b]).sum(-1).unsqueeze(1);  // [H, 1, S]
+      if (mask.defined()) scores.add_(mask[b]);
+      out[b].copy_((v[b] * scores.softmax(-1).transpose(1, 2)).sum(1, /*keepdim=*/true));  // [H, 1, D]
+    }
+    return out;
   }
-  torch::Tensor scores = torch::matmul(q, k.transpose(2, 3));
-  if (mask.defined()) scores.add_(mask);
-  return torch::matmul(scores.softmax(-1), v);
+  const std::int64_t B = q.size(0), H = q.size(1), Tq = q.size(2), D = q.size(3), S = k.size(2);
+  torch::Tensor scores = scores_buf.view({B * H, Tq, S});
+  torch::bmm_out(scores, q.reshape({B * H, Tq, D}), k.transpose(2, 3).reshape({B * H, D, S}));
+  if (mask.defined()) scores_buf.add_(mask);
+  torch::softmax_out(probs_buf, scores_buf, -1);
+  return torch::matmul(probs_buf, v);
+}
+
+// Additive mask [B, 1, T, S] for T new positions after the cache's: causal,
+// and no attention to padding; undefined when neither applies (one new token,
+// no padding). Padded query rows attend to nothing real; the finite minimum
+// keeps them finite.
+torch::Tensor attention_mask(const KvCache& cache, std::int64_t T, const torch::TensorOptions& float_opts) {
+  if (!cache.padded && T == 1) return {};
+  const std::int64_t S = cache.length, past = S - T, B = cache.real.size(0);
+  auto opts = float_opts.dtype(torch::kInt64);
+  torch::Tensor causal = torch::arange(S, opts).unsqueeze(0) <= (torch::arange(T, opts) + past).unsqueeze(1);
+  torch::Tensor allowed = causal.unsqueeze(0) & cache.real.narrow(1, 0, S).unsqueeze(1);
+  return torch::zeros({B, 1, T, S}, float_opts)
+      .masked_fill_(allowed.logical_not().unsqueeze(1), std::numeric_limits<float>::lowest());
 }
 
 }  // namespace
@@ -202,21 +235,21 @@ torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tenso
   torch::Tensor x = wte_t_.t().index_select(0, ids.reshape({-1})).view({B, T, E}) +
                     wpe_.index_select(0, positions.reshape({-1})).view({B, T, E});
 
-  // Additive mask [B, 1, T, S]: causal, and no attention to padding. Padded
-  // query rows attend to nothing real; the finite minimum keeps them finite.
-  torch::Tensor mask;
-  if (cache.padded || T > 1) {
-    auto opts = torch::TensorOptions().dtype(torch::kInt64).device(device_);
-    torch::Tensor causal = torch::arange(S, opts).unsqueeze(0) <= (torch::arange(T, opts) + past).unsqueeze(1);
-    torch::Tensor allowed = causal.unsqueeze(0) & cache.real.narrow(1, 0, S).unsqueeze(1);
-    mask = torch::zeros({B, 1, T, S}, x.options())
-               .masked_fill_(allowed.logical_not().unsqueeze(1), std::numeric_limits<float>::lowest());
+  const torch::Tensor mask = attention_mask(cache, T, x.options());
+  // Every layer writes its QKV, MLP and attention activations into the same
+  // buffers: fresh multi-megabyte tensors each layer cost page faults (glibc
+  // hands freed blocks back to the system), 5-10% of a prefill here.
+  torch::Tensor qkv_buf = torch::empty({B * T, 3 * E}, x.options());
+  torch::Tensor fc_buf = torch::empty({B * T, 4 * E}, x.options()), gelu_buf = torch::empty_like(fc_buf);
+  torch::Tensor scores_buf, probs_buf;
+  if (T > 1) {
+    scores_buf = torch::empty({B, H, T, S}, x.options());
+    probs_buf = torch::empty_like(scores_buf);
   }
-
   for (std::size_t l = 0; l < layers_.size(); ++l) {
     const Layer& L = layers_[l];
     torch::Tensor h = torch::layer_norm(x, {E}, L.ln1_w, L.ln1_b, config_.layer_norm_epsilon);
-    torch::Tensor qkv = linear(h.view({B * T, E}), L.attn_w, L.attn_b).view({B, T, 3, H, D});
+    torch::Tensor qkv = linear(qkv_buf, h.view({B * T, E}), L.attn_w, L.attn_b).view({B, T, 3, H, D});
     torch::Tensor q = qkv.select(2, 0).transpose(1, 2);  // [B, H, T, D]
     cache.keys[l].narrow(2, past, T).copy_(qkv.select(2, 1).transpose(1, 2));
     cache.values[l].narrow(2, past, T).copy_(qkv.select(2, 2).transpose(1, 2));
@@ -234,9 +267,12 @@ torch::Tensor Gpt2Model::forward(const torch::Tensor& ids_in, const torch::Tenso
     }
     const std::int64_t rows = x.size(0) * x.size(1);
     torch::Tensor x2d = x.view({rows, E});
-    add_linear(x2d, attend(q, k, v, layer_mask).transpose(1, 2).reshape({rows, E}), L.proj_w, L.proj_b);
+    torch::Tensor att = attend(q, k, v, layer_mask, scores_buf, probs_buf);  // [B, H, rows / B, D]
+    add_linear(x2d, att.transpose(1, 2).reshape({rows, E}), L.proj_w, L.proj_b);
     h = torch::layer_norm(x, {E}, L.ln2_w, L.ln2_b, config_.layer_norm_epsilon);
-    add_linear(x2d, gelu_new(linear(h.view({rows, E}), L.fc_w, L.fc_b)), L.fc2_w, L.fc2_b);
+    torch::Tensor mlp = linear(fc_buf.narrow(0, 0, rows), h.view({rows, E}), L.fc_w, L.fc_b);
+    gelu_new_(mlp, gelu_buf.narrow(0, 0, rows));
+    add_linear(x2d, mlp, L.fc2_w, L.fc2_b);
   }
   if (last_only && x.size(1) > 1) x = x.narrow(1, x.size(1) - 1, 1);
   x = torch::layer_norm(x, {E}, lnf_w_, lnf_b_, config_.layer_norm_epsilon);

@@ -52,8 +52,9 @@ class Gpt2Model {
   struct Layer {
     torch::Tensor ln1_w, ln1_b, attn_w, attn_b, proj_w, proj_b, ln2_w, ln2_b, fc_w, fc_b, fc2_w, fc2_b;
   };
-  // b + x2d w, and x2d += b + in2d w in place (w is [in, out]).
-  static torch::Tensor linear(const torch::Tensor& x2d, const torch::Tensor& w, const torch::Tensor& b);
+  // out = b + x2d w (returns out), and x2d += b + in2d w in place (w is [in, out]).
+  static torch::Tensor linear(torch::Tensor out, const torch::Tensor& x2d, const torch::Tensor& w,
+                              const torch::Tensor& b);
   static void add_linear(torch::Tensor& x2d, const torch::Tensor& in2d, const torch::Tensor& w, const torch::Tensor& b);
 
   Gpt2Config config_;
