@@ -3,10 +3,11 @@
 // (bench/gpt2/torch_eager.py) on the same weights file in the same run.
 //
 //   build-lm/bin/bench_gpt2 [--model-dir DIR] [--threads 1] [--prompt-tokens 200]
-//                           [--new-tokens 20] [--batches 1,8] [--repeats 3] [--no-python]
+//                           [--new-tokens 20] [--batches 1,8] [--repeats 3] [--rounds 2] [--no-python]
 //
 // The weights (~500 MB, float32) are written to DIR on first use, never to
-// the repository. Times are the best of --repeats runs.
+// the repository. mic and eager alternate --rounds times (A B A B ...), each
+// round --repeats runs; times are the best of all of them.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -71,7 +72,7 @@ nlohmann::json run_python(const fs::path& dir, int batch, int prompt_tokens, int
 
 int main(int argc, char** argv) {
   fs::path dir = fs::temp_directory_path() / "mic_gpt2_bench_124m";
-  int threads = 1, prompt_tokens = 200, new_tokens = 20, repeats = 3;
+  int threads = 1, prompt_tokens = 200, new_tokens = 20, repeats = 3, rounds = 2;
   std::vector<int> batches = {1, 8};
   bool python = true;
   for (int i = 1; i < argc; ++i) {
@@ -85,6 +86,7 @@ int main(int argc, char** argv) {
     else if (a == "--prompt-tokens") prompt_tokens = std::stoi(next());
     else if (a == "--new-tokens") new_tokens = std::stoi(next());
     else if (a == "--repeats") repeats = std::stoi(next());
+    else if (a == "--rounds") rounds = std::stoi(next());
     else if (a == "--no-python") python = false;
     else if (a == "--batches") {
       batches.clear();
@@ -92,7 +94,7 @@ int main(int argc, char** argv) {
       for (std::string b; std::getline(ss, b, ',');) batches.push_back(std::stoi(b));
     } else {
       std::cerr << "usage: bench_gpt2 [--model-dir DIR] [--threads N] [--prompt-tokens N] [--new-tokens N] "
-                   "[--batches 1,8] [--repeats N] [--no-python]\n";
+                   "[--batches 1,8] [--repeats N] [--rounds N] [--no-python]\n";
       return 2;
     }
   }
@@ -103,8 +105,8 @@ int main(int argc, char** argv) {
   mic_gpt2::set_cpu_threads(threads);
   mic_gpt2::Gpt2Model model(dir.string(), torch::kCPU);
   std::printf("GPT-2 124M shapes, random weights, CPU, %d torch thread(s), OpenBLAS threads %d, prompt %d tokens, "
-              "%d new tokens, best of %d (mic and eager runs interleaved twice)\n",
-              at::get_num_threads(), mic_gpt2::blas_threads(), prompt_tokens, new_tokens, 2 * repeats);
+              "%d new tokens, best of %d (mic and eager runs interleaved %d times)\n",
+              at::get_num_threads(), mic_gpt2::blas_threads(), prompt_tokens, new_tokens, rounds * repeats, rounds);
   std::printf("| batch | mic prefill s | eager prefill s (last / all logits) | prefill speed-up | mic decode tok/s "
               "| eager decode tok/s | decode speed-up |\n|---|---|---|---|---|---|---|\n");
   for (int b : batches) {
@@ -113,7 +115,7 @@ int main(int argc, char** argv) {
     // machine slows both alike; each keeps its best time.
     Result ours;
     double ref_prefill = 1e30, ref_full = 1e30, ref_tok_s = 0;
-    for (int round = 0; round < 2; ++round) {
+    for (int round = 0; round < rounds; ++round) {
       const Result r = run_ours(model, b, prompt_tokens, new_tokens, repeats);
       ours.prefill_s = std::min(ours.prefill_s, r.prefill_s);
       ours.decode_s = std::min(ours.decode_s, r.decode_s);
