@@ -4,6 +4,11 @@
 //
 //   build-lm/bin/bench_gpt2 [--model-dir DIR] [--threads 1] [--prompt-tokens 200]
 //                           [--new-tokens 20] [--batches 1,8] [--repeats 3] [--rounds 2] [--no-python]
+//   build-lm/bin/bench_gpt2 --check-device cuda [--model-dir DIR] [--batches 1,8]
+//
+// --check-device runs the same model code on that device and compares its
+// prefill and greedy decode with the CPU's (max |logit difference|, same
+// tokens); exit 1 when they disagree, and an error without such a device.
 //
 // The weights (~500 MB, float32) are written to DIR on first use, never to
 // the repository. mic and eager alternate --rounds times (A B A B ...), each
@@ -68,6 +73,41 @@ nlohmann::json run_python(const fs::path& dir, int batch, int prompt_tokens, int
   return nlohmann::json::parse(out.substr(out.rfind('{')));
 }
 
+// Prefill + `new_tokens` greedy steps of the same random prompts on the CPU
+// model and on `device`: the largest logit difference and whether every
+// greedy token agrees.
+int check_device(const fs::path& dir, const std::string& device, const std::vector<int>& batches, int prompt_tokens,
+                 int new_tokens) {
+  const torch::Device dev(device);  // throws for an unknown name
+  if (dev.is_cuda() && !torch::cuda::is_available()) {
+    std::cerr << "bench_gpt2: --check-device " << device << ": libtorch sees no CUDA device\n";
+    return 2;
+  }
+  const mic_gpt2::Gpt2Model cpu(dir.string(), torch::kCPU), other(dir.string(), dev);
+  bool agree = true;
+  for (int b : batches) {
+    torch::manual_seed(0);
+    torch::Tensor ids = torch::randint(cpu.config().vocab_size, {b, prompt_tokens}, torch::kInt64);
+    torch::Tensor real = torch::ones({b, prompt_tokens}, torch::kBool);
+    auto cache_a = cpu.new_cache(b, prompt_tokens + new_tokens + 1);
+    auto cache_b = other.new_cache(b, prompt_tokens + new_tokens + 1);
+    double worst = 0;
+    bool same_tokens = true;
+    for (int s = 0; s <= new_tokens; ++s) {
+      const torch::Tensor la = cpu.forward(ids, real, cache_a, true);
+      const torch::Tensor lb = other.forward(ids.to(dev), real.to(dev), cache_b, true).to(torch::kCPU);
+      worst = std::max(worst, (la - lb).abs().max().item<double>());
+      ids = la.select(1, 0).argmax(-1, true);
+      same_tokens = same_tokens && ids.equal(lb.select(1, 0).argmax(-1, true));
+      real = torch::ones({b, 1}, torch::kBool);
+    }
+    std::printf("batch %d on %s vs cpu: max |logit difference| %.3g over prefill + %d steps, greedy tokens %s\n", b,
+                device.c_str(), worst, new_tokens, same_tokens ? "identical" : "DIFFERENT");
+    agree = agree && same_tokens && worst < 1e-2;
+  }
+  return agree ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,6 +115,7 @@ int main(int argc, char** argv) {
   int threads = 1, prompt_tokens = 200, new_tokens = 20, repeats = 3, rounds = 2;
   std::vector<int> batches = {1, 8};
   bool python = true;
+  std::string check;  // --check-device
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -88,13 +129,14 @@ int main(int argc, char** argv) {
     else if (a == "--repeats") repeats = std::stoi(next());
     else if (a == "--rounds") rounds = std::stoi(next());
     else if (a == "--no-python") python = false;
+    else if (a == "--check-device") check = next();
     else if (a == "--batches") {
       batches.clear();
       std::stringstream ss(next());
       for (std::string b; std::getline(ss, b, ',');) batches.push_back(std::stoi(b));
     } else {
       std::cerr << "usage: bench_gpt2 [--model-dir DIR] [--threads N] [--prompt-tokens N] [--new-tokens N] "
-                   "[--batches 1,8] [--repeats N] [--rounds N] [--no-python]\n";
+                   "[--batches 1,8] [--repeats N] [--rounds N] [--no-python] [--check-device DEVICE]\n";
       return 2;
     }
   }
@@ -103,6 +145,7 @@ int main(int argc, char** argv) {
     mic_test_gpt2::write_random_gpt2(dir, mic_test_gpt2::random_gpt2_124m());
   }
   mic_gpt2::set_cpu_threads(threads);
+  if (!check.empty()) return check_device(dir, check, batches, prompt_tokens, new_tokens);
   mic_gpt2::Gpt2Model model(dir.string(), torch::kCPU);
   std::printf("GPT-2 124M shapes, random weights, CPU, %d torch thread(s), OpenBLAS threads %d, prompt %d tokens, "
               "%d new tokens, best of %d (mic and eager runs interleaved %d times)\n",
