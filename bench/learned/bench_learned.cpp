@@ -23,7 +23,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "agent.hpp"
-#include "batch.hpp"
+#include "mic/learned_inputs/batch.hpp"
 #include "dataset.hpp"
 #include "mic/reverie/codebook.hpp"
 #include "plugins/registry.hpp"

@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <map>
 
-#include "batch.hpp"
+#include "mic/learned_inputs/batch.hpp"
 #include "mic/base/io.hpp"
 #include "mic/base/hash.hpp"
 
@@ -69,16 +69,8 @@ nlohmann::json TrainingParams::to_json() const {
           {"glove_vocab", glove_vocab}};
 }
 
-int best_object(const StepInput& input, const Scores& scores, int64_t row) {
-  if (input.objects.empty()) return -1;
-  const int64_t obj = scores.objects[row].slice(0, 0, static_cast<int64_t>(input.objects.size())).argmax().item<int64_t>();
-  return input.objects[static_cast<size_t>(obj)].obj_id;
-}
-
 mic::Action decide(Decider& decider, const StepInput& input, const Scores& scores, int64_t row) {
-  const torch::Tensor probs = torch::softmax(scores.actions[row].to(torch::kCPU, torch::kDouble), 0).contiguous();
-  const double* p = probs.data_ptr<double>();
-  return decider.decide(input, std::vector<double>(p, p + probs.numel()), best_object(input, scores, row));
+  return mic_learned::decide(decider, input, scores.actions[row], scores.objects[row]);
 }
 
 void load_weights(PolicyNet& net, torch::serialize::InputArchive& archive, const std::string& file) {

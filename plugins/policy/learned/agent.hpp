@@ -16,8 +16,8 @@
 #include <nlohmann/json.hpp>
 #include <torch/torch.h>
 
-#include "decider.hpp"
-#include "features.hpp"
+#include "mic/learned_inputs/decider.hpp"
+#include "mic/learned_inputs/features.hpp"
 #include "mic/params.hpp"
 #include "mic/training.hpp"
 #include "model.hpp"
@@ -32,7 +32,7 @@ struct Agent {
   StopRule stop;
 };
 
-// Decider::decide on row `row` of a batch's scores.
+// Decider::decide on row `row` of a batch's scores (batch.hpp decide()).
 mic::Action decide(Decider& decider, const StepInput& input, const Scores& scores, int64_t row);
 
 // Whether `folder` holds a model whose training finished (finished.json).
@@ -45,9 +45,6 @@ void load_weights(PolicyNet& net, torch::serialize::InputArchive& archive, const
 // Reads config.json, vocab.txt, best.pt and decision.json of a checkpoint
 // folder (FileError naming the file when one is missing or malformed).
 Agent load_agent(const std::string& folder, const torch::Device& device);
-
-// The best-scored visible object of row `row` (-1 when none is visible).
-int best_object(const StepInput& input, const Scores& scores, int64_t row);
 
 struct TrainingParams {
   int rounds = 4;                // round 0: teacher forcing; each later round first adds DAgger rollouts

@@ -7,7 +7,7 @@
 #include <memory>
 #include <stdexcept>
 
-#include "batch.hpp"
+#include "mic/learned_inputs/batch.hpp"
 
 namespace mic_learned {
 

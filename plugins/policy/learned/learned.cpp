@@ -14,7 +14,7 @@
 #include <torch/torch.h>
 
 #include "agent.hpp"
-#include "batch.hpp"
+#include "mic/learned_inputs/batch.hpp"
 #include "mic/mic.hpp"
 #include "mic/reverie/codebook.hpp"
 #include "mic/training.hpp"

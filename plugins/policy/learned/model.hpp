@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <torch/torch.h>
 
-#include "batch.hpp"
+#include "mic/learned_inputs/batch.hpp"
 
 namespace mic_learned {
 

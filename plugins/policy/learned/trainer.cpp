@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "agent.hpp"
-#include "batch.hpp"
+#include "mic/learned_inputs/batch.hpp"
 #include "dataset.hpp"
 #include "mic/base/io.hpp"
 #include "mic/base/hash.hpp"

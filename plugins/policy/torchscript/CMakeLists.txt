@@ -1,1 +1,2 @@
-mic_plugin(torchscript.cpp TORCH LIBS mic::base mic::navigation mic::reverie mic::text mic::tokenizers)
+mic_plugin(torchscript.cpp TORCH SOURCES learned_graph.cpp
+           LIBS mic::base mic::navigation mic::reverie mic::text mic::tokenizers mic::learned_inputs)

@@ -1,10 +1,16 @@
-// torchscript: runs a user's exported TorchScript policy (e.g. a trained
-// DUET-style model, `torch.jit.script(model).save("policy.pt")`). Each step
-// the plugin builds the tensors below, calls the module's forward() and
-// takes the argmax: row 0 is STOP (ground the argmax object), row i > 0 moves
-// to candidate i - 1.
+// torchscript: runs an exported TorchScript policy through one of two
+// contracts, chosen by the module itself:
+// - a module with the attribute mic_contract = "mic-learned-graph/1" is a
+//   learned-policy model written by mic-learned-export: it is run with the
+//   learned policy's inputs and stop rule (learned_graph.hpp), and acts as
+//   the learned plugin does with that model;
+// - any other module (e.g. a user's DUET-style model,
+//   `torch.jit.script(model).save("policy.pt")`) gets the local contract
+//   below. Each step the plugin builds its tensors, calls forward() and takes
+//   the argmax: row 0 is STOP (ground the argmax object), row i > 0 moves to
+//   candidate i - 1.
 //
-// Tensor contract (batch 1; F = 6 + hash_dim; all on `device`):
+// Local tensor contract (batch 1; F = 6 + hash_dim; all on `device`):
 //   forward(instr_ids  Long[1, L]      token ids of join(W) = W_I, W_G, W_S
 //           instr_mask Bool[1, L]      true for real tokens (all true here)
 //           cand_feats Float[1, C+1, F] row 0 STOP (zeros), row i candidate i-1
@@ -53,6 +59,7 @@
 #include "mic/text/text.hpp"
 #include "mic/tokenizers/bpe.hpp"
 #include "mic/tokenizers/wordpiece.hpp"
+#include "learned_graph.hpp"
 
 namespace {
 
@@ -112,28 +119,21 @@ class Tokenizer {
   std::int64_t unk_ = 0;
 };
 
-class TorchScriptPolicy : public mic::Policy {
+class LocalContractPolicy : public mic::Policy {
  public:
-  TorchScriptPolicy(const mic::Params& p, mic::PluginContext& ctx)
+  LocalContractPolicy(torch::jit::Module module, const mic::Params& p, mic::PluginContext& ctx,
+                      const torch::Device& device)
       : tokenizer_(p.get_string("tokenizer"), ctx.data_path(p.get_string("vocab")),
                    static_cast<std::size_t>(std::max<std::int64_t>(1, p.get_int("max_tokens")))),
         hash_dim_(static_cast<int>(p.get_int("hash_dim"))),
         max_actions_(ctx.max_actions()),
         annotations_(mic_support::object_names_source(p, ctx, "policy/torchscript")),
-        device_(p.get_string("device")) {
+        device_(device),
+        module_(std::move(module)) {
     if (hash_dim_ < 1) throw std::runtime_error("torchscript: hash_dim must be at least 1");
     if (max_actions_ < 1)
       throw std::runtime_error("torchscript: the context's max_actions() is " + std::to_string(max_actions_) +
                                "; expected at least 1");
-    if (device_.is_cuda() && !torch::cuda::is_available())
-      throw std::runtime_error("torchscript: device '" + p.get_string("device") + "' asked for, but CUDA is not available");
-    const std::string file = ctx.data_path(p.get_string("model"));
-    try {
-      module_ = torch::jit::load(file, device_);
-    } catch (const c10::Error& e) {
-      throw mic::base::InputError(file, "", std::string("not a loadable TorchScript module: ") + e.what_without_backtrace());
-    }
-    module_.eval();
   }
 
   void begin_episode(const mic::EpisodeView&, const mic::Instruction&) override {
@@ -267,17 +267,53 @@ class TorchScriptPolicy : public mic::Policy {
   std::vector<float> arrival_;  // geometry of the move that brought the agent here
 };
 
+// Loads the module and runs it through the contract it declares.
+class TorchScriptPolicy : public mic::Policy {
+ public:
+  TorchScriptPolicy(const mic::Params& p, mic::PluginContext& ctx) {
+    const torch::Device device(p.get_string("device"));
+    if (device.is_cuda() && !torch::cuda::is_available())
+      throw std::runtime_error("torchscript: device '" + p.get_string("device") + "' asked for, but CUDA is not available");
+    const std::string file = ctx.data_path(p.get_string("model"));
+    torch::jit::Module module;
+    try {
+      module = torch::jit::load(file, device);
+    } catch (const c10::Error& e) {
+      throw mic::base::InputError(file, "", std::string("not a loadable TorchScript module: ") + e.what_without_backtrace());
+    }
+    module.eval();
+    if (mic_torchscript::is_learned_graph(module, file))
+      graph_ = std::make_unique<mic_torchscript::LearnedGraphPolicy>(std::move(module), file, p, ctx, device);
+    else
+      local_ = std::make_unique<LocalContractPolicy>(std::move(module), p, ctx, device);
+  }
+
+  void begin_episode(const mic::EpisodeView& episode, const mic::Instruction& w) override {
+    if (graph_) graph_->begin_episode();
+    else local_->begin_episode(episode, w);
+  }
+  mic::Action act(const mic::Observation& obs, const mic::Perception& perception, const mic::Instruction& w) override {
+    return graph_ ? graph_->act(obs, perception, w) : local_->act(obs, perception, w);
+  }
+
+ private:
+  std::unique_ptr<mic_torchscript::LearnedGraphPolicy> graph_;
+  std::unique_ptr<LocalContractPolicy> local_;
+};
+
 }  // namespace
 
-MIC_PLUGIN(TorchScriptPolicy, "torchscript", "1.0.0",
+MIC_PLUGIN(TorchScriptPolicy, "torchscript", "1.1.0",
            "runs an exported TorchScript policy through a documented tensor contract",
-           mic::required("model", mic::ParamType::String, "the TorchScript file (torch.jit.save)"),
-           mic::param("tokenizer", "gpt2", "gpt2, wordpiece or words (see the header)"),
+           mic::required("model", mic::ParamType::String,
+                         "the TorchScript file (torch.jit.save, or mic-learned-export for a learned model)"),
+           mic::param("tokenizer", "gpt2", "local contract: gpt2, wordpiece or words (see the header)"),
            mic::param("vocab", "tokenizers/gpt2", "gpt2: folder of encoder.json + vocab.bpe; wordpiece: vocab.txt; "
                                                   "words: one word a line"),
-           mic::param("max_tokens", 128, "instruction tokens kept (L)"),
-           mic::param("hash_dim", 64, "size of the hashed bag of words in each feature row"),
+           mic::param("max_tokens", 128, "local contract: instruction tokens kept (L)"),
+           mic::param("hash_dim", 64, "local contract: size of the hashed bag of words in each feature row"),
            mic::param("object_names", "none",
-                      "object rows: \"none\" (no name words) or \"annotations\" (the annotated name's words)"),
+                      "\"none\" or \"annotations\" (the annotated names: a local contract's object rows' words; a "
+                      "learned model's object names, which must be what it was trained with)"),
            mic::capability_when(mic::kReadsAnnotations, "object_names", "annotations"),
            mic::param("device", "cpu", "torch device, e.g. cpu or cuda:0"));

@@ -1,4 +1,4 @@
-#include "features.hpp"
+#include "mic/learned_inputs/features.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "decider.hpp"
+#include "mic/learned_inputs/decider.hpp"
 #include "error_of.hpp"
 
 namespace {

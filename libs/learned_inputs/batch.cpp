@@ -1,4 +1,4 @@
-#include "batch.hpp"
+#include "mic/learned_inputs/batch.hpp"
 
 #include <algorithm>
 #include <map>
@@ -166,12 +166,50 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
   }
   b.label_table = table.tensor();
   if (device.is_cpu()) return b;
-  for (torch::Tensor* x : {&b.text, &b.segment, &b.text_pad, &b.text_row, &b.label_table, &b.label_index, &b.label_feats, &b.label_pad, &b.label_owner, &b.room_index,
-                           &b.room_feats, &b.room_pad, &b.node_geometry, &b.node_cues, &b.node_image, &b.node_type, &b.node_pad, &b.selectable,
-                           &b.object_index, &b.object_feats, &b.object_name_pad, &b.object_geometry, &b.object_pad, &b.object_target_match, &b.object_image,
-                           &b.current})
-    *x = x->to(device);
+  for (auto& [name, x] : named_tensors(b)) *x = x->to(device);
   return b;
+}
+
+std::vector<std::pair<std::string, torch::Tensor*>> named_tensors(Batch& b) {
+  return {{"text", &b.text},
+          {"segment", &b.segment},
+          {"text_pad", &b.text_pad},
+          {"text_row", &b.text_row},
+          {"label_table", &b.label_table},
+          {"label_index", &b.label_index},
+          {"label_feats", &b.label_feats},
+          {"label_pad", &b.label_pad},
+          {"label_owner", &b.label_owner},
+          {"room_index", &b.room_index},
+          {"room_feats", &b.room_feats},
+          {"room_pad", &b.room_pad},
+          {"node_geometry", &b.node_geometry},
+          {"node_type", &b.node_type},
+          {"node_pad", &b.node_pad},
+          {"selectable", &b.selectable},
+          {"node_cues", &b.node_cues},
+          {"node_image", &b.node_image},
+          {"object_image", &b.object_image},
+          {"object_index", &b.object_index},
+          {"object_feats", &b.object_feats},
+          {"object_name_pad", &b.object_name_pad},
+          {"object_geometry", &b.object_geometry},
+          {"object_pad", &b.object_pad},
+          {"object_target_match", &b.object_target_match},
+          {"current", &b.current}};
+}
+
+int best_object(const StepInput& input, const torch::Tensor& object_scores) {
+  if (input.objects.empty()) return -1;
+  const int64_t obj = object_scores.slice(0, 0, static_cast<int64_t>(input.objects.size())).argmax().item<int64_t>();
+  return input.objects[static_cast<size_t>(obj)].obj_id;
+}
+
+mic::Action decide(Decider& decider, const StepInput& input, const torch::Tensor& action_scores,
+                   const torch::Tensor& object_scores) {
+  const torch::Tensor probs = torch::softmax(action_scores.to(torch::kCPU, torch::kDouble), 0).contiguous();
+  const double* p = probs.data_ptr<double>();
+  return decider.decide(input, std::vector<double>(p, p + probs.numel()), best_object(input, object_scores));
 }
 
 }  // namespace mic_learned

@@ -1,13 +1,22 @@
-// Decisions as padded tensors: what PolicyNet::forward reads.
+// Decisions as padded tensors: what the learned policy's model reads (its
+// PolicyNet::forward, or the TorchScript module `mic-learned-export` writes,
+// which takes them by name: named_tensors()).
 #pragma once
 
+#include <string>
+#include <utility>
 #include <vector>
 
 #include <torch/torch.h>
 
-#include "features.hpp"
+#include "mic/learned_inputs/decider.hpp"
+#include "mic/learned_inputs/features.hpp"
 
 namespace mic_learned {
+
+// The `mic_contract` attribute of a model exported by mic-learned-export
+// (plugins/policy/learned/export.hpp), which policy/torchscript recognises.
+inline constexpr const char* kExportContract = "mic-learned-graph/1";
 
 struct Batch {
   // The batch's distinct texts W [T, L] (pad: true where no token), encoded
@@ -32,5 +41,18 @@ struct Batch {
 };
 
 Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& device);
+
+// Every tensor of a batch with its field name ("text", "label_index", ...),
+// in declaration order: the inputs of an exported model's forward().
+std::vector<std::pair<std::string, torch::Tensor*>> named_tensors(Batch& b);
+
+// The best-scored visible object of `input` by one row of object scores [M]
+// (-1 when none is visible).
+int best_object(const StepInput& input, const torch::Tensor& object_scores);
+
+// Decider::decide on one row of action scores [N] (-inf where not
+// selectable; softmaxed in double) and object scores [M].
+mic::Action decide(Decider& decider, const StepInput& input, const torch::Tensor& action_scores,
+                   const torch::Tensor& object_scores);
 
 }  // namespace mic_learned

@@ -8,7 +8,7 @@
 #include <map>
 
 #include "duet_hdf5_writer.hpp"
-#include "features.hpp"
+#include "mic/learned_inputs/features.hpp"
 #include "scratch.hpp"
 
 namespace {

@@ -1,4 +1,4 @@
-#include "decider.hpp"
+#include "mic/learned_inputs/decider.hpp"
 
 #include <algorithm>
 

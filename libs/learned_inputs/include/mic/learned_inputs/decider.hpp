@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "features.hpp"
+#include "mic/learned_inputs/features.hpp"
 #include "mic/mic.hpp"
 
 namespace mic_learned {

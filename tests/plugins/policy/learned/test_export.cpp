@@ -1,0 +1,137 @@
+// mic-learned-export (export.hpp): a trained model written as TorchScript
+// scores a batch as the C++ model does, and policy/torchscript runs it to the
+// learned plugin's actions on every step; mismatches are refused by name.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <limits>
+
+#include "agent.hpp"
+#include "export.hpp"
+#include "learned_fixture.hpp"
+#include "mic/learned_inputs/batch.hpp"
+#include "mic/reverie/codebook.hpp"
+
+namespace fs = std::filesystem;
+using namespace mic::testing::learned;
+
+namespace {
+
+// What `mic train` records of the cell: the policy's parameters.
+const char* kCellConfig =
+    R"({"policy": {"name": "learned", "params": {"object_names": "annotations",
+        "codebook": "mic/ROASP/reverie_label_name_clean.json"}}})";
+
+int run_export(const fs::path& folder, const fs::path& out) {
+  const std::string command = std::string("'") + MIC_LEARNED_EXPORT + "' '" + folder.string() + "' '" + out.string() +
+                              "' > '" + out.string() + ".log' 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string read(const fs::path& file) {
+  std::ifstream in(file);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// A trained tiny model (names and cues) and its export.
+struct Exported {
+  Fixture f{"export"};
+  std::unique_ptr<mic::core::CellTrainingWorld> world = f.training(kCellConfig);
+  fs::path file = f.dir / "exported.pt";
+  Exported() {
+    f.policy()->as_trainable()->train(*world);
+    EXPECT_EQ(run_export(f.dir, file), 0) << read(file.string() + ".log");
+  }
+  std::shared_ptr<mic::Policy> torchscript(const std::string& object_names = "annotations") {
+    return mic::testing::load_plugin<mic::Policy>(
+        "torchscript", "{model: '" + file.string() + "', object_names: " + object_names + "}", f.ctx);
+  }
+};
+
+// Scores of the same decisions agree: -inf where the model's are, else to float rounding.
+void expect_close(const torch::Tensor& model, const torch::Tensor& exported, const char* what) {
+  ASSERT_EQ(model.sizes(), exported.sizes()) << what;
+  const torch::Tensor inf = model.isinf();
+  EXPECT_TRUE(torch::equal(inf, exported.isinf())) << what;
+  const torch::Tensor a = model.masked_fill(inf, 0), b = exported.masked_fill(inf, 0);
+  EXPECT_TRUE(torch::allclose(a, b, 1e-5, 1e-6)) << what << ": largest difference "
+                                                  << (a - b).abs().max().item<double>();
+}
+
+}  // namespace
+
+TEST(LearnedExport, TorchscriptActsAsTheLearnedPolicyOnEveryStep) {
+  Exported e;
+  EXPECT_NE(read(e.file.string() + ".log").find("object_names: annotations"), std::string::npos)
+      << "the tool prints the policy line to use";
+  auto learned = e.f.policy();
+  auto exported = e.torchscript();
+  EXPECT_FALSE(actions(*e.world, *learned, exported.get()).empty());
+  const mic::NavMetrics a = e.world->evaluate(learned, "val_seen"), b = e.world->evaluate(exported, "val_seen");
+  EXPECT_EQ(a.sr, b.sr);
+  EXPECT_EQ(a.spl, b.spl);
+  EXPECT_EQ(a.rgs, b.rgs);
+}
+
+TEST(LearnedExport, ABatchOfDecisionsScoresAsTheModelDoes) {
+  Exported e;
+  mic_learned::Agent agent = mic_learned::load_agent(e.f.dir.string(), torch::kCPU);
+  torch::jit::Module module = torch::jit::load(e.file.string());
+  EXPECT_EQ(module.attr("stop_threshold").toDouble(), agent.stop.threshold);
+  // Every decision of the val_seen episodes, as the learned policy walks them.
+  const auto lexicon = std::make_unique<mic_support::ObjectLexicon>(
+      mic_support::ObjectCodebook::load(e.f.ctx.data_path("mic/ROASP/reverie_label_name_clean.json")).class_names());
+  mic_learned::EpisodeState state({&e.f.names, lexicon.get(), nullptr, nullptr});
+  std::vector<mic_learned::StepInput> inputs;
+  auto learned = e.f.policy();
+  for (const auto& id : e.world->episodes("val_seen")) {
+    auto ep = e.world->start("val_seen", id);
+    state.reset();
+    learned->begin_episode(ep->view(), ep->instruction());
+    while (!ep->done()) {
+      inputs.push_back(state.observe(ep->observation(), ep->perception(), ep->instruction(), agent.vocab,
+                                     agent.config.max_text, 15));
+      ep->step(learned->act(ep->observation(), ep->perception(), ep->instruction()));
+    }
+  }
+  ASSERT_GT(inputs.size(), 4u);
+  std::vector<const mic_learned::StepInput*> rows;
+  for (const auto& in : inputs) rows.push_back(&in);
+  mic_learned::Batch batch = mic_learned::collate(rows, torch::kCPU);  // padded: decisions differ in N, M, L
+  torch::NoGradGuard no_grad;
+  const mic_learned::Scores model = agent.net->forward(batch);
+  c10::Dict<std::string, torch::Tensor> named;
+  for (const auto& [name, tensor] : mic_learned::named_tensors(batch)) named.insert(name, *tensor);
+  const auto out = module.forward({named}).toTuple()->elements();
+  expect_close(model.actions, out[0].toTensor(), "actions");
+  expect_close(model.objects, out[1].toTensor(), "objects");
+  expect_close(model.progress, out[2].toTensor(), "progress");
+}
+
+TEST(LearnedExport, MismatchesAreRefusedByName) {
+  Exported e;
+  try {
+    e.torchscript("none");
+    FAIL() << "a names model ran with object_names: none";
+  } catch (const std::runtime_error& err) {
+    EXPECT_NE(std::string(err.what()).find("object_names: annotations"), std::string::npos) << err.what();
+  }
+  // Another contract version.
+  torch::jit::Module module = torch::jit::load(e.file.string());
+  module.setattr("mic_contract", std::string("mic-learned-graph/99"));
+  module.save(e.file.string());
+  try {
+    e.torchscript();
+    FAIL() << "a module of another contract ran";
+  } catch (const std::runtime_error& err) {
+    EXPECT_NE(std::string(err.what()).find("mic_contract"), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("mic-learned-graph/99"), std::string::npos) << err.what();
+  }
+  // The tool on a folder without a finished training.
+  fs::remove(e.f.dir / "finished.json");
+  EXPECT_EQ(run_export(e.f.dir, e.f.dir / "again.pt"), 1);
+  EXPECT_NE(read(e.f.dir / "again.pt.log").find("finished.json"), std::string::npos);
+}
