@@ -9,6 +9,7 @@
 //     once per episode); BENCH_LEARNED_TRACE=file writes a libtorch profile
 //     (chrome://tracing) of 10 scattered updates,
 //   - decisions/s acting one decision at a time (as `mic run` calls act()),
+//     with the C++ model and with its TorchScript export (a ratio),
 //   - greedy rollout episodes/s in batches of 128 (validation) and DAgger
 //     rollout episodes/s (batches of 64, sampling).
 //   bench_learned [--threads N] [--episodes N] [--updates N]
@@ -23,6 +24,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "agent.hpp"
+#include "export.hpp"
 #include "mic/learned_inputs/batch.hpp"
 #include "dataset.hpp"
 #include "mic/reverie/codebook.hpp"
@@ -152,7 +154,17 @@ int main(int argc, char** argv) {
   t = Clock::now();
   const size_t singles = std::min<size_t>(data.size(), 2000);
   for (size_t i = 0; i < singles; ++i) agent.net->forward(mic_learned::collate({&data[i].input}, agent.device));
-  std::printf("acting one decision at a time: %.0f decisions/s\n", singles / since(t));
+  const double cpp_rate = singles / since(t);
+  std::printf("acting one decision at a time: %.0f decisions/s\n", cpp_rate);
+  // The same decisions through the model's TorchScript export (mic-learned-export), as policy/torchscript runs it.
+  torch::jit::Module exported = mic_learned::to_torchscript(agent, {"annotations", mic_support::kObjectCodebookFile});
+  t = Clock::now();
+  for (size_t i = 0; i < singles; ++i) {
+    mic_learned::Batch b = mic_learned::collate({&data[i].input}, agent.device);
+    exported.forward({mic_learned::as_dict(b)});
+  }
+  const double exported_rate = singles / since(t);
+  std::printf("  the TorchScript export: %.0f decisions/s (%.2fx the C++ model)\n", exported_rate, exported_rate / cpp_rate);
 
   std::vector<std::string> val = training.episodes("val_seen");
   t = Clock::now();

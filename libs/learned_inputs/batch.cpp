@@ -53,77 +53,66 @@ void put_feats(const Label& l, F feats) {
   feats[0] = l.score;
   feats[1] = static_cast<float>(l.source);
 }
-}  // namespace
 
-Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& device) {
-  const int64_t B = static_cast<int64_t>(steps.size());
+// The padded widths of a batch: tokens L, nodes N, objects M, labels per
+// row R, image feature widths Dv, Do (0 without features).
+struct Widths {
   int64_t L = 1, N = 1, M = 1, R = 1, Dv = 0, Do = 0;
-  TextTable texts;
-  std::vector<int64_t> text_row;
+};
+
+Widths measure(const std::vector<const StepInput*>& steps) {
+  Widths w;
   for (const auto* s : steps) {
-    text_row.push_back(texts.index(*s->text));
-    L = std::max<int64_t>(L, s->text->ids.size());
-    N = std::max<int64_t>(N, s->nodes.size());
-    M = std::max<int64_t>(M, s->objects.size());
+    w.L = std::max<int64_t>(w.L, s->text->ids.size());
+    w.N = std::max<int64_t>(w.N, s->nodes.size());
+    w.M = std::max<int64_t>(w.M, s->objects.size());
     int64_t labels = 0;
     for (const auto& n : s->nodes) {
       labels += static_cast<int64_t>(n.labels.size());
-      Dv = std::max<int64_t>(Dv, n.image.dim());
+      w.Dv = std::max<int64_t>(w.Dv, n.image.dim());
     }
-    for (const auto& o : s->objects) Do = std::max<int64_t>(Do, o.image.dim());
-    R = std::max(R, labels);
+    for (const auto& o : s->objects) w.Do = std::max<int64_t>(w.Do, o.image.dim());
+    w.R = std::max(w.R, labels);
   }
+  return w;
+}
+
+// Every tensor at its padded size: zeros, pads true (nothing is real yet).
+Batch allocate(int64_t B, int64_t T, const Widths& w) {
   const auto longs = torch::TensorOptions().dtype(torch::kLong);
   const auto bools = torch::TensorOptions().dtype(torch::kBool);
   Batch b;
-  const int64_t T = static_cast<int64_t>(texts.rows().size());
-  b.text = torch::zeros({T, L}, longs);
-  b.segment = torch::zeros({T, L}, longs);
-  b.text_pad = torch::ones({T, L}, bools);
-  b.text_row = torch::tensor(text_row, longs);
-  b.label_index = torch::zeros({B, R}, longs);
-  b.label_feats = torch::zeros({B, R, 2});
-  b.label_pad = torch::ones({B, R}, bools);
-  b.label_owner = torch::zeros({B, R}, longs);
-  b.room_index = torch::zeros({B, N}, longs);
-  b.room_feats = torch::zeros({B, N, 2});
-  b.room_pad = torch::ones({B, N}, bools);
-  b.node_geometry = torch::zeros({B, N, kNodeGeometry});
-  b.node_cues = torch::zeros({B, N, kCueFeatures});
-  b.node_image = torch::zeros({B, N, Dv});
-  b.object_image = torch::zeros({B, M, Do});
-  b.node_type = torch::zeros({B, N}, longs);
-  b.node_pad = torch::ones({B, N}, bools);
-  b.selectable = torch::zeros({B, N}, bools);
-  b.object_index = torch::zeros({B, M}, longs);
-  b.object_feats = torch::zeros({B, M, 2});
-  b.object_name_pad = torch::ones({B, M}, bools);
-  b.object_geometry = torch::zeros({B, M, kObjectGeometry});
-  b.object_pad = torch::ones({B, M}, bools);
-  b.object_target_match = torch::zeros({B, M});
+  b.text = torch::zeros({T, w.L}, longs);
+  b.segment = torch::zeros({T, w.L}, longs);
+  b.text_pad = torch::ones({T, w.L}, bools);
+  b.label_index = torch::zeros({B, w.R}, longs);
+  b.label_feats = torch::zeros({B, w.R, 2});
+  b.label_pad = torch::ones({B, w.R}, bools);
+  b.label_owner = torch::zeros({B, w.R}, longs);
+  b.room_index = torch::zeros({B, w.N}, longs);
+  b.room_feats = torch::zeros({B, w.N, 2});
+  b.room_pad = torch::ones({B, w.N}, bools);
+  b.node_geometry = torch::zeros({B, w.N, kNodeGeometry});
+  b.node_cues = torch::zeros({B, w.N, kCueFeatures});
+  b.node_image = torch::zeros({B, w.N, w.Dv});
+  b.object_image = torch::zeros({B, w.M, w.Do});
+  b.node_type = torch::zeros({B, w.N}, longs);
+  b.node_pad = torch::ones({B, w.N}, bools);
+  b.selectable = torch::zeros({B, w.N}, bools);
+  b.object_index = torch::zeros({B, w.M}, longs);
+  b.object_feats = torch::zeros({B, w.M, 2});
+  b.object_name_pad = torch::ones({B, w.M}, bools);
+  b.object_geometry = torch::zeros({B, w.M, kObjectGeometry});
+  b.object_pad = torch::ones({B, w.M}, bools);
+  b.object_target_match = torch::zeros({B, w.M});
   b.current = torch::zeros({B}, longs);
+  return b;
+}
+
+void fill_texts(Batch& b, const TextTable& texts) {
   auto t = b.text.accessor<int64_t, 2>(), sg = b.segment.accessor<int64_t, 2>();
   auto tp = b.text_pad.accessor<bool, 2>();
-  LabelTable table;
-  auto lw = b.label_index.accessor<int64_t, 2>();
-  auto lf = b.label_feats.accessor<float, 3>();
-  auto lp = b.label_pad.accessor<bool, 2>();
-  auto lo = b.label_owner.accessor<int64_t, 2>();
-  auto rw = b.room_index.accessor<int64_t, 2>();
-  auto rf = b.room_feats.accessor<float, 3>();
-  auto rp = b.room_pad.accessor<bool, 2>();
-  auto ng = b.node_geometry.accessor<float, 3>();
-  auto nc = b.node_cues.accessor<float, 3>();
-  auto nt = b.node_type.accessor<int64_t, 2>();
-  auto np = b.node_pad.accessor<bool, 2>(), sel = b.selectable.accessor<bool, 2>();
-  auto ow = b.object_index.accessor<int64_t, 2>();
-  auto of = b.object_feats.accessor<float, 3>();
-  auto onp = b.object_name_pad.accessor<bool, 2>();
-  auto og = b.object_geometry.accessor<float, 3>();
-  auto op = b.object_pad.accessor<bool, 2>();
-  auto otm = b.object_target_match.accessor<float, 2>();
-  auto cur = b.current.accessor<int64_t, 1>();
-  for (int64_t i = 0; i < T; ++i) {
+  for (size_t i = 0; i < texts.rows().size(); ++i) {
     const Text& text = *texts.rows()[i];
     for (size_t k = 0; k < text.ids.size(); ++k) {
       t[i][k] = text.ids[k];
@@ -131,38 +120,70 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
       tp[i][k] = false;
     }
   }
+}
+
+// Row i's nodes: their labels packed one after the other, rooms, geometry, cues, types.
+void fill_nodes(Batch& b, int64_t i, const StepInput& s, LabelTable& table, const Widths& w) {
+  auto lw = b.label_index.accessor<int64_t, 2>(), lo = b.label_owner.accessor<int64_t, 2>();
+  auto lf = b.label_feats.accessor<float, 3>();
+  auto lp = b.label_pad.accessor<bool, 2>();
+  auto rw = b.room_index.accessor<int64_t, 2>(), nt = b.node_type.accessor<int64_t, 2>();
+  auto rf = b.room_feats.accessor<float, 3>(), ng = b.node_geometry.accessor<float, 3>();
+  auto nc = b.node_cues.accessor<float, 3>();
+  auto rp = b.room_pad.accessor<bool, 2>(), np = b.node_pad.accessor<bool, 2>(), sel = b.selectable.accessor<bool, 2>();
+  int64_t r = 0;
+  for (size_t n = 0; n < s.nodes.size(); ++n) {
+    const StepInput::Node& node = s.nodes[n];
+    for (const Label& label : node.labels) {
+      lw[i][r] = table.index(label);
+      put_feats(label, lf[i][r]);
+      lp[i][r] = false;
+      lo[i][r++] = static_cast<int64_t>(n);
+    }
+    rw[i][n] = table.index(node.room);
+    put_feats(node.room, rf[i][n]);
+    rp[i][n] = node.room.empty();
+    for (int g = 0; g < kNodeGeometry; ++g) ng[i][n][g] = node.geometry[g];
+    for (int c = 0; c < kCueFeatures; ++c) nc[i][n][c] = node.cues[c];
+    if (!node.image.empty()) node.image.write(b.node_image.data_ptr<float>() + (i * w.N + static_cast<int64_t>(n)) * w.Dv);
+    nt[i][n] = node.type;
+    np[i][n] = false;
+    sel[i][n] = node.selectable;
+    if (node.type == kCurrentNode) b.current.accessor<int64_t, 1>()[i] = static_cast<int64_t>(n);
+  }
+}
+
+void fill_objects(Batch& b, int64_t i, const StepInput& s, LabelTable& table, const Widths& w) {
+  auto ow = b.object_index.accessor<int64_t, 2>();
+  auto of = b.object_feats.accessor<float, 3>(), og = b.object_geometry.accessor<float, 3>();
+  auto onp = b.object_name_pad.accessor<bool, 2>(), op = b.object_pad.accessor<bool, 2>();
+  auto otm = b.object_target_match.accessor<float, 2>();
+  for (size_t m = 0; m < s.objects.size(); ++m) {
+    const StepInput::Object& obj = s.objects[m];
+    ow[i][m] = table.index(obj.name);
+    put_feats(obj.name, of[i][m]);
+    onp[i][m] = obj.name.empty();
+    for (int g = 0; g < kObjectGeometry; ++g) og[i][m][g] = obj.geometry[g];
+    op[i][m] = false;
+    otm[i][m] = obj.target_match;
+    if (!obj.image.empty()) obj.image.write(b.object_image.data_ptr<float>() + (i * w.M + static_cast<int64_t>(m)) * w.Do);
+  }
+}
+}  // namespace
+
+Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& device) {
+  TextTable texts;
+  std::vector<int64_t> text_row;
+  for (const auto* s : steps) text_row.push_back(texts.index(*s->text));
+  const Widths w = measure(steps);
+  const int64_t B = static_cast<int64_t>(steps.size());
+  Batch b = allocate(B, static_cast<int64_t>(texts.rows().size()), w);
+  b.text_row = torch::tensor(text_row, torch::TensorOptions().dtype(torch::kLong));
+  fill_texts(b, texts);
+  LabelTable table;
   for (int64_t i = 0; i < B; ++i) {
-    const StepInput& s = *steps[i];
-    int64_t r = 0;
-    for (size_t n = 0; n < s.nodes.size(); ++n) {
-      const StepInput::Node& node = s.nodes[n];
-      for (const Label& label : node.labels) {
-        lw[i][r] = table.index(label);
-        put_feats(label, lf[i][r]);
-        lp[i][r] = false;
-        lo[i][r++] = static_cast<int64_t>(n);
-      }
-      rw[i][n] = table.index(node.room);
-      put_feats(node.room, rf[i][n]);
-      rp[i][n] = node.room.empty();
-      for (int g = 0; g < kNodeGeometry; ++g) ng[i][n][g] = node.geometry[g];
-      for (int c = 0; c < kCueFeatures; ++c) nc[i][n][c] = node.cues[c];
-      if (!node.image.empty()) node.image.write(b.node_image.data_ptr<float>() + (i * N + static_cast<int64_t>(n)) * Dv);
-      nt[i][n] = node.type;
-      np[i][n] = false;
-      sel[i][n] = node.selectable;
-      if (node.type == kCurrentNode) cur[i] = static_cast<int64_t>(n);
-    }
-    for (size_t m = 0; m < s.objects.size(); ++m) {
-      const StepInput::Object& obj = s.objects[m];
-      ow[i][m] = table.index(obj.name);
-      put_feats(obj.name, of[i][m]);
-      onp[i][m] = obj.name.empty();
-      for (int g = 0; g < kObjectGeometry; ++g) og[i][m][g] = obj.geometry[g];
-      op[i][m] = false;
-      otm[i][m] = obj.target_match;
-      if (!obj.image.empty()) obj.image.write(b.object_image.data_ptr<float>() + (i * M + static_cast<int64_t>(m)) * Do);
-    }
+    fill_nodes(b, i, *steps[i], table, w);
+    fill_objects(b, i, *steps[i], table, w);
   }
   b.label_table = table.tensor();
   if (device.is_cpu()) return b;
@@ -197,6 +218,12 @@ std::vector<std::pair<std::string, torch::Tensor*>> named_tensors(Batch& b) {
           {"object_pad", &b.object_pad},
           {"object_target_match", &b.object_target_match},
           {"current", &b.current}};
+}
+
+c10::Dict<std::string, torch::Tensor> as_dict(Batch& b) {
+  c10::Dict<std::string, torch::Tensor> named;
+  for (const auto& [name, tensor] : named_tensors(b)) named.insert(name, *tensor);
+  return named;
 }
 
 int best_object(const StepInput& input, const torch::Tensor& object_scores) {

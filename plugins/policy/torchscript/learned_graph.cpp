@@ -87,9 +87,7 @@ mic::Action LearnedGraphPolicy::act(const mic::Observation& obs, const mic::Perc
   torch::NoGradGuard no_grad;
   const mic_learned::StepInput input = state_.observe(obs, perception, w, vocab_, max_text_, max_actions_);
   mic_learned::Batch batch = mic_learned::collate({&input}, device_);
-  c10::Dict<std::string, torch::Tensor> named;
-  for (const auto& [name, tensor] : mic_learned::named_tensors(batch)) named.insert(name, *tensor);
-  const c10::IValue out = module_.forward({named});
+  const c10::IValue out = module_.forward({mic_learned::as_dict(batch)});
   if (!out.isTuple() || out.toTupleRef().elements().size() != 3)
     throw std::runtime_error("torchscript: a learned-graph module's forward() must return (actions, objects, progress)");
   const torch::Tensor actions = out.toTupleRef().elements()[0].toTensor();

@@ -9,3 +9,6 @@ mic_test(test_learned_export test_export.cpp $<TARGET_OBJECTS:mic_learned_model>
 target_include_directories(test_learned_export PRIVATE ${PROJECT_SOURCE_DIR}/plugins/policy/learned)
 target_compile_definitions(test_learned_export PRIVATE MIC_LEARNED_EXPORT="$<TARGET_FILE:mic-learned-export>")
 add_dependencies(test_learned_export mic_policy_learned mic_policy_torchscript mic_planner_hli mic-learned-export)
+if(MIC_WITH_PYTHON)
+  target_compile_definitions(test_learned_export PRIVATE MIC_TEST_PYTHON="${Python3_EXECUTABLE}")
+endif()

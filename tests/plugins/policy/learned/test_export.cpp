@@ -76,12 +76,10 @@ TEST(LearnedExport, TorchscriptActsAsTheLearnedPolicyOnEveryStep) {
   EXPECT_EQ(a.rgs, b.rgs);
 }
 
-TEST(LearnedExport, ABatchOfDecisionsScoresAsTheModelDoes) {
-  Exported e;
-  mic_learned::Agent agent = mic_learned::load_agent(e.f.dir.string(), torch::kCPU);
-  torch::jit::Module module = torch::jit::load(e.file.string());
-  EXPECT_EQ(module.attr("stop_threshold").toDouble(), agent.stop.threshold);
-  // Every decision of the val_seen episodes, as the learned policy walks them.
+namespace {
+// Every decision of the val_seen episodes as the learned policy walks them,
+// collated into one padded batch (the decisions differ in N, M and L).
+std::vector<mic_learned::StepInput> val_seen_decisions(Exported& e, const mic_learned::Agent& agent) {
   const auto lexicon = std::make_unique<mic_support::ObjectLexicon>(
       mic_support::ObjectCodebook::load(e.f.ctx.data_path("mic/ROASP/reverie_label_name_clean.json")).class_names());
   mic_learned::EpisodeState state({&e.f.names, lexicon.get(), nullptr, nullptr});
@@ -97,19 +95,55 @@ TEST(LearnedExport, ABatchOfDecisionsScoresAsTheModelDoes) {
       ep->step(learned->act(ep->observation(), ep->perception(), ep->instruction()));
     }
   }
-  ASSERT_GT(inputs.size(), 4u);
+  return inputs;
+}
+
+mic_learned::Batch collate_all(const std::vector<mic_learned::StepInput>& inputs) {
   std::vector<const mic_learned::StepInput*> rows;
   for (const auto& in : inputs) rows.push_back(&in);
-  mic_learned::Batch batch = mic_learned::collate(rows, torch::kCPU);  // padded: decisions differ in N, M, L
+  return mic_learned::collate(rows, torch::kCPU);
+}
+}  // namespace
+
+TEST(LearnedExport, ABatchOfDecisionsScoresAsTheModelDoes) {
+  Exported e;
+  mic_learned::Agent agent = mic_learned::load_agent(e.f.dir.string(), torch::kCPU);
+  torch::jit::Module module = torch::jit::load(e.file.string());
+  EXPECT_EQ(module.attr("stop_threshold").toDouble(), agent.stop.threshold);
+  const std::vector<mic_learned::StepInput> inputs = val_seen_decisions(e, agent);
+  ASSERT_GT(inputs.size(), 4u);
+  mic_learned::Batch batch = collate_all(inputs);
   torch::NoGradGuard no_grad;
   const mic_learned::Scores model = agent.net->forward(batch);
-  c10::Dict<std::string, torch::Tensor> named;
-  for (const auto& [name, tensor] : mic_learned::named_tensors(batch)) named.insert(name, *tensor);
-  const auto out = module.forward({named}).toTuple()->elements();
+  const auto out = module.forward({mic_learned::as_dict(batch)}).toTuple()->elements();
   expect_close(model.actions, out[0].toTensor(), "actions");
   expect_close(model.objects, out[1].toTensor(), "objects");
   expect_close(model.progress, out[2].toTensor(), "progress");
 }
+
+#ifdef MIC_TEST_PYTHON
+// Researchers' Python: torch.jit.load reads the module, and its forward on a
+// batch saved here (torch::pickle_save, read by torch.load) gives the model's scores.
+TEST(LearnedExport, PythonTorchLoadsTheModuleAndScoresTheSame) {
+  Exported e;
+  mic_learned::Agent agent = mic_learned::load_agent(e.f.dir.string(), torch::kCPU);
+  mic_learned::Batch batch = collate_all(val_seen_decisions(e, agent));
+  torch::NoGradGuard no_grad;
+  const mic_learned::Scores model = agent.net->forward(batch);
+  auto save = [](const c10::IValue& value, const fs::path& file) {
+    const std::vector<char> bytes = torch::pickle_save(value);
+    std::ofstream(file, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  };
+  save(mic_learned::as_dict(batch), e.f.dir / "batch.pt");
+  save(c10::ivalue::Tuple::create({model.actions, model.objects, model.progress}), e.f.dir / "expected.pt");
+  const std::string command = std::string(MIC_TEST_PYTHON) + " '" + MIC_TEST_SOURCE_DIR +
+                              "/tests/plugins/policy/learned/score_export.py' '" + e.file.string() + "' '" +
+                              (e.f.dir / "batch.pt").string() + "' '" + (e.f.dir / "expected.pt").string() + "' > '" +
+                              (e.f.dir / "python.log").string() + "' 2>&1";
+  const int status = std::system(command.c_str());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read(e.f.dir / "python.log");
+}
+#endif
 
 TEST(LearnedExport, MismatchesAreRefusedByName) {
   Exported e;

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include <ATen/core/Dict.h>
 #include <torch/torch.h>
 
 #include "mic/learned_inputs/decider.hpp"
@@ -45,6 +46,8 @@ Batch collate(const std::vector<const StepInput*>& steps, const torch::Device& d
 // Every tensor of a batch with its field name ("text", "label_index", ...),
 // in declaration order: the inputs of an exported model's forward().
 std::vector<std::pair<std::string, torch::Tensor*>> named_tensors(Batch& b);
+// The same as the Dict[str, Tensor] an exported model's forward() takes.
+c10::Dict<std::string, torch::Tensor> as_dict(Batch& b);
 
 // The best-scored visible object of `input` by one row of object scores [M]
 // (-1 when none is visible).
