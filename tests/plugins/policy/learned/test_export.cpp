@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "agent.hpp"
+#include "error_of.hpp"
 #include "export.hpp"
 #include "learned_fixture.hpp"
 #include "mic/learned_inputs/batch.hpp"
@@ -146,24 +147,17 @@ TEST(LearnedExport, PythonTorchLoadsTheModuleAndScoresTheSame) {
 #endif
 
 TEST(LearnedExport, MismatchesAreRefusedByName) {
+  using mic::testing::error_of;
   Exported e;
-  try {
-    e.torchscript("none");
-    FAIL() << "a names model ran with object_names: none";
-  } catch (const std::runtime_error& err) {
-    EXPECT_NE(std::string(err.what()).find("object_names: annotations"), std::string::npos) << err.what();
-  }
+  const std::string unmarked = error_of([&] { e.torchscript("none"); });
+  EXPECT_NE(unmarked.find("object_names: annotations"), std::string::npos) << "a names model ran unmarked: " << unmarked;
   // Another contract version.
   torch::jit::Module module = torch::jit::load(e.file.string());
   module.setattr("mic_contract", std::string("mic-learned-graph/99"));
   module.save(e.file.string());
-  try {
-    e.torchscript();
-    FAIL() << "a module of another contract ran";
-  } catch (const std::runtime_error& err) {
-    EXPECT_NE(std::string(err.what()).find("mic_contract"), std::string::npos) << err.what();
-    EXPECT_NE(std::string(err.what()).find("mic-learned-graph/99"), std::string::npos) << err.what();
-  }
+  const std::string other = error_of([&] { e.torchscript(); });
+  EXPECT_NE(other.find("mic_contract"), std::string::npos) << other;
+  EXPECT_NE(other.find("mic-learned-graph/99"), std::string::npos) << other;
   // The tool on a folder without a finished training.
   fs::remove(e.f.dir / "finished.json");
   EXPECT_EQ(run_export(e.f.dir, e.f.dir / "again.pt"), 1);
