@@ -151,20 +151,27 @@ int main(int argc, char** argv) {
 
   agent.net->eval();
   torch::NoGradGuard no_grad;
-  t = Clock::now();
-  const size_t singles = std::min<size_t>(data.size(), 2000);
-  for (size_t i = 0; i < singles; ++i) agent.net->forward(mic_learned::collate({&data[i].input}, agent.device));
-  const double cpp_rate = singles / since(t);
-  std::printf("acting one decision at a time: %.0f decisions/s\n", cpp_rate);
-  // The same decisions through the model's TorchScript export (mic-learned-export), as policy/torchscript runs it.
+  // One decision at a time with the C++ model and with its TorchScript export
+  // (mic-learned-export, as policy/torchscript runs it), interleaved in
+  // blocks so that a change of load hits both alike.
   torch::jit::Module exported = mic_learned::to_torchscript(agent, {"annotations", mic_support::kObjectCodebookFile});
-  t = Clock::now();
-  for (size_t i = 0; i < singles; ++i) {
-    mic_learned::Batch b = mic_learned::collate({&data[i].input}, agent.device);
-    exported.forward({mic_learned::as_dict(b)});
+  const size_t singles = std::min<size_t>(data.size(), 2000), block = 250;
+  double cpp_seconds = 0, exported_seconds = 0;
+  for (size_t begin = 0; begin < singles; begin += block) {
+    const size_t end = std::min(singles, begin + block);
+    t = Clock::now();
+    for (size_t i = begin; i < end; ++i) agent.net->forward(mic_learned::collate({&data[i].input}, agent.device));
+    cpp_seconds += since(t);
+    t = Clock::now();
+    for (size_t i = begin; i < end; ++i) {
+      mic_learned::Batch b = mic_learned::collate({&data[i].input}, agent.device);
+      exported.forward({mic_learned::as_dict(b)});
+    }
+    exported_seconds += since(t);
   }
-  const double exported_rate = singles / since(t);
-  std::printf("  the TorchScript export: %.0f decisions/s (%.2fx the C++ model)\n", exported_rate, exported_rate / cpp_rate);
+  std::printf("acting one decision at a time: %.0f decisions/s\n", singles / cpp_seconds);
+  std::printf("  the TorchScript export: %.0f decisions/s (%.2fx the C++ model)\n", singles / exported_seconds,
+              cpp_seconds / exported_seconds);
 
   std::vector<std::string> val = training.episodes("val_seen");
   t = Clock::now();
