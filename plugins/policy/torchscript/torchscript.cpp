@@ -304,12 +304,13 @@ class TorchScriptPolicy : public mic::Policy {
 }  // namespace
 
 MIC_PLUGIN(TorchScriptPolicy, "torchscript", "1.1.0",
-           "runs an exported TorchScript policy through a documented tensor contract",
+           "runs an exported TorchScript policy: a learned model from mic-learned-export, or any module through the "
+           "documented local tensor contract",
            mic::required("model", mic::ParamType::String,
                          "the TorchScript file (torch.jit.save, or mic-learned-export for a learned model)"),
            mic::param("tokenizer", "gpt2", "local contract: gpt2, wordpiece or words (see the header)"),
-           mic::param("vocab", "tokenizers/gpt2", "gpt2: folder of encoder.json + vocab.bpe; wordpiece: vocab.txt; "
-                                                  "words: one word a line"),
+           mic::param("vocab", "tokenizers/gpt2", "local contract: for gpt2 the folder of encoder.json + vocab.bpe; "
+                                                  "wordpiece: vocab.txt; words: one word a line"),
            mic::param("max_tokens", 128, "local contract: instruction tokens kept (L)"),
            mic::param("hash_dim", 64, "local contract: size of the hashed bag of words in each feature row"),
            mic::param("object_names", "none",
