@@ -3,8 +3,6 @@
 // learned plugin's actions on every step; mismatches are refused by name.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
 #include <cstdlib>
 #include <limits>
 
@@ -14,6 +12,7 @@
 #include "learned_fixture.hpp"
 #include "mic/learned_inputs/batch.hpp"
 #include "mic/reverie/codebook.hpp"
+#include "run_command.hpp"
 
 namespace fs = std::filesystem;
 using namespace mic::testing::learned;
@@ -25,16 +24,10 @@ const char* kCellConfig =
     R"({"policy": {"name": "learned", "params": {"object_names": "annotations",
         "codebook": "mic/ROASP/reverie_label_name_clean.json"}}})";
 
-int run_export(const fs::path& folder, const fs::path& out) {
-  const std::string command = std::string("'") + MIC_LEARNED_EXPORT + "' '" + folder.string() + "' '" + out.string() +
-                              "' > '" + out.string() + ".log' 2>&1";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::string read(const fs::path& file) {
-  std::ifstream in(file);
-  return std::string(std::istreambuf_iterator<char>(in), {});
+mic::testing::CommandResult run_export(const fs::path& folder, const fs::path& out) {
+  using mic::testing::shell_quote;
+  return mic::testing::run_command(shell_quote(MIC_LEARNED_EXPORT) + " " + shell_quote(folder.string()) + " " +
+                                   shell_quote(out.string()));
 }
 
 // A trained tiny model (names and cues) and its export.
@@ -42,9 +35,11 @@ struct Exported {
   Fixture f{"export"};
   std::unique_ptr<mic::core::CellTrainingWorld> world = f.training(kCellConfig);
   fs::path file = f.dir / "exported.pt";
+  mic::testing::CommandResult export_run;
   Exported() {
     f.policy()->as_trainable()->train(*world);
-    EXPECT_EQ(run_export(f.dir, file), 0) << read(file.string() + ".log");
+    export_run = run_export(f.dir, file);
+    EXPECT_EQ(export_run.status, 0) << export_run.err;
   }
   std::shared_ptr<mic::Policy> torchscript(const std::string& object_names = "annotations") {
     return mic::testing::load_plugin<mic::Policy>(
@@ -66,7 +61,7 @@ void expect_close(const torch::Tensor& model, const torch::Tensor& exported, con
 
 TEST(LearnedExport, TorchscriptActsAsTheLearnedPolicyOnEveryStep) {
   Exported e;
-  EXPECT_NE(read(e.file.string() + ".log").find("object_names: annotations"), std::string::npos)
+  EXPECT_NE(e.export_run.out.find("object_names: annotations"), std::string::npos)
       << "the tool prints the policy line to use";
   auto learned = e.f.policy();
   auto exported = e.torchscript();
@@ -137,12 +132,13 @@ TEST(LearnedExport, PythonTorchLoadsTheModuleAndScoresTheSame) {
   };
   save(mic_learned::as_dict(batch), e.f.dir / "batch.pt");
   save(c10::ivalue::Tuple::create({model.actions, model.objects, model.progress}), e.f.dir / "expected.pt");
-  const std::string command = std::string(MIC_TEST_PYTHON) + " '" + MIC_TEST_SOURCE_DIR +
-                              "/tests/plugins/policy/learned/score_export.py' '" + e.file.string() + "' '" +
-                              (e.f.dir / "batch.pt").string() + "' '" + (e.f.dir / "expected.pt").string() + "' > '" +
-                              (e.f.dir / "python.log").string() + "' 2>&1";
-  const int status = std::system(command.c_str());
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read(e.f.dir / "python.log");
+  using mic::testing::shell_quote;
+  const auto python = mic::testing::run_command(
+      shell_quote(MIC_TEST_PYTHON) + " " +
+      shell_quote(std::string(MIC_TEST_SOURCE_DIR) + "/tests/plugins/policy/learned/score_export.py") + " " +
+      shell_quote(e.file.string()) + " " + shell_quote((e.f.dir / "batch.pt").string()) + " " +
+      shell_quote((e.f.dir / "expected.pt").string()));
+  EXPECT_EQ(python.status, 0) << python.out << python.err;
 }
 #endif
 
@@ -160,6 +156,7 @@ TEST(LearnedExport, MismatchesAreRefusedByName) {
   EXPECT_NE(other.find("mic-learned-graph/99"), std::string::npos) << other;
   // The tool on a folder without a finished training.
   fs::remove(e.f.dir / "finished.json");
-  EXPECT_EQ(run_export(e.f.dir, e.f.dir / "again.pt"), 1);
-  EXPECT_NE(read(e.f.dir / "again.pt.log").find("finished.json"), std::string::npos);
+  const auto again = run_export(e.f.dir, e.f.dir / "again.pt");
+  EXPECT_EQ(again.status, 1);
+  EXPECT_NE(again.err.find("finished.json"), std::string::npos) << again.err;
 }
