@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
   std::map<std::string, int> counts;
   std::vector<std::string> ids = training.episodes("train");
   ids.resize(std::min<size_t>(ids.size(), episodes));
-  mic_learned::count_training_words(training, ids, &names, counts);
+  mic_learned::count_training_words(training, "train", ids, &names, counts);
   agent.vocab = mic_learned::Vocabulary::build(counts, 2, 64);
   agent.config.vocab_size = agent.vocab.size();
   torch::manual_seed(0);
@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
   std::vector<mic_learned::Decision> data;
 
   auto t = Clock::now();
-  mic_learned::collect(training, agent, ids, spec, 64, rng, traces, data);
+  mic_learned::collect(training, agent, "train", ids, spec, 64, rng, traces, data);
   std::printf("teacher-forced: %zu decisions from %zu episodes, %.0f decisions/s\n", data.size(), ids.size(),
               data.size() / since(t));
 
@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
   spec.mode = mic_learned::RolloutMode::Policy;
   std::vector<mic_learned::Decision> dagger;
   t = Clock::now();
-  mic_learned::collect(training, agent, ids, spec, 64, rng, traces, dagger);
+  mic_learned::collect(training, agent, "train", ids, spec, 64, rng, traces, dagger);
   std::printf("DAgger rollouts (batches of 64, sample_prob 1): %.1f episodes/s, %zu decisions\n", ids.size() / since(t),
               dagger.size());
   return 0;

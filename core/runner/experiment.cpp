@@ -322,6 +322,8 @@ CellConfig choose_cell(const Parser& p, const YAML::Node& root, CellValues& valu
   if (const Entry* s = values.value("seed")) cell.seed = static_cast<std::uint64_t>(p.integer(s->value, "seed", 0));
   cell.max_actions = 15;
   if (const Entry* m = values.value("max_actions")) cell.max_actions = static_cast<int>(p.integer(m->value, "max_actions", 1));
+  if (const Entry* t = values.value("train_synthetic"))
+    cell.train_synthetic = static_cast<int>(p.integer(t->value, "train_synthetic", 0));
 
   if (const Entry* pl = values.value("planner")) {
     if (pl->value.IsSequence()) {
@@ -352,7 +354,7 @@ json resolved_config(const CellConfig& cell, const Experiment& ex) {
   for (const auto& pc : cell.planners) planners.push_back(pc.to_json());
   // "format": the plugin ABI, so results of another contract (another W
   // and record layout) never share a folder with these.
-  return {{"format", MIC_PLUGIN_ABI_VERSION},
+  json j = {{"format", MIC_PLUGIN_ABI_VERSION},
           {"split", cell.split},
           {"episodes", cell.episodes.to_json()},
           {"max_actions", cell.max_actions},
@@ -363,6 +365,9 @@ json resolved_config(const CellConfig& cell, const Experiment& ex) {
           {"policy", cell.policy.to_json()},
           {"lm", cell.lm ? cell.lm->to_json() : json(nullptr)},
           {"data", ex.data_overrides}};
+  // Only when set, so that cells without it keep their hash (and model folder).
+  if (cell.train_synthetic > 0) j["train_synthetic"] = cell.train_synthetic;
+  return j;
 }
 
 // A cell's label on one axis, as its name shows it.
@@ -379,6 +384,7 @@ std::string axis_label(const std::string& axis, const CellConfig& cell, const Ce
   if (axis == "seed") return "seed" + std::to_string(cell.seed);
   if (axis == "split") return cell.split;
   if (axis == "max_actions") return "max" + std::to_string(cell.max_actions);
+  if (axis == "train_synthetic") return "syn" + std::to_string(cell.train_synthetic);
   const Entry* e = values.value(axis);
   return param_axis(axis)->second + "=" + (e && e->value.IsScalar() ? e->value.Scalar() : "?");
 }

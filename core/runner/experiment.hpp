@@ -71,6 +71,9 @@ struct CellConfig {
   std::string group;  // the name without the seed part (cells averaged over seeds share it)
   std::string split;
   int max_actions = 15;
+  // Synthetic REVERIE-style episodes per training path that `mic train`
+  // adds to a trainable policy's data (training/synthetic_episodes.hpp).
+  int train_synthetic = 0;
   std::uint64_t seed = 0;
   EpisodeSelection episodes;
   std::vector<PluginChoice> planners;  // the chain, in order

@@ -82,6 +82,7 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   o.threads = options.threads;
   o.max_actions = cell.max_actions;
   o.heldout_scans = options.heldout_scans;
+  o.synthetic_per_path = cell.train_synthetic;
   for (const auto& p : cell.planners) o.planner_names.push_back(p.label());
   o.perceiver_name = cell.perceiver.label();
   o.policy_name = cell.policy.label();
@@ -96,7 +97,8 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   std::string held;
   for (const auto& s : training.heldout()) held += (held.empty() ? "" : " ") + s;
   training.log("training cell " + cell.name + " (" + std::to_string(training.episodes("train").size()) +
-               " train episodes; held out for validation: " + held + ") into " + result.dir.string());
+               " train episodes, " + std::to_string(training.episodes("train_synthetic").size()) +
+               " synthetic; held out for validation: " + held + ") into " + result.dir.string());
   if (!finished) trainable->train(training);
 
   if (options.evaluate) {

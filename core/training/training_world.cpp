@@ -11,6 +11,7 @@
 
 #include "mic/base/sha256.hpp"
 #include "runner/episode_loop.hpp"
+#include "training/synthetic_episodes.hpp"
 #include "world/evaluation.hpp"
 
 namespace mic::core {
@@ -18,6 +19,8 @@ namespace mic::core {
 using base::sha256_hex;
 
 namespace {
+
+const std::string kSplits = "train, train_synthetic, train_heldout, val_seen";
 
 void stderr_log(const std::string& line) {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -139,6 +142,13 @@ CellTrainingWorld::CellTrainingWorld(std::shared_ptr<const World> world, std::fu
   heldout_ = heldout_scans(train, val, options_.heldout_scans);
   const std::set<std::string> held(heldout_.begin(), heldout_.end());
   for (const auto& e : train) splits_[held.count(e.scan) ? "train_heldout" : "train"].push_back(&e);
+  // Made from the training split only: never from the held-out slice or val_seen.
+  synthetic_ = synthetic_episodes(*world_, splits_["train"], options_.synthetic_per_path);
+  auto& synthetic = splits_["train_synthetic"];
+  for (const auto& e : synthetic_) {
+    synthetic_index_.emplace(e.instr_id, synthetic.size());
+    synthetic.push_back(&e);
+  }
   if (!val.empty()) {
     for (const auto& e : world_->episodes("val_seen")) splits_["val_seen"].push_back(&e);
   }
@@ -150,7 +160,7 @@ void CellTrainingWorld::log(const std::string& line) { options_.log(line); }
 
 std::vector<std::string> CellTrainingWorld::episodes(const std::string& split) const {
   auto it = splits_.find(split);
-  if (it == splits_.end()) throw std::invalid_argument("training world: no split '" + split + "' (train, train_heldout, val_seen)");
+  if (it == splits_.end()) throw std::invalid_argument("training world: no split '" + split + "' (" + kSplits + ")");
   std::vector<std::string> ids;
   ids.reserve(it->second.size());
   for (const Episode* e : it->second) ids.push_back(e->instr_id);
@@ -159,7 +169,13 @@ std::vector<std::string> CellTrainingWorld::episodes(const std::string& split) c
 
 const Episode& CellTrainingWorld::find(const std::string& split, const std::string& instr_id) const {
   const std::string source = split == "val_seen" ? "val_seen" : "train";
-  if (!splits_.count(split)) throw std::invalid_argument("training world: no split '" + split + "' (train, train_heldout, val_seen)");
+  if (!splits_.count(split)) throw std::invalid_argument("training world: no split '" + split + "' (" + kSplits + ")");
+  if (split == "train_synthetic") {
+    auto it = synthetic_index_.find(instr_id);
+    if (it == synthetic_index_.end())
+      throw std::invalid_argument("training world: no episode '" + instr_id + "' in split train_synthetic");
+    return *splits_.at(split)[it->second];
+  }
   const Episode* e = world_->find_episode(source, instr_id);
   const bool held = e && std::binary_search(heldout_.begin(), heldout_.end(), e->scan);
   if (!e || (split == "train" && held) || (split == "train_heldout" && !held))
@@ -181,7 +197,8 @@ Agent CellTrainingWorld::agent(std::shared_ptr<mic::Policy> policy) {
 
 std::unique_ptr<mic::TrainingEpisode> CellTrainingWorld::start(const std::string& split, const std::string& instr_id) {
   const Episode& e = find(split, instr_id);
-  return std::make_unique<CellTrainingEpisode>(*this, *world_, e, agent(nullptr), options_.max_actions, split == "train");
+  const bool supervised = split == "train" || split == "train_synthetic";
+  return std::make_unique<CellTrainingEpisode>(*this, *world_, e, agent(nullptr), options_.max_actions, supervised);
 }
 
 namespace {

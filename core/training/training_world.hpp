@@ -32,6 +32,9 @@ struct TrainingOptions {
   int threads = 2;
   int max_actions = 15;
   int heldout_scans = 6;  // size of the scan-disjoint validation slice of train
+  // Synthetic episodes per training path, the split "train_synthetic"
+  // (training/synthetic_episodes.hpp); 0: that split is empty.
+  int synthetic_per_path = 0;
   // For the episode loop's error messages.
   std::vector<std::string> planner_names;
   std::string perceiver_name = "perceiver", policy_name = "policy";
@@ -89,7 +92,9 @@ class CellTrainingWorld : public mic::TrainingWorld {
   TrainingOptions options_;
   std::string hash_;
   std::vector<std::string> heldout_;
-  std::map<std::string, std::vector<const Episode*>> splits_;  // "train", "train_heldout", "val_seen"
+  std::vector<Episode> synthetic_;  // splits_["train_synthetic"] points into it
+  std::map<std::string, size_t> synthetic_index_;  // instr_id -> position in splits_["train_synthetic"]
+  std::map<std::string, std::vector<const Episode*>> splits_;  // "train", "train_synthetic", "train_heldout", "val_seen"
   std::mutex pool_mutex_;
   std::vector<PlannerChain> idle_planners_;
 };

@@ -40,7 +40,7 @@ class TrainingEpisode {
   // ends the episode as failed, as at evaluation.
   virtual void step(const Action& action) = 0;
 
-  // Supervision, on the training split only: elsewhere these throw
+  // Supervision, on the training splits only: elsewhere these throw
   // std::logic_error, so validation cannot read ground truth.
   // The next viewpoint on a shortest path from here to the goal; "" = STOP.
   virtual std::string teacher() const = 0;
@@ -56,8 +56,10 @@ class TrainingWorld {
  public:
   virtual ~TrainingWorld() = default;
   // Instruction ids of a split, in file order: "train" (REVERIE train minus
-  // the held-out scans), "train_heldout" (a scan-disjoint slice of train, for
-  // validation) and "val_seen".
+  // the held-out scans), "train_synthetic" (REVERIE-style episodes made from
+  // the "train" paths when the cell sets `train_synthetic: N`, else empty;
+  // supervised like "train"), "train_heldout" (a scan-disjoint slice of
+  // train, for validation) and "val_seen".
   virtual std::vector<std::string> episodes(const std::string& split) const = 0;
   // Starts an episode (runs the planners' begin_episode and the first
   // perception). Throws std::invalid_argument for an unknown split or id.

@@ -92,13 +92,13 @@ struct Rollouts {
 
 }  // namespace
 
-void collect(mic::TrainingWorld& world, Agent& agent, const std::vector<std::string>& ids, const RolloutSpec& spec,
-             int batch, std::mt19937_64& rng, std::vector<std::vector<int>>& traces, std::vector<Decision>& out) {
+void collect(mic::TrainingWorld& world, Agent& agent, const std::string& split, const std::vector<std::string>& ids,
+             const RolloutSpec& spec, int batch, std::mt19937_64& rng, std::vector<std::vector<int>>& traces, std::vector<Decision>& out) {
   if (spec.mode != RolloutMode::Teacher) traces.resize(ids.size());
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   for (size_t at = 0; at < ids.size(); at += static_cast<size_t>(batch)) {
     const size_t end = std::min(ids.size(), at + static_cast<size_t>(batch));
-    Rollouts r(world, "train", std::vector<std::string>(ids.begin() + at, ids.begin() + end), spec.sources);
+    Rollouts r(world, split, std::vector<std::string>(ids.begin() + at, ids.begin() + end), spec.sources);
     if (spec.mode == RolloutMode::Policy)
       for (size_t i = at; i < end; ++i) traces[i].clear();
     for (size_t step = 0; r.next(agent, spec.max_actions); ++step) {
@@ -172,10 +172,10 @@ mic::NavMetrics validate(mic::TrainingWorld& world, Agent& agent, const std::str
   return world.score(split, done);
 }
 
-void count_training_words(mic::TrainingWorld& world, const std::vector<std::string>& ids,
+void count_training_words(mic::TrainingWorld& world, const std::string& split, const std::vector<std::string>& ids,
                           const mic::Annotations* names, std::map<std::string, int>& counts) {
   for (const auto& id : ids) {
-    auto ep = world.start("train", id);
+    auto ep = world.start(split, id);
     while (!ep->done()) {
       count_words(ep->instruction(), ep->observation(), ep->perception(), names, counts);
       const std::string next = ep->teacher();

@@ -33,11 +33,11 @@ struct RolloutSpec {
   FeatureSources sources;
 };
 
-// Rolls out `ids` of the training split in batches of `batch` episodes and
+// Rolls out `ids` of a training `split` ("train" or "train_synthetic") in batches of `batch` episodes and
 // appends their labelled decisions to `out`. Policy mode writes the chosen
 // node indices per episode to `traces` (parallel to ids); Replay reads them.
-void collect(mic::TrainingWorld& world, Agent& agent, const std::vector<std::string>& ids, const RolloutSpec& spec,
-             int batch, std::mt19937_64& rng, std::vector<std::vector<int>>& traces, std::vector<Decision>& out);
+void collect(mic::TrainingWorld& world, Agent& agent, const std::string& split, const std::vector<std::string>& ids,
+             const RolloutSpec& spec, int batch, std::mt19937_64& rng, std::vector<std::vector<int>>& traces, std::vector<Decision>& out);
 
 // A shuffled order of all of `data` in which the decisions sharing a text W
 // (an episode's, with those of its DAgger rollouts) are consecutive, the
@@ -52,7 +52,7 @@ mic::NavMetrics validate(mic::TrainingWorld& world, Agent& agent, const std::str
                          const std::vector<std::string>& ids, const RolloutSpec& spec, int batch, StopRule rule);
 
 // Words of W and of what is perceived along the teacher's moves (for the vocabulary).
-void count_training_words(mic::TrainingWorld& world, const std::vector<std::string>& ids,
+void count_training_words(mic::TrainingWorld& world, const std::string& split, const std::vector<std::string>& ids,
                           const mic::Annotations* names, std::map<std::string, int>& counts);
 
 }  // namespace mic_learned

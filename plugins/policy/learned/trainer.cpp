@@ -206,9 +206,14 @@ void Trainer::rebuild(const std::vector<std::string>& train_ids, int rounds) {
   std::vector<std::vector<int>> none;
   RolloutSpec teacher = spec_;
   teacher.mode = RolloutMode::Teacher;
-  collect(world_, a_, train_ids, teacher, 64, unused, none, data_);
+  collect(world_, a_, "train", train_ids, teacher, 64, unused, none, data_);
+  // The cell's synthetic episodes (`train_synthetic: N`; none by default) are
+  // teacher-forced data only: DAgger rolls out REVERIE's own episodes.
+  const std::vector<std::string> synthetic = world_.episodes("train_synthetic");
+  collect(world_, a_, "train_synthetic", synthetic, teacher, 64, unused, none, data_);
   world_.log("learned: " + std::to_string(data_.size()) + " teacher-forced decisions from " +
-             std::to_string(train_ids.size()) + " episodes in " + std::to_string(seconds_since(started)) + " s");
+             std::to_string(train_ids.size()) + " episodes and " + std::to_string(synthetic.size()) +
+             " synthetic ones in " + std::to_string(seconds_since(started)) + " s");
   const int dagger_rounds = rounds - 1;  // round 0 is teacher forcing only
   if (dagger_rounds <= 0) return;
   const std::string file = in(folder_, "traces.json");
@@ -220,7 +225,7 @@ void Trainer::rebuild(const std::vector<std::string>& train_ids, int rounds) {
   replay.mode = RolloutMode::Replay;
   for (const auto& r : traces_) {
     std::vector<std::vector<int>> traces = r.at("traces").get<std::vector<std::vector<int>>>();
-    collect(world_, a_, r.at("ids").get<std::vector<std::string>>(), replay, 64, unused, traces, data_);
+    collect(world_, a_, "train", r.at("ids").get<std::vector<std::string>>(), replay, 64, unused, traces, data_);
   }
   world_.log("learned: replayed " + std::to_string(dagger_rounds) + " DAgger rounds: " + std::to_string(data_.size()) + " decisions");
 }
@@ -236,7 +241,7 @@ void Trainer::dagger(const std::vector<std::string>& train_ids, int round) {
   const size_t before = data_.size();
   const auto started = Clock::now();
   a_.net->eval();
-  collect(world_, a_, ids, policy, 64, rng, traces, data_);
+  collect(world_, a_, "train", ids, policy, 64, rng, traces, data_);
   const double secs = seconds_since(started);
   rollout_eps_per_s_ = ids.size() / std::max(1e-9, secs);
   traces_.push_back({{"round", round}, {"ids", ids}, {"traces", traces}});
@@ -409,7 +414,8 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
     a.vocab = Vocabulary::parse(mic::base::read_text(in(folder, "vocab.txt")), a.config.oov_buckets);
   } else {
     std::map<std::string, int> counts;
-    count_training_words(world, train_ids, sources.names, counts);
+    count_training_words(world, "train", train_ids, sources.names, counts);
+    count_training_words(world, "train_synthetic", world.episodes("train_synthetic"), sources.names, counts);
     a.vocab = Vocabulary::build(counts, p.min_count, a.config.oov_buckets);
     a.config.vocab_size = a.vocab.size();
     world.log("learned: vocabulary of " + std::to_string(a.vocab.words().size()) + " words from " +

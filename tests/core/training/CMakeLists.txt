@@ -6,3 +6,5 @@ target_include_directories(test_train_cell PRIVATE ${PROJECT_SOURCE_DIR}/tests/c
 target_compile_definitions(test_train_cell PRIVATE
   MIC_RUNNER_FIXTURE_PLUGINS="${CMAKE_BINARY_DIR}/tests/core/runner/fixture_plugins")
 add_dependencies(test_train_cell mic mic_planner_hli mic_test_fixture_walker_policy mic_test_fixture_rooms_perceiver)
+# The synthetic REVERIE-style training episodes (unit, and on ../shared/data).
+mic_test(test_synthetic_episodes test_synthetic_episodes.cpp LIBS mic_training)
