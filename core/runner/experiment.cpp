@@ -324,6 +324,7 @@ CellConfig choose_cell(const Parser& p, const YAML::Node& root, CellValues& valu
   if (const Entry* m = values.value("max_actions")) cell.max_actions = static_cast<int>(p.integer(m->value, "max_actions", 1));
   if (const Entry* t = values.value("train_synthetic"))
     cell.train_synthetic = static_cast<int>(p.integer(t->value, "train_synthetic", 0));
+  if (const Entry* r = values.value("train_r2r")) cell.train_r2r = static_cast<int>(p.integer(r->value, "train_r2r", 0));
 
   if (const Entry* pl = values.value("planner")) {
     if (pl->value.IsSequence()) {
@@ -365,8 +366,9 @@ json resolved_config(const CellConfig& cell, const Experiment& ex) {
           {"policy", cell.policy.to_json()},
           {"lm", cell.lm ? cell.lm->to_json() : json(nullptr)},
           {"data", ex.data_overrides}};
-  // Only when set, so that cells without it keep their hash (and model folder).
+  // Only when set, so that cells without them keep their hash (and model folder).
   if (cell.train_synthetic > 0) j["train_synthetic"] = cell.train_synthetic;
+  if (cell.train_r2r > 0) j["train_r2r"] = cell.train_r2r;
   return j;
 }
 
@@ -385,6 +387,7 @@ std::string axis_label(const std::string& axis, const CellConfig& cell, const Ce
   if (axis == "split") return cell.split;
   if (axis == "max_actions") return "max" + std::to_string(cell.max_actions);
   if (axis == "train_synthetic") return "syn" + std::to_string(cell.train_synthetic);
+  if (axis == "train_r2r") return "r2r" + std::to_string(cell.train_r2r);
   const Entry* e = values.value(axis);
   return param_axis(axis)->second + "=" + (e && e->value.IsScalar() ? e->value.Scalar() : "?");
 }

@@ -74,6 +74,9 @@ struct CellConfig {
   // Synthetic REVERIE-style episodes per training path that `mic train`
   // adds to a trainable policy's data (training/synthetic_episodes.hpp).
   int train_synthetic = 0;
+  // R2R train instructions per path (the first N, in the training houses)
+  // that `mic train` adds likewise.
+  int train_r2r = 0;
   std::uint64_t seed = 0;
   EpisodeSelection episodes;
   std::vector<PluginChoice> planners;  // the chain, in order

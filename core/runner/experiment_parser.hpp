@@ -25,7 +25,7 @@ inline const std::vector<std::string> kTopKeys = {"name",        "description", 
                                                   "episodes",    "max_actions", "plugin_path", "lm_cache", "defaults",
                                                   "matrix",      "exclude",     "include"};
 inline const std::vector<std::string> kPluginAxes = {"planner", "perceiver", "demo_selector", "policy", "lm"};
-inline const std::vector<std::string> kValueAxes = {"split", "seed", "max_actions", "train_synthetic"};
+inline const std::vector<std::string> kValueAxes = {"split", "seed", "max_actions", "train_synthetic", "train_r2r"};
 
 inline bool contains(const std::vector<std::string>& v, const std::string& s) {
   return std::find(v.begin(), v.end(), s) != v.end();

@@ -20,7 +20,7 @@ using base::sha256_hex;
 
 namespace {
 
-const std::string kSplits = "train, train_synthetic, train_heldout, val_seen";
+const std::string kSplits = "train, train_synthetic, train_r2r, train_heldout, val_seen";
 
 void stderr_log(const std::string& line) {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -142,19 +142,34 @@ CellTrainingWorld::CellTrainingWorld(std::shared_ptr<const World> world, std::fu
   heldout_ = heldout_scans(train, val, options_.heldout_scans);
   const std::set<std::string> held(heldout_.begin(), heldout_.end());
   for (const auto& e : train) splits_[held.count(e.scan) ? "train_heldout" : "train"].push_back(&e);
-  // Made from the training split only: never from the held-out slice or val_seen.
-  synthetic_ = synthetic_episodes(*world_, splits_["train"], options_.synthetic_per_path);
-  auto& synthetic = splits_["train_synthetic"];
-  for (const auto& e : synthetic_) {
-    synthetic_index_.emplace(e.instr_id, synthetic.size());
-    synthetic.push_back(&e);
+  // Made from, or in the houses of, the training split only: never from the
+  // held-out slice or val_seen.
+  own("train_synthetic", synthetic_episodes(*world_, splits_["train"], options_.synthetic_per_path));
+  std::set<std::string> train_scans;
+  for (const Episode* e : splits_["train"]) train_scans.insert(e->scan);
+  std::vector<Episode> r2r;
+  for (auto& e : options_.r2r) {
+    const int k = std::stoi(e.instr_id.substr(e.instr_id.rfind('_') + 1));
+    if (train_scans.count(e.scan) && k < options_.r2r_per_path) r2r.push_back(std::move(e));
   }
+  options_.r2r.clear();
+  own("train_r2r", std::move(r2r));
   if (!val.empty()) {
     for (const auto& e : world_->episodes("val_seen")) splits_["val_seen"].push_back(&e);
   }
 }
 
 CellTrainingWorld::~CellTrainingWorld() = default;
+
+void CellTrainingWorld::own(const std::string& split, std::vector<Episode> episodes) {
+  std::vector<Episode>& kept = owned_[split] = std::move(episodes);
+  auto& index = owned_index_[split];
+  auto& ids = splits_[split];
+  for (const auto& e : kept) {
+    index.emplace(e.instr_id, ids.size());
+    ids.push_back(&e);
+  }
+}
 
 void CellTrainingWorld::log(const std::string& line) { options_.log(line); }
 
@@ -170,10 +185,10 @@ std::vector<std::string> CellTrainingWorld::episodes(const std::string& split) c
 const Episode& CellTrainingWorld::find(const std::string& split, const std::string& instr_id) const {
   const std::string source = split == "val_seen" ? "val_seen" : "train";
   if (!splits_.count(split)) throw std::invalid_argument("training world: no split '" + split + "' (" + kSplits + ")");
-  if (split == "train_synthetic") {
-    auto it = synthetic_index_.find(instr_id);
-    if (it == synthetic_index_.end())
-      throw std::invalid_argument("training world: no episode '" + instr_id + "' in split train_synthetic");
+  if (auto owned = owned_index_.find(split); owned != owned_index_.end()) {
+    auto it = owned->second.find(instr_id);
+    if (it == owned->second.end())
+      throw std::invalid_argument("training world: no episode '" + instr_id + "' in split " + split);
     return *splits_.at(split)[it->second];
   }
   const Episode* e = world_->find_episode(source, instr_id);
@@ -197,7 +212,7 @@ Agent CellTrainingWorld::agent(std::shared_ptr<mic::Policy> policy) {
 
 std::unique_ptr<mic::TrainingEpisode> CellTrainingWorld::start(const std::string& split, const std::string& instr_id) {
   const Episode& e = find(split, instr_id);
-  const bool supervised = split == "train" || split == "train_synthetic";
+  const bool supervised = split == "train" || owned_.count(split) != 0;
   return std::make_unique<CellTrainingEpisode>(*this, *world_, e, agent(nullptr), options_.max_actions, supervised);
 }
 

@@ -35,6 +35,11 @@ struct TrainingOptions {
   // Synthetic episodes per training path, the split "train_synthetic"
   // (training/synthetic_episodes.hpp); 0: that split is empty.
   int synthetic_per_path = 0;
+  // R2R episodes (world/episodes.hpp, load_r2r_episodes) for the split
+  // "train_r2r": those in the houses of the training split, the first
+  // `r2r_per_path` instructions of each path; 0: that split is empty.
+  std::vector<Episode> r2r;
+  int r2r_per_path = 0;
   // For the episode loop's error messages.
   std::vector<std::string> planner_names;
   std::string perceiver_name = "perceiver", policy_name = "policy";
@@ -92,9 +97,12 @@ class CellTrainingWorld : public mic::TrainingWorld {
   TrainingOptions options_;
   std::string hash_;
   std::vector<std::string> heldout_;
-  std::vector<Episode> synthetic_;  // splits_["train_synthetic"] points into it
-  std::map<std::string, size_t> synthetic_index_;  // instr_id -> position in splits_["train_synthetic"]
-  std::map<std::string, std::vector<const Episode*>> splits_;  // "train", "train_synthetic", "train_heldout", "val_seen"
+  // Makes `episodes` the split `split`, held here (train_synthetic, train_r2r).
+  void own(const std::string& split, std::vector<Episode> episodes);
+
+  std::map<std::string, std::vector<Episode>> owned_;  // splits_ of these point into them
+  std::map<std::string, std::map<std::string, size_t>> owned_index_;  // split -> instr_id -> position
+  std::map<std::string, std::vector<const Episode*>> splits_;  // "train", "train_synthetic", "train_r2r", "train_heldout", "val_seen"
   std::mutex pool_mutex_;
   std::vector<PlannerChain> idle_planners_;
 };

@@ -10,6 +10,36 @@ using base::require;
 
 using json = nlohmann::json;
 
+namespace {
+
+std::vector<std::string> read_path(const json& rec, const std::filesystem::path& file, const std::string& where) {
+  const auto& path = require(rec, "path", json::value_t::array, file, where);
+  if (path.empty()) throw InputError(file.string(), where + ".path", "expected at least the start viewpoint");
+  std::vector<std::string> out;
+  for (size_t k = 0; k < path.size(); ++k) {
+    if (!path[k].is_string())
+      throw InputError(file.string(), where + ".path[" + std::to_string(k) + "]", "expected a viewpoint id");
+    out.push_back(path[k].get<std::string>());
+  }
+  return out;
+}
+
+// One episode per instruction of `rec`, instr_id "{id}_{k}".
+void add_instructions(const json& rec, const Episode& base, const std::filesystem::path& file,
+                      const std::string& where, std::vector<Episode>& out) {
+  const auto& instructions = require(rec, "instructions", json::value_t::array, file, where);
+  for (size_t k = 0; k < instructions.size(); ++k) {
+    if (!instructions[k].is_string())
+      throw InputError(file.string(), where + ".instructions[" + std::to_string(k) + "]", "expected a string");
+    Episode e = base;
+    e.instr_id = base.id + "_" + std::to_string(k);
+    e.instruction = instructions[k].get<std::string>();
+    out.push_back(std::move(e));
+  }
+}
+
+}  // namespace
+
 std::vector<Episode> load_episodes(const std::filesystem::path& file) {
   const json doc = read_json(file);
   const std::string f = file.string();
@@ -22,12 +52,7 @@ std::vector<Episode> load_episodes(const std::filesystem::path& file) {
     base.id = require(rec, "id", json::value_t::string, file, where).get<std::string>();
     base.scan = require(rec, "scan", json::value_t::string, file, where).get<std::string>();
     base.heading = require(rec, "heading", json::value_t::number_float, file, where).get<double>();
-    const auto& path = require(rec, "path", json::value_t::array, file, where);
-    if (path.empty()) throw InputError(f, where + ".path", "expected at least the start viewpoint");
-    for (size_t k = 0; k < path.size(); ++k) {
-      if (!path[k].is_string()) throw InputError(f, where + ".path[" + std::to_string(k) + "]", "expected a viewpoint id");
-      base.path.push_back(path[k].get<std::string>());
-    }
+    base.path = read_path(rec, file, where);
     // Train and val carry the target; test has neither objId nor path_id.
     if (rec.contains("objId")) {
       base.obj_id = require(rec, "objId", json::value_t::number_integer, file, where).get<int>();
@@ -39,15 +64,24 @@ std::vector<Episode> load_episodes(const std::filesystem::path& file) {
           throw InputError(f, where + ".id", "expected \"" + expected + "\" ({path_id}_{objId}), found \"" + base.id + "\"");
       }
     }
-    const auto& instructions = require(rec, "instructions", json::value_t::array, file, where);
-    for (size_t k = 0; k < instructions.size(); ++k) {
-      if (!instructions[k].is_string())
-        throw InputError(f, where + ".instructions[" + std::to_string(k) + "]", "expected a string");
-      Episode e = base;
-      e.instr_id = base.id + "_" + std::to_string(k);
-      e.instruction = instructions[k].get<std::string>();
-      out.push_back(std::move(e));
-    }
+    add_instructions(rec, base, file, where, out);
+  }
+  return out;
+}
+
+std::vector<Episode> load_r2r_episodes(const std::filesystem::path& file) {
+  const json doc = read_json(file);
+  if (!doc.is_array()) throw InputError(file.string(), "$", "expected an array of R2R episodes");
+  std::vector<Episode> out;
+  for (size_t i = 0; i < doc.size(); ++i) {
+    const std::string where = "[" + std::to_string(i) + "]";
+    const auto& rec = doc[i];
+    Episode base;
+    base.id = "r2r-" + std::to_string(require(rec, "path_id", json::value_t::number_integer, file, where).get<long long>());
+    base.scan = require(rec, "scan", json::value_t::string, file, where).get<std::string>();
+    base.heading = require(rec, "heading", json::value_t::number_float, file, where).get<double>();
+    base.path = read_path(rec, file, where);
+    add_instructions(rec, base, file, where, out);
   }
   return out;
 }

@@ -25,5 +25,9 @@ struct Episode {
 
 // Reads REVERIE_{split}.json; errors name the file and the JSON path.
 std::vector<Episode> load_episodes(const std::filesystem::path& file);
+// Reads an R2R file (R2R_train.json: path_id, scan, path, heading,
+// instructions): navigation episodes without a target object (obj_id -1),
+// id "r2r-{path_id}", instr_id "r2r-{path_id}_{k}".
+std::vector<Episode> load_r2r_episodes(const std::filesystem::path& file);
 
 }  // namespace mic::core

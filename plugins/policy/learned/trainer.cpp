@@ -92,6 +92,9 @@ struct Losses {
 };
 
 // What last.pt holds besides the model and the optimiser.
+// Supervised splits besides "train" that the cell may fill (mic/training.hpp).
+constexpr const char* kExtraSplits[] = {"train_synthetic", "train_r2r"};
+
 struct Progress {
   int round = 0;  // rounds finished
   int64_t step = 0;
@@ -207,13 +210,16 @@ void Trainer::rebuild(const std::vector<std::string>& train_ids, int rounds) {
   RolloutSpec teacher = spec_;
   teacher.mode = RolloutMode::Teacher;
   collect(world_, a_, "train", train_ids, teacher, 64, unused, none, data_);
-  // The cell's synthetic episodes (`train_synthetic: N`; none by default) are
-  // teacher-forced data only: DAgger rolls out REVERIE's own episodes.
-  const std::vector<std::string> synthetic = world_.episodes("train_synthetic");
-  collect(world_, a_, "train_synthetic", synthetic, teacher, 64, unused, none, data_);
+  // The cell's extra episodes (`train_synthetic: N`, `train_r2r: N`; none by
+  // default) are teacher-forced data only: DAgger rolls out REVERIE's own.
+  std::string extra;
+  for (const char* split : kExtraSplits) {
+    const std::vector<std::string> ids = world_.episodes(split);
+    collect(world_, a_, split, ids, teacher, 64, unused, none, data_);
+    extra += ", " + std::to_string(ids.size()) + " of " + split;
+  }
   world_.log("learned: " + std::to_string(data_.size()) + " teacher-forced decisions from " +
-             std::to_string(train_ids.size()) + " episodes and " + std::to_string(synthetic.size()) +
-             " synthetic ones in " + std::to_string(seconds_since(started)) + " s");
+             std::to_string(train_ids.size()) + " episodes" + extra + " in " + std::to_string(seconds_since(started)) + " s");
   const int dagger_rounds = rounds - 1;  // round 0 is teacher forcing only
   if (dagger_rounds <= 0) return;
   const std::string file = in(folder_, "traces.json");
@@ -415,7 +421,7 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
   } else {
     std::map<std::string, int> counts;
     count_training_words(world, "train", train_ids, sources.names, counts);
-    count_training_words(world, "train_synthetic", world.episodes("train_synthetic"), sources.names, counts);
+    for (const char* split : kExtraSplits) count_training_words(world, split, world.episodes(split), sources.names, counts);
     a.vocab = Vocabulary::build(counts, p.min_count, a.config.oov_buckets);
     a.config.vocab_size = a.vocab.size();
     world.log("learned: vocabulary of " + std::to_string(a.vocab.words().size()) + " words from " +

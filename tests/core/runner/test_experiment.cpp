@@ -79,6 +79,30 @@ TEST(Experiment, HashDependsOnTheResolvedConfigOnly) {
   EXPECT_FALSE(b->ex.warnings.empty());
 }
 
+TEST(Experiment, TrainSyntheticAndR2rAreAxesAndEnterTheHashOnlyWhenSet) {
+  auto dir = mic::testing::scratch("synthetic");
+  auto plain = parse(dir, "defaults: {perceiver: test-rooms, policy: test-walker}\n");
+  auto zero = parse(dir, "defaults: {perceiver: test-rooms, policy: test-walker, train_synthetic: 0}\n");
+  auto axis = parse(dir, "defaults: {perceiver: test-rooms, policy: test-walker}\n"
+                         "matrix: {train_synthetic: [0, 2]}\n");
+  ASSERT_EQ(axis->ex.cells.size(), 2u);
+  // Unset and 0 are the same cell: models trained before the key existed keep their folders.
+  EXPECT_EQ(plain->ex.cells[0].hash, zero->ex.cells[0].hash);
+  EXPECT_EQ(plain->ex.cells[0].hash, axis->ex.cells[0].hash);
+  EXPECT_FALSE(plain->ex.cells[0].resolved.contains("train_synthetic"));
+  EXPECT_NE(axis->ex.cells[1].hash, axis->ex.cells[0].hash);
+  EXPECT_EQ(axis->ex.cells[1].resolved["train_synthetic"], 2);
+  EXPECT_EQ(axis->ex.cells[1].train_synthetic, 2);
+  EXPECT_EQ(axis->ex.cells[0].name, "syn0");
+  EXPECT_EQ(axis->ex.cells[1].name, "syn2");
+  auto r2r = parse(dir, "defaults: {perceiver: test-rooms, policy: test-walker}\nmatrix: {train_r2r: [0, 1]}\n");
+  EXPECT_EQ(r2r->ex.cells[0].hash, plain->ex.cells[0].hash);
+  EXPECT_EQ(r2r->ex.cells[1].resolved["train_r2r"], 1);
+  EXPECT_EQ(r2r->ex.cells[1].name, "r2r1");
+  const std::string negative = error_of(dir, "defaults: {perceiver: test-rooms, policy: test-walker, train_synthetic: -1}\n");
+  EXPECT_NE(negative.find("train_synthetic"), std::string::npos) << negative;
+}
+
 TEST(Experiment, ACellsMarksFollowWhatItsPluginsReadAsConfigured) {
   auto dir = mic::testing::scratch("marks");
   auto p = parse(dir,

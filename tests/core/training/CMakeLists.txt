@@ -8,3 +8,5 @@ target_compile_definitions(test_train_cell PRIVATE
 add_dependencies(test_train_cell mic mic_planner_hli mic_test_fixture_walker_policy mic_test_fixture_rooms_perceiver)
 # The synthetic REVERIE-style training episodes (unit, and on ../shared/data).
 mic_test(test_synthetic_episodes test_synthetic_episodes.cpp LIBS mic_training)
+# The training world's splits on ../shared/data (synthetic, R2R).
+mic_test(test_training_world test_training_world.cpp LIBS mic_training)

@@ -1,14 +1,11 @@
 // core/training/synthetic_episodes: the REVERIE-style episodes `mic train`
-// adds with `train_synthetic: N`, on a world the test builds (exact choices)
-// and on the real train split (what they look like, and that they stay in
-// the training houses).
+// adds with `train_synthetic: N`, on a world the test builds (exact choices).
+// On the real data: tests/core/training/test_training_world.cpp.
 #include <gtest/gtest.h>
 
-#include <iostream>
 #include <set>
 
 #include "training/synthetic_episodes.hpp"
-#include "training/training_world.hpp"
 #include "world/world.hpp"
 
 namespace {
@@ -45,12 +42,6 @@ std::shared_ptr<const World> corridor_world(std::vector<std::string> instruction
   return std::make_shared<World>(scans, std::map<std::string, std::vector<Episode>>{{"train", train}}, objects);
 }
 
-// Perceives nothing: the test reads supervision, not perception.
-class Blind : public mic::Perceiver {
- public:
-  mic::Perception perceive(const mic::Observation&) const override { return {}; }
-};
-
 std::vector<const Episode*> sources(const World& w) {
   std::vector<const Episode*> out;
   for (const auto& e : w.episodes("train")) out.push_back(&e);
@@ -86,49 +77,6 @@ TEST(SyntheticEpisodes, NoneWithoutARoomPhraseOrWhenNotAsked) {
   EXPECT_TRUE(synthetic_episodes(*w, sources(*w), 2).empty());
   auto ok = corridor_world({"Go to the bathroom and clean the sink"});
   EXPECT_TRUE(synthetic_episodes(*ok, sources(*ok), 0).empty());
-}
-
-// The real train split: counts, and that every episode is well formed and in
-// a training house outside the held-out slice, through the training world.
-TEST(SyntheticEpisodesReal, StayInTheTrainingHousesAndAreWellFormed) {
-  auto world = World::load(DataPaths::under(MIC_TEST_DATA), {"train", "val_seen"});
-  TrainingOptions o;
-  o.checkpoint_dir = std::filesystem::temp_directory_path() / "mic_synthetic_test";
-  o.config_json = "{}";
-  o.synthetic_per_path = 2;
-  CellTrainingWorld training(world, [] { return PlannerChain{}; }, std::make_shared<Blind>(), o);
-  const std::vector<std::string> ids = training.episodes("train_synthetic");
-  std::set<std::string> paths, train_scans;
-  for (const auto& id : training.episodes("train")) {
-    const Episode* e = world->find_episode("train", id);
-    paths.insert(e->id);
-    train_scans.insert(e->scan);
-  }
-  // Most paths give two (a few goals show no other object, or no phrase).
-  EXPECT_GT(ids.size(), paths.size() * 3 / 2) << ids.size() << " synthetic episodes from " << paths.size() << " paths";
-  EXPECT_LE(ids.size(), paths.size() * 2);
-  const std::set<std::string> held(training.heldout().begin(), training.heldout().end());
-  std::set<std::string> distinct;
-  for (const auto& e : synthetic_episodes(*world, [&] {
-         std::vector<const Episode*> s;
-         for (const auto& id : training.episodes("train")) s.push_back(world->find_episode("train", id));
-         return s;
-       }(), 2)) {
-    distinct.insert(e.instr_id);
-    EXPECT_TRUE(train_scans.count(e.scan)) << e.instr_id;
-    EXPECT_FALSE(held.count(e.scan)) << e.instr_id;
-    EXPECT_TRUE(world->objects().is_visible(e.scan, e.path.back(), e.obj_id)) << e.instr_id;
-    EXPECT_GE(e.path.size(), 5u);
-    EXPECT_LE(e.path.size(), 7u);
-  }
-  EXPECT_EQ(distinct.size(), ids.size());
-  // Supervised like train: a teacher from the start, and the split's scores.
-  auto first = training.start("train_synthetic", ids.front());
-  EXPECT_FALSE(first->teacher().empty());
-  EXPECT_GE(first->target_obj_id(), 0);
-  // A few of them in the test log, to read.
-  for (size_t i = 0; i < ids.size(); i += ids.size() / 8)
-    std::cout << ids[i] << ": " << training.start("train_synthetic", ids[i])->view().instruction << "\n";
 }
 
 }  // namespace

@@ -130,6 +130,25 @@ TEST(WorldEpisodes, InstructionIdsAndTestSplit) {
   EXPECT_FALSE(t[0].has_goal());
 }
 
+TEST(WorldEpisodes, R2rEpisodesHaveNoTargetAndTheirOwnIds) {
+  TinyDataRoot data;
+  const fs::path f = data.root / "R2R_train.json";
+  write_file(f, json::array({{{"distance", 4.2}, {"scan", "tiny"}, {"path_id", 4332}, {"path", {"A", "B"}},
+                              {"heading", 1.5}, {"instructions", {"Walk past the table.", "Go ahead."}}}})
+                    .dump());
+  const auto eps = load_r2r_episodes(f);
+  ASSERT_EQ(eps.size(), 2u);
+  EXPECT_EQ(eps[0].id, "r2r-4332");
+  EXPECT_EQ(eps[1].instr_id, "r2r-4332_1");
+  EXPECT_EQ(eps[1].instruction, "Go ahead.");
+  EXPECT_EQ(eps[0].obj_id, -1);
+  EXPECT_EQ(eps[0].path, (std::vector<std::string>{"A", "B"}));
+  EXPECT_DOUBLE_EQ(eps[0].heading, 1.5);
+  write_file(f, json::array({{{"scan", "tiny"}, {"path", {"A"}}, {"heading", 0.0}, {"instructions", {"x"}}}}).dump());
+  const std::string msg = error_of([&] { load_r2r_episodes(f); });
+  EXPECT_NE(msg.find("R2R_train.json: [0].path_id: missing"), std::string::npos) << msg;
+}
+
 TEST(WorldEpisodes, ErrorsNameFileJsonPathAndExpectation) {
   TinyDataRoot data;
   fs::path f = data.root / "eps.json";
