@@ -356,16 +356,16 @@ json resolved_config(const CellConfig& cell, const Experiment& ex) {
   // "format": the plugin ABI, so results of another contract (another W
   // and record layout) never share a folder with these.
   json j = {{"format", MIC_PLUGIN_ABI_VERSION},
-          {"split", cell.split},
-          {"episodes", cell.episodes.to_json()},
-          {"max_actions", cell.max_actions},
-          {"seed", cell.seed},
-          {"planner", planners},
-          {"perceiver", cell.perceiver.to_json()},
-          {"demo_selector", cell.demo_selector ? cell.demo_selector->to_json() : json(nullptr)},
-          {"policy", cell.policy.to_json()},
-          {"lm", cell.lm ? cell.lm->to_json() : json(nullptr)},
-          {"data", ex.data_overrides}};
+            {"split", cell.split},
+            {"episodes", cell.episodes.to_json()},
+            {"max_actions", cell.max_actions},
+            {"seed", cell.seed},
+            {"planner", planners},
+            {"perceiver", cell.perceiver.to_json()},
+            {"demo_selector", cell.demo_selector ? cell.demo_selector->to_json() : json(nullptr)},
+            {"policy", cell.policy.to_json()},
+            {"lm", cell.lm ? cell.lm->to_json() : json(nullptr)},
+            {"data", ex.data_overrides}};
   // Only when set, so that cells without them keep their hash (and model folder).
   if (cell.train_synthetic > 0) j["train_synthetic"] = cell.train_synthetic;
   if (cell.train_r2r > 0) j["train_r2r"] = cell.train_r2r;

@@ -83,8 +83,7 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   o.max_actions = cell.max_actions;
   o.heldout_scans = options.heldout_scans;
   o.synthetic_per_path = cell.train_synthetic;
-  if (cell.train_r2r > 0) o.r2r = load_r2r_episodes(data.get("r2r_train"));
-  o.r2r_per_path = cell.train_r2r;
+  if (cell.train_r2r > 0) o.r2r = load_r2r_episodes(data.get("r2r_train"), cell.train_r2r);
   for (const auto& p : cell.planners) o.planner_names.push_back(p.label());
   o.perceiver_name = cell.perceiver.label();
   o.policy_name = cell.policy.label();
@@ -98,9 +97,10 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
       perceiver, o);
   std::string held;
   for (const auto& s : training.heldout()) held += (held.empty() ? "" : " ") + s;
-  training.log("training cell " + cell.name + " (" + std::to_string(training.episodes("train").size()) +
-               " train episodes, " + std::to_string(training.episodes("train_synthetic").size()) +
-               " synthetic, " + std::to_string(training.episodes("train_r2r").size()) + " R2R; held out for validation: " + held + ") into " + result.dir.string());
+  auto count = [&](const char* split) { return std::to_string(training.episodes(split).size()); };
+  training.log("training cell " + cell.name + " (" + count("train") + " train episodes, " + count("train_synthetic") +
+               " synthetic, " + count("train_r2r") + " R2R; held out for validation: " + held + ") into " +
+               result.dir.string());
   if (!finished) trainable->train(training);
 
   if (options.evaluate) {

@@ -148,10 +148,8 @@ CellTrainingWorld::CellTrainingWorld(std::shared_ptr<const World> world, std::fu
   std::set<std::string> train_scans;
   for (const Episode* e : splits_["train"]) train_scans.insert(e->scan);
   std::vector<Episode> r2r;
-  for (auto& e : options_.r2r) {
-    const int k = std::stoi(e.instr_id.substr(e.instr_id.rfind('_') + 1));
-    if (train_scans.count(e.scan) && k < options_.r2r_per_path) r2r.push_back(std::move(e));
-  }
+  for (auto& e : options_.r2r)
+    if (train_scans.count(e.scan)) r2r.push_back(std::move(e));
   options_.r2r.clear();
   own("train_r2r", std::move(r2r));
   if (!val.empty()) {

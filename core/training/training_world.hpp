@@ -35,11 +35,9 @@ struct TrainingOptions {
   // Synthetic episodes per training path, the split "train_synthetic"
   // (training/synthetic_episodes.hpp); 0: that split is empty.
   int synthetic_per_path = 0;
-  // R2R episodes (world/episodes.hpp, load_r2r_episodes) for the split
-  // "train_r2r": those in the houses of the training split, the first
-  // `r2r_per_path` instructions of each path; 0: that split is empty.
+  // R2R episodes (world/episodes.hpp, load_r2r_episodes): those in the
+  // houses of the training split are the split "train_r2r" (else empty).
   std::vector<Episode> r2r;
-  int r2r_per_path = 0;
   // For the episode loop's error messages.
   std::vector<std::string> planner_names;
   std::string perceiver_name = "perceiver", policy_name = "policy";

@@ -24,11 +24,12 @@ std::vector<std::string> read_path(const json& rec, const std::filesystem::path&
   return out;
 }
 
-// One episode per instruction of `rec`, instr_id "{id}_{k}".
+// One episode per instruction of `rec` (the first `limit`; all when
+// negative), instr_id "{id}_{k}".
 void add_instructions(const json& rec, const Episode& base, const std::filesystem::path& file,
-                      const std::string& where, std::vector<Episode>& out) {
+                      const std::string& where, std::vector<Episode>& out, int limit = -1) {
   const auto& instructions = require(rec, "instructions", json::value_t::array, file, where);
-  for (size_t k = 0; k < instructions.size(); ++k) {
+  for (size_t k = 0; k < instructions.size() && (limit < 0 || k < static_cast<size_t>(limit)); ++k) {
     if (!instructions[k].is_string())
       throw InputError(file.string(), where + ".instructions[" + std::to_string(k) + "]", "expected a string");
     Episode e = base;
@@ -69,7 +70,7 @@ std::vector<Episode> load_episodes(const std::filesystem::path& file) {
   return out;
 }
 
-std::vector<Episode> load_r2r_episodes(const std::filesystem::path& file) {
+std::vector<Episode> load_r2r_episodes(const std::filesystem::path& file, int instructions_per_path) {
   const json doc = read_json(file);
   if (!doc.is_array()) throw InputError(file.string(), "$", "expected an array of R2R episodes");
   std::vector<Episode> out;
@@ -81,7 +82,7 @@ std::vector<Episode> load_r2r_episodes(const std::filesystem::path& file) {
     base.scan = require(rec, "scan", json::value_t::string, file, where).get<std::string>();
     base.heading = require(rec, "heading", json::value_t::number_float, file, where).get<double>();
     base.path = read_path(rec, file, where);
-    add_instructions(rec, base, file, where, out);
+    add_instructions(rec, base, file, where, out, instructions_per_path);
   }
   return out;
 }

@@ -27,7 +27,8 @@ struct Episode {
 std::vector<Episode> load_episodes(const std::filesystem::path& file);
 // Reads an R2R file (R2R_train.json: path_id, scan, path, heading,
 // instructions): navigation episodes without a target object (obj_id -1),
-// id "r2r-{path_id}", instr_id "r2r-{path_id}_{k}".
-std::vector<Episode> load_r2r_episodes(const std::filesystem::path& file);
+// id "r2r-{path_id}", instr_id "r2r-{path_id}_{k}"; the first
+// `instructions_per_path` of each path (all when negative).
+std::vector<Episode> load_r2r_episodes(const std::filesystem::path& file, int instructions_per_path = -1);
 
 }  // namespace mic::core

@@ -24,13 +24,12 @@ struct RealTraining {
   std::unique_ptr<CellTrainingWorld> training;
   std::set<std::string> paths, train_scans, held;
 
-  RealTraining(int synthetic_per_path, int r2r_per_path) {
+  RealTraining(int synthetic_per_path, int r2r_per_path) {  // 0: none
     TrainingOptions o;
     o.checkpoint_dir = std::filesystem::temp_directory_path() / "mic_training_world_test";
     o.config_json = "{}";
     o.synthetic_per_path = synthetic_per_path;
-    o.r2r_per_path = r2r_per_path;
-    if (r2r_per_path > 0) o.r2r = load_r2r_episodes(DataPaths::under(MIC_TEST_DATA).get("r2r_train"));
+    if (r2r_per_path > 0) o.r2r = load_r2r_episodes(DataPaths::under(MIC_TEST_DATA).get("r2r_train"), r2r_per_path);
     training = std::make_unique<CellTrainingWorld>(world, [] { return PlannerChain{}; }, std::make_shared<Blind>(), o);
     for (const auto& id : training->episodes("train")) {
       const Episode* e = world->find_episode("train", id);

@@ -144,6 +144,7 @@ TEST(WorldEpisodes, R2rEpisodesHaveNoTargetAndTheirOwnIds) {
   EXPECT_EQ(eps[0].obj_id, -1);
   EXPECT_EQ(eps[0].path, (std::vector<std::string>{"A", "B"}));
   EXPECT_DOUBLE_EQ(eps[0].heading, 1.5);
+  EXPECT_EQ(load_r2r_episodes(f, 1).size(), 1u);  // the first instruction of each path
   write_file(f, json::array({{{"scan", "tiny"}, {"path", {"A"}}, {"heading", 0.0}, {"instructions", {"x"}}}}).dump());
   const std::string msg = error_of([&] { load_r2r_episodes(f); });
   EXPECT_NE(msg.find("R2R_train.json: [0].path_id: missing"), std::string::npos) << msg;
