@@ -1,12 +1,12 @@
 # mic train configs/train_r2r.yaml --threads 1
-# The annotated-names HLI cells of configs/train_hli_seeds.yaml (the same
-# policy parameters, two seeds) with R2R navigation episodes added:
+# The HLI cells of configs/train_hli_seeds.yaml (the same policy
+# parameters, both perception settings, two seeds) with R2R navigation episodes added:
 # `train_r2r: 1` adds the first instruction of every R2R train path in the
 # training houses (fgr2r/R2R_train.json; 4,413 episodes, no target object)
 # to the teacher-forced data. Compare the means with train_hli_seeds'
 # (README, "More data").
 name: train_r2r
-description: learned policy, HLI, annotated names, two seeds, with one R2R instruction per R2R train path
+description: learned policy, HLI, two seeds per perception setting, with one R2R instruction per R2R train path
 split: val_seen
 max_actions: 15
 defaults:
@@ -19,5 +19,5 @@ defaults:
   seed: 0
   train_r2r: 1
 matrix:
-  policy.params.object_names: [annotations]   # the names setting only: see the README
+  policy.params.object_names: [annotations, none]
   seed: [0, 1]

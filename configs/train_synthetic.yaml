@@ -1,12 +1,12 @@
 # mic train configs/train_synthetic.yaml --threads 1
-# The annotated-names HLI cells of configs/train_hli_seeds.yaml (the same
-# policy parameters, two seeds) with synthetic REVERIE-style training
+# The HLI cells of configs/train_hli_seeds.yaml (the same policy
+# parameters, both perception settings, two seeds) with synthetic REVERIE-style training
 # episodes added: `train_synthetic: 2` makes up to two per training path
 # (core/training/synthetic_episodes.hpp: another object at the goal, a new
 # start 4-6 moves away, the annotator's room phrase). Compare the means with
 # train_hli_seeds' (README, "More data").
 name: train_synthetic
-description: learned policy, HLI, annotated names, two seeds, with two synthetic episodes per training path
+description: learned policy, HLI, two seeds per perception setting, with two synthetic episodes per training path
 split: val_seen
 max_actions: 15
 defaults:
@@ -19,5 +19,5 @@ defaults:
   seed: 0
   train_synthetic: 2
 matrix:
-  policy.params.object_names: [annotations]   # the names setting only: see the README
+  policy.params.object_names: [annotations, none]
   seed: [0, 1]
