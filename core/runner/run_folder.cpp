@@ -119,7 +119,8 @@ void write_manifest(const Experiment& ex, const RunOptions& opt, const fs::path&
   for (const auto& p : plans) {
     json share = json::array();
     for (const Episode* e : p.share) share.push_back(e->instr_id);
-    cells.push_back({{"name", p.cell->name}, {"hash", p.cell->hash}, {"folder", p.dir.filename().string()},
+    cells.push_back({{"name", p.cell->name}, {"group", p.cell->group}, {"hash", p.cell->hash},
+                     {"folder", p.dir.filename().string()},
                      {"episodes", p.episodes.size()}, {"shard_episodes", share}});
     own_folders.insert(p.dir.filename().string());
   }

@@ -146,6 +146,10 @@ MatrixTable read_matrix_table(const fs::path& out) {
     json config = fs::exists(dir / "config.json") ? read_json(dir / "config.json")
                                                   : json{{"name", c.at("name")}, {"config", json::object()}};
     config["folder"] = c.at("folder");
+    // The labels of this run's file: a finished cell reused under another
+    // name (same hash, another matrix) is tabled as the file names it now.
+    config["name"] = c.at("name");
+    if (c.contains("group")) config["group"] = c.at("group");
     cells.emplace_back(std::move(config), finished_summary(dir));
   }
   return make_matrix_table(manifest.at("experiment").get<std::string>(), cells);

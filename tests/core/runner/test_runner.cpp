@@ -153,6 +153,24 @@ TEST(Runner, RerunMakesNoLmCallAndRecomputesNothing) {
   EXPECT_EQ(mic::testing::run_content(dir / "out"), mic::testing::run_content(dir / "out2"));
 }
 
+TEST(Runner, AReusedCellIsTabledUnderTheNameTheFileGivesItNow) {
+  auto dir = mic::testing::scratch("relabel");
+  const std::string defaults = "defaults: {perceiver: test-rooms, policy: test-walker}\n";
+  // Alone, the seeds' cells are "seed0"/"seed1"; beside steps: 4 they are
+  // "steps=3_seed0"/"steps=3_seed1" (3 is the default): the same hashes, so
+  // the second run reuses them.
+  ASSERT_EQ(run(dir, defaults + "matrix: {seed: [0, 1]}\n", "out", 1).exit_code(), 0);
+  auto wider = run(dir, defaults + "matrix: {policy.params.steps: [3, 4], seed: [0, 1]}\n", "out", 1);
+  ASSERT_EQ(wider.exit_code(), 0);
+  ASSERT_EQ(wider.cells.size(), 4u);
+  EXPECT_EQ(wider.cells[0].ran, 0u) << "the finished cell is reused";
+  const auto table = mic::core::read_matrix_table(dir / "out");
+  ASSERT_EQ(table.rows.size(), 6u);
+  EXPECT_EQ(table.rows[0].cell, "steps=3_seed0");
+  EXPECT_EQ(table.rows[1].cell, "steps=3_seed1");
+  EXPECT_EQ(table.rows[2].cell, "steps=3") << "the mean row's label is the group's";
+}
+
 TEST(Runner, CellWithoutLmFailsNamingTheCellAndOthersRun) {
   auto dir = mic::testing::scratch("nolm");
   auto r = run(dir,
