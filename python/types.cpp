@@ -111,12 +111,15 @@ void bind_instruction(py::module_& m) {
   py::enum_<mic::Action::Kind>(action, "Kind").value("Move", mic::Action::Kind::Move).value("Stop", mic::Action::Kind::Stop);
   action.def_static("move", &mic::Action::move, py::arg("viewpoint"))
       .def_static("stop", &mic::Action::stop, py::arg("obj_id") = -1)
+      .def_static("stop_at", &mic::Action::stop_at, py::arg("viewpoint"), py::arg("obj_id") = -1,
+                  "walk to a viewpoint seen earlier in the episode, then stop and ground obj_id there")
       .def_readwrite("kind", &mic::Action::kind)
       .def_readwrite("viewpoint", &mic::Action::viewpoint)
       .def_readwrite("obj_id", &mic::Action::obj_id)
       .def("__repr__", [](const mic::Action& a) {
-        return a.kind == mic::Action::Kind::Stop ? "Action.stop(" + std::to_string(a.obj_id) + ")"
-                                                 : "Action.move('" + a.viewpoint + "')";
+        if (a.kind == mic::Action::Kind::Move) return "Action.move('" + a.viewpoint + "')";
+        if (!a.viewpoint.empty()) return "Action.stop_at('" + a.viewpoint + "', " + std::to_string(a.obj_id) + ")";
+        return "Action.stop(" + std::to_string(a.obj_id) + ")";
       });
   py::class_<mic::PromptRecord>(m, "PromptRecord")
       .def(py::init([](std::string source, std::string prompt, std::string completion, bool cached,

@@ -138,6 +138,7 @@ json EpisodeResult::to_json(bool with_timings) const {
     for (const auto& t : s.perception.toward_candidates) toward.push_back(labels_json(t));
     json action = s.action.kind == mic::Action::Kind::Move ? json{{"move", s.action.viewpoint}}
                                                            : json{{"stop", s.action.obj_id}};
+    if (s.action.kind == mic::Action::Kind::Stop && !s.action.viewpoint.empty()) action["at"] = s.action.viewpoint;
     steps_j.push_back({{"step", s.step},
                        {"viewpoint", s.viewpoint},
                        {"candidates", s.candidates},
@@ -201,7 +202,7 @@ EpisodeResult EpisodeResult::from_json(const json& j) {
     for (const auto& t : s.at("toward_candidates")) st.perception.toward_candidates.push_back(labels_from(t));
     const json& a = s.at("action");
     st.action = a.contains("move") ? mic::Action::move(a.at("move").get<std::string>())
-                                   : mic::Action::stop(a.at("stop").get<int>());
+                                   : mic::Action::stop_at(a.value("at", std::string()), a.at("stop").get<int>());
     r.steps.push_back(std::move(st));
   }
   for (const auto& p : j.at("prompts")) {

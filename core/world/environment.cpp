@@ -102,27 +102,38 @@ std::string Environment::step(const mic::Action& action) {
   if (done_) return "the episode is over (" + end_reason_ + "); no further action is taken";
   const NavGraph& g = scan_->graph;
   if (action.kind == mic::Action::Kind::Stop) {
+    if (!action.viewpoint.empty() && action.viewpoint != g.id(current_)) {
+      if (std::string why = walk_to(action.viewpoint, true); !why.empty()) return finish("stop at " + why);
+    }
     // Only an object visible here can be grounded; anything else counts as none.
     const bool visible = action.obj_id >= 0 && world_.objects().is_visible(g.scan(), g.id(current_), action.obj_id);
     predicted_obj_ = visible ? action.obj_id : -1;
     finish("stop");
     return "";
   }
-  const int target = g.index(action.viewpoint);
   if (action.viewpoint == g.id(current_)) return finish("move to the current viewpoint " + action.viewpoint);
-  if (target < 0 || !observed_.count(action.viewpoint))
-    return finish("move to " + action.viewpoint + ", which has not been observed as a candidate in this episode");
+  if (std::string why = walk_to(action.viewpoint, false); !why.empty()) return finish("move to " + why);
+  ++actions_;
+  if (actions_ >= max_actions_) finish("max_actions");
+  return "";
+}
+
+std::string Environment::walk_to(const std::string& viewpoint, bool start_is_known) {
+  const NavGraph& g = scan_->graph;
+  const int target = g.index(viewpoint);
+  // A stop may return to the start, the one viewpoint known without having
+  // been a candidate (moves keep the contract they always had).
+  const bool known = observed_.count(viewpoint) || (start_is_known && viewpoint == trajectory_.front().viewpoint);
+  if (target < 0 || !known) return viewpoint + ", which has not been observed as a candidate in this episode";
   const std::vector<int> path = scan_->paths.path(current_, target);
-  if (path.empty()) return finish("move to " + action.viewpoint + ", which cannot be reached from " + g.id(current_));
+  if (path.empty()) return viewpoint + ", which cannot be reached from " + g.id(current_);
   for (size_t k = 1; k < path.size(); ++k) {
     heading_ = heading_towards(g.position(path[k - 1]), g.position(path[k]));
     elevation_ = 0.0;
     trajectory_.push_back({g.id(path[k]), heading_, elevation_});
   }
   current_ = target;
-  ++actions_;
   observe_neighbours();
-  if (actions_ >= max_actions_) finish("max_actions");
   return "";
 }
 

@@ -6,7 +6,8 @@
 // elevation = atan2(dz, horizontal distance). The 36 views are
 // 12 * elevation_level + heading_bin with levels -30, 0, +30 degrees (0, 1, 2)
 // and 30-degree heading bins. After a move the agent faces its last hop, at
-// elevation 0. STOP does not count as an action; every Move does, and at
+// elevation 0. STOP does not count as an action (nor the walk of a Stop that
+// names a viewpoint); every Move does, and at
 // max_actions the episode ends with no object predicted.
 #pragma once
 
@@ -54,6 +55,9 @@ class Environment {
 
  private:
   void observe_neighbours();
+  // Walks the shortest path to a viewpoint observed in this episode (or to
+  // the start, when start_is_known); the reason it cannot ("" when it did).
+  std::string walk_to(const std::string& viewpoint, bool start_is_known);
   std::string finish(std::string reason);
 
   const World& world_;

@@ -152,14 +152,18 @@ inline std::string join(const Instruction& w) {
 
 // A policy's decision: move to a viewpoint it has observed (adjacent or not,
 // as in DUET's global action space), or stop and ground an object.
+// A Stop may name a viewpoint visited or observed earlier in the episode:
+// the environment then walks the shortest path there first (TL counts it,
+// the action count does not) and grounds the object there. This is DUET's
+// end of episode, which returns to the visited node with the best stop score.
 struct Action {
   enum class Kind { Move, Stop };
   Kind kind = Kind::Stop;
-  std::string viewpoint;  // Move only
+  std::string viewpoint;  // Move: where to; Stop: where to stop ("" = here)
   int obj_id = -1;        // Stop only; -1 = no object predicted
-
   static Action move(std::string vp) { return {Kind::Move, std::move(vp), -1}; }
   static Action stop(int obj) { return {Kind::Stop, {}, obj}; }
+  static Action stop_at(std::string vp, int obj) { return {Kind::Stop, std::move(vp), obj}; }
 };
 
 // One step-by-step demonstration from a pool.

@@ -351,6 +351,36 @@ TEST(WorldEnvironment, GlobalMovesRecordTheWholePath) {
   EXPECT_DOUBLE_EQ(s.spl, 5.0 / (7 + kSqrt10));
 }
 
+TEST(WorldEnvironment, AStopThatNamesAViewpointWalksThereUncounted) {
+  TinyDataRoot data;
+  auto w = tiny_world(data);
+  const Episode& ep = *w->find_episode("val_seen", "2_9_0");  // at A facing +y
+  Environment env(*w);
+  env.reset(ep);
+  ASSERT_TRUE(env.step(mic::Action::move("B")).empty());
+  // D was observed from A; the walk B-C-D is recorded but is not an action.
+  EXPECT_TRUE(env.step(mic::Action::stop_at("D", 9)).empty());
+  EXPECT_EQ(env.end_reason(), "stop");
+  EXPECT_EQ(env.actions_taken(), 1);
+  EXPECT_EQ(env.predicted_obj_id(), 9);  // lamp 9 is visible at D, not at B
+  ASSERT_EQ(env.trajectory().size(), 4u);
+  EXPECT_EQ(env.trajectory().back().viewpoint, "D");
+
+  env.reset(ep);  // back to the start: allowed for a stop
+  ASSERT_TRUE(env.step(mic::Action::move("B")).empty());
+  EXPECT_TRUE(env.step(mic::Action::stop_at("A", -1)).empty());
+  EXPECT_EQ(env.trajectory().back().viewpoint, "A");
+
+  env.reset(ep);  // E was never observed: refused, the episode fails
+  const std::string why = env.step(mic::Action::stop_at("E", 9));
+  EXPECT_NE(why.find("stop at E, which has not been observed"), std::string::npos) << why;
+  EXPECT_EQ(env.predicted_obj_id(), -1);
+
+  env.reset(ep);  // naming where the agent stands is a plain stop
+  EXPECT_TRUE(env.step(mic::Action::stop_at("A", -1)).empty());
+  EXPECT_EQ(env.trajectory().size(), 1u);
+}
+
 TEST(WorldEnvironment, RefusalsAndLimits) {
   TinyDataRoot data;
   auto w = tiny_world(data);
