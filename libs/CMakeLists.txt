@@ -5,7 +5,7 @@
 # Plugins link them in (PIC, hidden visibility), so each plugin stays one
 # self-contained library. Dependencies run one way:
 #   base <- text <- tokenizers, formats <- reverie;  base <- navigation;  base <- features;
-#   all of these <- learned_inputs (with libtorch)
+#   all of these <- learned_inputs (with libtorch);  torch_device (libtorch only)
 #
 # mic_library(<name> [INTERNAL] DEPS <libs...>): the library in the current
 # folder. INTERNAL: for the plugins of this tree only, not installed (a
@@ -37,6 +37,7 @@ add_subdirectory(features)
 add_subdirectory(reverie)
 if(MIC_WITH_TORCH)
   add_subdirectory(learned_inputs)
+  add_subdirectory(torch_device)
 endif()
 if(MIC_WITH_PYTHON)
   add_subdirectory(python)

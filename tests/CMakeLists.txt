@@ -23,7 +23,9 @@ function(mic_test name)
     MIC_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MIC_TEST_BINARY_DIR="${CMAKE_BINARY_DIR}"
     MIC_TEST_CLI="$<TARGET_FILE:mic>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "MIC_DATA=${MIC_TEST_DATA}")
+  # GTEST_SKIP() (e.g. no CUDA device) is reported by ctest as skipped, never as passed.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "MIC_DATA=${MIC_TEST_DATA}"
+                       SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endfunction()
 
 # The suite mirrors the sources: tests/core/<area>/, tests/libs/<lib>/,

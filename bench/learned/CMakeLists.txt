@@ -6,7 +6,7 @@ if(MIC_WITH_TORCH)
   add_executable(bench_learned bench_learned.cpp ${learned_dir}/dataset.cpp ${learned_dir}/trainer.cpp
                  $<TARGET_OBJECTS:mic_learned_model>)
   target_include_directories(bench_learned PRIVATE ${learned_dir})
-  target_link_libraries(bench_learned PRIVATE mic_training mic_plugin_registry mic::base mic::formats mic::features mic::navigation mic::reverie mic::text mic::learned_inputs ${TORCH_LIBRARIES})
+  target_link_libraries(bench_learned PRIVATE mic_training mic_plugin_registry mic::base mic::formats mic::features mic::navigation mic::reverie mic::text mic::learned_inputs mic::torch_device ${TORCH_LIBRARIES})
   target_compile_options(bench_learned PRIVATE ${MIC_WARNINGS})
   target_compile_definitions(bench_learned PRIVATE MIC_BENCH_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
                              MIC_BENCH_PLUGIN_DIR="${MIC_PLUGIN_OUTPUT_DIR}")

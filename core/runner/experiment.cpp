@@ -41,7 +41,11 @@ std::string folder_safe(const std::string& name) {
 }
 
 json PluginChoice::to_json() const {
-  return {{"name", name}, {"version", info ? info->descriptor.version : ""}, {"params", params_json(params)}};
+  json given = params_json(params);
+  // Where a plugin computes (cpu or cuda) is not what it computes: a model
+  // trained or a cell run on one device is found again from the other.
+  given.erase("device");
+  return {{"name", name}, {"version", info ? info->descriptor.version : ""}, {"params", given}};
 }
 
 std::string PluginChoice::label() const {

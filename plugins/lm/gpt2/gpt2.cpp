@@ -16,6 +16,7 @@
 #include "gpt2_model.hpp"
 #include "mic/base/hash.hpp"
 #include "mic/mic.hpp"
+#include "mic/torch_device/device.hpp"
 #include "mic/tokenizers/bpe.hpp"
 
 namespace fs = std::filesystem;
@@ -95,15 +96,7 @@ class Gpt2LanguageModel : public mic::LanguageModel {
     }
     if (max_batch_ < 1) throw std::runtime_error("gpt2: max_batch must be >= 1");
     mic_gpt2::set_cpu_threads(static_cast<int>(p.get_int("threads")));
-    const std::string device = p.get_string("device");
-    torch::Device dev(torch::kCPU);
-    if (device == "cuda" || (device == "auto" && torch::cuda::is_available())) {
-      if (!torch::cuda::is_available()) throw std::runtime_error("gpt2: device: cuda requested, but libtorch sees no CUDA device");
-      dev = torch::Device(torch::kCUDA);
-    } else if (device != "cpu" && device != "auto") {
-      throw std::runtime_error("gpt2: device: expected auto, cpu or cuda, got '" + device + "'");
-    }
-    model_ = std::make_unique<mic_gpt2::Gpt2Model>(model_dir_, dev);
+    model_ = std::make_unique<mic_gpt2::Gpt2Model>(model_dir_, mic::torch_device::pick(p.get_string("device"), "gpt2"));
     auto [enc, merges] = tokenizer_files(p.get_string("tokenizer_dir"), model_dir_, ctx);
     tokenizer_ = std::make_unique<mic_support::Gpt2Tokenizer>(enc, merges);
     if (tokenizer_->vocab_size() > model_->config().vocab_size) {

@@ -7,7 +7,8 @@ set_target_properties(mic_learned_model PROPERTIES POSITION_INDEPENDENT_CODE ON 
                       VISIBILITY_INLINES_HIDDEN ON)
 
 mic_plugin(learned.cpp TORCH SOURCES dataset.cpp trainer.cpp $<TARGET_OBJECTS:mic_learned_model>
-           LIBS mic::base mic::features mic::formats mic::navigation mic::reverie mic::text mic::learned_inputs)
+           LIBS mic::base mic::features mic::formats mic::navigation mic::reverie mic::text mic::learned_inputs
+                mic::torch_device)
 
 # mic-learned-export MODEL_FOLDER OUTPUT.pt (export.hpp): a finished model for policy/torchscript.
 add_executable(mic-learned-export export_main.cpp $<TARGET_OBJECTS:mic_learned_model>)

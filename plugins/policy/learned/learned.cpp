@@ -17,6 +17,7 @@
 #include "mic/learned_inputs/batch.hpp"
 #include "mic/mic.hpp"
 #include "mic/reverie/codebook.hpp"
+#include "mic/torch_device/device.hpp"
 #include "mic/training.hpp"
 
 namespace {
@@ -87,7 +88,8 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
       training_.glove_vocab = ctx.data_path(p.get_string("glove_vocab"));
     }
     if (!model_dir_.empty() && mic_learned::finished_model(model_dir_)) {
-      agent_ = std::make_unique<mic_learned::Agent>(mic_learned::load_agent(model_dir_, torch::kCPU));
+      agent_ = std::make_unique<mic_learned::Agent>(
+          mic_learned::load_agent(model_dir_, mic::torch_device::pick(p.get_string("device"), "learned")));
       if (agent_->config.cues != model_.cues)
         throw std::runtime_error("learned: " + model_dir_ + "/config.json: model.cues is " +
                                  (agent_->config.cues ? "true" : "false") + " but the parameter cues is " +
@@ -151,6 +153,8 @@ MIC_PLUGIN(LearnedPolicy, "learned", "2.2.0",
            mic::param("object_names", "none",
                       "none: the perceiver's labels and object ids/views/boxes only; annotations: also the "
                       "annotated object names (rows marked)"),
+           mic::param("device", "auto", "where a finished model runs: auto (CUDA when libtorch sees one), cpu or cuda "
+                      "(`mic train --device` chooses for training; not part of the cell's hash)"),
            mic::param("d_model", 128, "transformer width"), mic::param("heads", 4, "attention heads"),
            mic::param("text_layers", 1, "self-attention layers over W"),
            mic::param("layers", 2, "cross-modal layers (graph nodes attend to each other and to W)"),

@@ -15,6 +15,7 @@
 #include "mic/base/io.hpp"
 #include "mic/base/hash.hpp"
 #include "mic/formats/npy.hpp"
+#include "mic/torch_device/device.hpp"
 
 namespace mic_learned {
 
@@ -30,16 +31,6 @@ void save_archive(torch::serialize::OutputArchive& archive, const std::string& p
   std::ostringstream bytes;
   archive.save_to(bytes);
   mic::base::write_atomic(path, bytes.str());
-}
-
-torch::Device pick_device(const std::string& request) {
-  if (request == "cpu") return torch::kCPU;
-  if (request == "cuda" || request == "auto") {
-    if (torch::cuda::is_available()) return torch::kCUDA;
-    if (request == "cuda") throw std::runtime_error("learned: device 'cuda' requested but libtorch sees no CUDA device");
-    return torch::kCPU;
-  }
-  throw std::runtime_error("learned: unknown device '" + request + "' (expected cpu, cuda or auto)");
 }
 
 // Rows of GloVe for the words it knows; the others keep their random start.
@@ -404,7 +395,7 @@ Agent train_agent(mic::TrainingWorld& world, const ModelConfig& model, const Tra
   torch::set_num_threads(std::max(1, world.threads()));
   const std::string folder = world.checkpoint_dir();
   Agent a;
-  a.device = pick_device(world.device());
+  a.device = mic::torch_device::pick(world.device(), "learned");
   a.config = model;
   const std::vector<std::string> train_ids = spread(world.episodes("train"), p.train_episodes);
 

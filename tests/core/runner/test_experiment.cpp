@@ -103,6 +103,17 @@ TEST(Experiment, TrainSyntheticAndR2rAreAxesAndEnterTheHashOnlyWhenSet) {
   EXPECT_NE(negative.find("train_synthetic"), std::string::npos) << negative;
 }
 
+TEST(Experiment, ThePluginDeviceIsNotPartOfTheHash) {
+  auto dir = mic::testing::scratch("device_hash");
+  const std::string base = "defaults: {perceiver: none, policy: test-walker, planner: [hli, gosp]";
+  auto cpu = parse(dir, base + ", lm: {name: gpt2, params: {model_dir: /m, device: cpu}}}\n");
+  auto cuda = parse(dir, base + ", lm: {name: gpt2, params: {model_dir: /m, device: cuda}}}\n");
+  auto other = parse(dir, base + ", lm: {name: gpt2, params: {model_dir: /n, device: cpu}}}\n");
+  EXPECT_EQ(cpu->ex.cells[0].hash, cuda->ex.cells[0].hash);
+  EXPECT_FALSE(cpu->ex.cells[0].resolved["lm"]["params"].contains("device"));
+  EXPECT_NE(cpu->ex.cells[0].hash, other->ex.cells[0].hash);  // other parameters still count
+}
+
 TEST(Experiment, ACellsMarksFollowWhatItsPluginsReadAsConfigured) {
   auto dir = mic::testing::scratch("marks");
   auto p = parse(dir,
