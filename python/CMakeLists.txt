@@ -16,5 +16,15 @@ foreach(f ${package_files})
   configure_file(${f} ${MIC_PYTHON_OUTPUT_DIR}/mic/${name} COPYONLY)
 endforeach()
 
+# MatterSim: MatterSim's Python API over core/world/mattersim.hpp, a top-level
+# module beside the package (import MatterSim), built with mic's.
+pybind11_add_module(mattersim_python_module NO_EXTRAS ${CMAKE_CURRENT_SOURCE_DIR}/mattersim/module.cpp)
+target_link_libraries(mattersim_python_module PRIVATE mic_world)
+target_compile_options(mattersim_python_module PRIVATE ${MIC_WARNINGS})
+set_target_properties(mattersim_python_module PROPERTIES OUTPUT_NAME MatterSim
+                      LIBRARY_OUTPUT_DIRECTORY ${MIC_PYTHON_OUTPUT_DIR})
+add_dependencies(mic_python_module mattersim_python_module)
+
 install(TARGETS mic_python_module LIBRARY DESTINATION ${MIC_PYTHON_INSTALL_DIR}/mic)
+install(TARGETS mattersim_python_module LIBRARY DESTINATION ${MIC_PYTHON_INSTALL_DIR})
 install(FILES ${package_files} DESTINATION ${MIC_PYTHON_INSTALL_DIR}/mic)

@@ -30,13 +30,16 @@ NavGraph NavGraph::load(const std::filesystem::path& file, const std::string& sc
 
   // First pass: which records take part, and their positions.
   std::vector<int> node_of(n, -1);
-  std::vector<std::string> ids;
+  std::vector<std::string> ids, excluded;
   std::vector<Position> positions;
   for (size_t i = 0; i < n; ++i) {
     const std::string where = at(i);
     const auto& rec = doc[i];
     const auto& id = require(rec, "image_id", json::value_t::string, file, where);
-    if (!require(rec, "included", json::value_t::boolean, file, where).get<bool>()) continue;
+    if (!require(rec, "included", json::value_t::boolean, file, where).get<bool>()) {
+      excluded.push_back(id.get<std::string>());
+      continue;
+    }
     const auto& pose = require(rec, "pose", json::value_t::array, file, where);
     if (pose.size() != 16) throw InputError(f, where + ".pose", "expected 16 numbers (a 4x4 row-major matrix)");
     for (size_t k : {3, 7, 11})
@@ -69,7 +72,9 @@ NavGraph NavGraph::load(const std::filesystem::path& file, const std::string& sc
       if (i < j) edges.emplace_back(node_of[i], node_of[j]);
     }
   }
-  return from_edges(scan, std::move(ids), std::move(positions), edges);
+  NavGraph g = from_edges(scan, std::move(ids), std::move(positions), edges);
+  g.set_records(std::move(node_of), std::move(excluded));
+  return g;
 }
 
 NavGraph NavGraph::from_edges(std::string scan, std::vector<std::string> ids, std::vector<Position> positions,
@@ -92,11 +97,13 @@ NavGraph NavGraph::from_edges(std::string scan, std::vector<std::string> ids, st
     g.adj_[a].push_back({b, len});
     g.adj_[b].push_back({a, len});
   }
+  g.set_records({}, {});
   return g;
 }
 
 NavGraph NavGraph::from_adjacency(std::string scan, std::vector<std::string> ids, std::vector<Position> positions,
-                                  std::vector<std::vector<Edge>> adjacency) {
+                                  std::vector<std::vector<Edge>> adjacency, std::vector<int> record_nodes,
+                                  std::vector<std::string> excluded_ids) {
   if (ids.size() != positions.size() || ids.size() != adjacency.size())
     throw std::invalid_argument("NavGraph: ids, positions and adjacency differ in length");
   NavGraph g;
@@ -110,7 +117,37 @@ NavGraph NavGraph::from_adjacency(std::string scan, std::vector<std::string> ids
     for (const Edge& e : g.adj_[i])
       if (e.to < 0 || e.to >= g.size()) throw std::invalid_argument("NavGraph " + g.scan_ + ": bad edge target");
   }
+  g.set_records(std::move(record_nodes), std::move(excluded_ids));
   return g;
+}
+
+// Records are nodes in order plus excluded ones: every node once, increasing;
+// one excluded id per -1.
+void NavGraph::set_records(std::vector<int> record_nodes, std::vector<std::string> excluded_ids) {
+  if (record_nodes.empty() && excluded_ids.empty())
+    for (int i = 0; i < size(); ++i) record_nodes.push_back(i);
+  node_records_.assign(ids_.size(), -1);
+  int next = 0;
+  size_t excluded = 0;
+  for (size_t r = 0; r < record_nodes.size(); ++r) {
+    const int node = record_nodes[r];
+    if (node < 0) {
+      ++excluded;
+      continue;
+    }
+    if (node != next++) throw std::invalid_argument("NavGraph " + scan_ + ": file records out of node order");
+    node_records_[node] = static_cast<int>(r);
+  }
+  if (next != size() || excluded != excluded_ids.size())
+    throw std::invalid_argument("NavGraph " + scan_ + ": file records do not match the nodes and excluded ids");
+  record_nodes_ = std::move(record_nodes);
+  excluded_ids_ = std::move(excluded_ids);
+}
+
+bool NavGraph::is_excluded(const std::string& viewpoint) const {
+  for (const auto& id : excluded_ids_)
+    if (id == viewpoint) return true;
+  return false;
 }
 
 int NavGraph::index(const std::string& viewpoint) const {

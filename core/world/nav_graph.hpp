@@ -27,9 +27,11 @@ class NavGraph {
   // For tests: nodes and undirected edges given directly.
   static NavGraph from_edges(std::string scan, std::vector<std::string> ids, std::vector<Position> positions,
                              const std::vector<std::pair<int, int>>& edges);
-  // For the world cache: a graph exactly as load() built it (adjacency order and lengths kept).
+  // For the world cache: a graph exactly as load() built it (adjacency order,
+  // lengths and file records kept); empty records: one record per node, in order.
   static NavGraph from_adjacency(std::string scan, std::vector<std::string> ids, std::vector<Position> positions,
-                                 std::vector<std::vector<Edge>> adjacency);
+                                 std::vector<std::vector<Edge>> adjacency, std::vector<int> record_nodes = {},
+                                 std::vector<std::string> excluded_ids = {});
 
   const std::string& scan() const { return scan_; }
   int size() const { return static_cast<int>(ids_.size()); }
@@ -40,12 +42,25 @@ class NavGraph {
   const std::vector<Edge>& neighbors(int i) const { return adj_[i]; }
   const std::vector<Position>& positions() const { return positions_; }
 
+  // The connectivity file's records in file order, excluded viewpoints too
+  // (MatterSim's `ix` is a record's position): the node of each record, -1
+  // when excluded; a node's record; an excluded record's viewpoint id.
+  int records() const { return static_cast<int>(record_nodes_.size()); }
+  const std::vector<int>& record_nodes() const { return record_nodes_; }
+  int record_of(int node) const { return node_records_[node]; }
+  const std::vector<std::string>& excluded_ids() const { return excluded_ids_; }  // in file order
+  bool is_excluded(const std::string& viewpoint) const;
+
  private:
+  void set_records(std::vector<int> record_nodes, std::vector<std::string> excluded_ids);
+
   std::string scan_;
   std::vector<std::string> ids_;
   std::vector<Position> positions_;
   std::vector<std::vector<Edge>> adj_;
   std::unordered_map<std::string, int> index_;
+  std::vector<int> record_nodes_, node_records_;
+  std::vector<std::string> excluded_ids_;
 };
 
 class ShortestPaths {

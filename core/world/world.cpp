@@ -98,6 +98,18 @@ std::shared_ptr<const World> World::load(const DataPaths& paths, const std::vect
   return world;
 }
 
+std::shared_ptr<const World> World::load_graphs(const fs::path& connectivity, const WorldCacheOptions& cache_options) {
+  std::vector<ScanSources> sources;
+  for (auto& name : read_scan_list(connectivity / "scans.txt"))
+    sources.push_back({name, connectivity / (name + "_connectivity.json"), {}});
+  WorldCache cache(cache_options, fs::absolute(connectivity).string() + "\n(graphs only)");
+  std::vector<ScanParts> parts(sources.size());
+  parallel_for(sources.size(), [&](size_t i) { parts[i] = cache.load(sources[i]); });
+  std::map<std::string, std::shared_ptr<const Scan>> scans;
+  for (size_t i = 0; i < sources.size(); ++i) scans.emplace(sources[i].scan, std::move(parts[i].scan));
+  return std::make_shared<World>(std::move(scans), std::map<std::string, std::vector<Episode>>{}, ObjectIndex{});
+}
+
 World::World(std::map<std::string, std::shared_ptr<const Scan>> scans, std::map<std::string, std::vector<Episode>> splits,
              ObjectIndex objects)
     : scans_(std::move(scans)), splits_(std::move(splits)), objects_(std::move(objects)) {

@@ -23,6 +23,10 @@ class World {
   static std::shared_ptr<const World> load(const DataPaths& paths, const std::vector<std::string>& splits,
                                            bool all_scans = false, const WorldCacheOptions& cache = {},
                                            WorldCacheStats* cache_stats = nullptr);
+  // Navigation graphs only: every scan listed in connectivity/scans.txt, no
+  // episodes and no objects (what a MatterSim navGraphPath holds).
+  static std::shared_ptr<const World> load_graphs(const std::filesystem::path& connectivity,
+                                                  const WorldCacheOptions& cache = {});
   // For tests: assemble a world from parts.
   World(std::map<std::string, std::shared_ptr<const Scan>> scans, std::map<std::string, std::vector<Episode>> splits,
         ObjectIndex objects);

@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 
 namespace {
 // Bump whenever the encoding below or what the loaders produce changes.
-constexpr std::uint32_t kFormat = 1;
+constexpr std::uint32_t kFormat = 2;  // 2: the connectivity file's records (excluded viewpoints)
 constexpr char kMagic[8] = {'M', 'I', 'C', 'W', 'O', 'R', 'L', 'D'};
 constexpr size_t kHeader = sizeof kMagic + 4 + 4 + 8 + 8;  // magic, format, reserved, payload size, XXH3-64
 
@@ -94,6 +94,9 @@ void put_graph(Writer& w, const Scan& s) {
   for (int i = 0; i < g.size(); ++i) w.put_string(g.id(i));
   w.put_array(g.positions());
   for (int i = 0; i < g.size(); ++i) w.put_array(g.neighbors(i));
+  w.put_array(g.record_nodes());
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(g.excluded_ids().size()));
+  for (const auto& id : g.excluded_ids()) w.put_string(id);
   w.put_array(s.paths.distance_table());
   w.put_array(s.paths.next_hop_table());
 }
@@ -106,10 +109,14 @@ std::shared_ptr<const Scan> get_graph(Reader& r) {
   auto positions = r.get_array<Position>();
   std::vector<std::vector<NavGraph::Edge>> adjacency(n);
   for (auto& edges : adjacency) edges = r.get_array<NavGraph::Edge>();
+  auto record_nodes = r.get_array<int>();
+  std::vector<std::string> excluded(r.count(4));
+  for (auto& id : excluded) id = r.get_string();
   auto distances = r.get_array<double>();
   auto next_hops = r.get_array<int>();
   try {
-    NavGraph g = NavGraph::from_adjacency(std::move(scan), std::move(ids), std::move(positions), std::move(adjacency));
+    NavGraph g = NavGraph::from_adjacency(std::move(scan), std::move(ids), std::move(positions), std::move(adjacency),
+                                          std::move(record_nodes), std::move(excluded));
     ShortestPaths p = ShortestPaths::from_tables(static_cast<int>(n), std::move(distances), std::move(next_hops));
     return std::make_shared<const Scan>(std::move(g), std::move(p));
   } catch (const std::invalid_argument& e) {
