@@ -1,5 +1,7 @@
 #include "world/environment.hpp"
 
+#include "world/mattersim.hpp"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -70,16 +72,16 @@ mic::Observation Environment::observe() const {
   obs.heading = heading_;
   obs.elevation = elevation_;
   obs.step = actions_;
-  const Position& here = g.position(current_);
+  // MatterSim's numbers (its float32 arithmetic) and DUET's view of each neighbour.
+  const mattersim::CameraView view(heading_, elevation_);
   for (const auto& e : g.neighbors(current_)) {
-    const Position& there = g.position(e.to);
-    const double heading = heading_towards(here, there), elevation = elevation_towards(here, there);
+    const mattersim::CameraView::Relative r = view.towards(g, current_, e.to);
     mic::Candidate c;
     c.viewpoint = g.id(e.to);
-    c.rel_heading = normalize_angle(heading - heading_);
-    c.rel_elevation = elevation - elevation_;
-    c.distance = e.length;
-    c.view_index = view_index_facing(heading, elevation);
+    c.rel_heading = r.rel_heading;
+    c.rel_elevation = r.rel_elevation;
+    c.distance = r.rel_distance;
+    c.view_index = mattersim::duet_view_index(g, current_, e.to);
     obs.candidates.push_back(std::move(c));
   }
   obs.objects = world_.objects().visible(g.scan(), obs.viewpoint);

@@ -5,7 +5,10 @@
 // Conventions (MatterSim): heading is clockwise from +y, heading = atan2(dx, dy);
 // elevation = atan2(dz, horizontal distance). The 36 views are
 // 12 * elevation_level + heading_bin with levels -30, 0, +30 degrees (0, 1, 2)
-// and 30-degree heading bins. After a move the agent faces its last hop, at
+// and 30-degree heading bins. A candidate's rel_heading, rel_elevation and
+// distance are MatterSim's for the agent's pose (its float32 arithmetic,
+// mattersim.hpp), its view_index the view DUET's features index for it
+// (mattersim::duet_view_index). After a move the agent faces its last hop, at
 // elevation 0. STOP does not count as an action (nor the walk of a Stop that
 // names a viewpoint); every Move does, and at
 // max_actions the episode ends with no object predicted.

@@ -14,6 +14,8 @@ namespace mic::core::mattersim {
 namespace fs = std::filesystem;
 
 namespace {
+constexpr double kPi = 3.14159265358979323846;  // M_PI
+
 // glm::vec3 as MatterSim uses it: float components, glm's order of operations
 // (dot = (x*x + y*y) + z*z, normalize = v * (1 / sqrt(dot))). This file is
 // compiled with -ffp-contract=off -fno-tree-slp-vectorize so that neither FMA
@@ -43,10 +45,61 @@ bool closer_to_centre(const ViewpointPtr& l, const ViewpointPtr& r) {
          std::sqrt(r->rel_heading * r->rel_heading + r->rel_elevation * r->rel_elevation);
 }
 
+// MatterSim scans a viewpoint's unobstructed list in file order.
+std::vector<int> adjacent_in_file_order(const NavGraph& g, int here) {
+  std::vector<int> adjacent;
+  for (const auto& e : g.neighbors(here)) adjacent.push_back(e.to);
+  std::sort(adjacent.begin(), adjacent.end());  // nodes are numbered in file order
+  return adjacent;
+}
+
 void require_file(const fs::path& file, const std::string& what) {
   if (!fs::is_regular_file(file)) throw std::invalid_argument("MatterSim: Could not open " + what + file.string() + ", is path valid?");
 }
 }  // namespace
+
+CameraView::CameraView(double heading, double elevation) : elevation_(elevation) {
+  const double adjusted_heading = kPi / 2.0 - heading;
+  horizon_x_ = static_cast<float>(std::cos(adjusted_heading));
+  horizon_y_ = static_cast<float>(std::sin(adjusted_heading));
+}
+
+// MatterSim's populateNavigable for one neighbour, operation for operation: float vectors, double angles.
+CameraView::Relative CameraView::towards(const NavGraph& g, int here, int there) const {
+  const Vec3f horizon{horizon_x_, horizon_y_, 0.f};
+  Vec3f target_dir = camera_position(g, there) - camera_position(g, here);
+  Relative r;
+  r.rel_distance = length(target_dir);
+  const double tar_z = target_dir.z;
+  target_dir.z = 0.f;  // project to the xy plane
+  r.rel_elevation = std::atan2(tar_z, static_cast<double>(length(target_dir))) - elevation_;
+  r.cos_angle = dot(normalize(target_dir), horizon);
+  // Float arguments: MatterSim's unqualified atan2 resolves to atan2f here (its binary calls atan2f).
+  const float sin_part = target_dir.x * horizon.y - target_dir.y * horizon.x;
+  const float cos_part = target_dir.x * horizon.x + target_dir.y * horizon.y;
+  r.rel_heading = std::atan2(sin_part, cos_part);
+  return r;
+}
+
+int duet_view_index(const NavGraph& g, int here, int there) {
+  // DUET's new_simulator: 640x480, VFOV math.radians(60); the views as MatterSim snaps them.
+  const double vfov = 60.0 * (kPi / 180.0);
+  const double cos_half_hfov = std::cos(vfov * 640 / 480 / 2.0);
+  const double heading_increment = kPi * 2.0 / 12, elevations[3] = {-kPi / 6.0, 0.0, kPi / 6.0};
+  int best = -1;
+  double best_distance = 0;
+  for (int ix = 0; ix < 36; ++ix) {
+    const CameraView::Relative r = CameraView((ix % 12) * heading_increment, elevations[ix / 12]).towards(g, here, there);
+    if (r.cos_angle < cos_half_hfov) continue;  // not navigable in this view
+    const double distance = std::sqrt(r.rel_heading * r.rel_heading + r.rel_elevation * r.rel_elevation);
+    if (best < 0 || distance < best_distance) {
+      best = ix;
+      best_distance = distance;
+    }
+  }
+  if (best < 0) throw std::logic_error("duet_view_index: " + g.id(there) + " is navigable from none of the 36 views of " + g.id(here));
+  return best;
+}
 
 Graphs::Graphs(std::shared_ptr<const World> world, int seed) : world_(std::move(world)) {
   if (!world_) throw std::invalid_argument("mattersim::Graphs: no world");
@@ -157,35 +210,20 @@ void Simulator::initialize() {
   initialized_ = true;
 }
 
-// MatterSim's populateNavigable, operation for operation: float vectors, double angles.
 void Simulator::populateNavigable() {
   Graphs& all = graphs();
+  const double cos_half_hfov = std::cos(vfov_ * width_ / height_ / 2.0);
   for (const auto& state : states_) {
     const NavGraph& g = all.graph(state->scanId);
     std::vector<ViewpointPtr> updated{state->location};
     const int here = g.record_nodes().at(state->location->ix);
-    const double adjusted_heading = kPi / 2.0 - state->heading;
-    const Vec3f camera_horizon_dir{static_cast<float>(std::cos(adjusted_heading)),
-                                   static_cast<float>(std::sin(adjusted_heading)), 0.f};
-    const double cos_half_hfov = std::cos(vfov_ * width_ / height_ / 2.0);
-    std::vector<int> adjacent;  // in file order, as MatterSim scans its records
-    for (const auto& e : g.neighbors(here)) adjacent.push_back(e.to);
-    std::sort(adjacent.begin(), adjacent.end());
-    for (int node : adjacent) {
+    const CameraView view(state->heading, state->elevation);
+    for (int node : adjacent_in_file_order(g, here)) {
+      const CameraView::Relative r = view.towards(g, here, node);
+      if (restrictedNavigation_ && r.cos_angle < cos_half_hfov) continue;
       const Vec3f pos = camera_position(g, node);
-      Vec3f target_dir = pos - camera_position(g, here);
-      const double rel_distance = length(target_dir);
-      const double tar_z = target_dir.z;
-      target_dir.z = 0.f;  // project to the xy plane
-      const double rel_elevation = std::atan2(tar_z, static_cast<double>(length(target_dir))) - state->elevation;
-      const double cos_angle = dot(normalize(target_dir), camera_horizon_dir);
-      if (restrictedNavigation_ && cos_angle < cos_half_hfov) continue;
-      // Float arguments: MatterSim's unqualified atan2 resolves to atan2f here (its binary calls atan2f).
-      const float sin_part = target_dir.x * camera_horizon_dir.y - target_dir.y * camera_horizon_dir.x;
-      const float cos_part = target_dir.x * camera_horizon_dir.x + target_dir.y * camera_horizon_dir.y;
-      const double rel_heading = std::atan2(sin_part, cos_part);
       updated.push_back(std::make_shared<Viewpoint>(Viewpoint{g.id(node), static_cast<unsigned int>(g.record_of(node)), pos.x,
-                                                              pos.y, pos.z, rel_heading, rel_elevation, rel_distance}));
+                                                              pos.y, pos.z, r.rel_heading, r.rel_elevation, r.rel_distance}));
     }
     std::sort(updated.begin(), updated.end(), closer_to_centre);
     state->navigableLocations = std::move(updated);

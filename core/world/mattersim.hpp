@@ -44,6 +44,29 @@ struct SimState {
 };
 using SimStatePtr = std::shared_ptr<SimState>;
 
+// MatterSim's numbers for the neighbours of a viewpoint seen from a camera
+// pose (populateNavigable before its field-of-view test).
+class CameraView {
+ public:
+  struct Relative {
+    double rel_heading, rel_elevation, rel_distance;
+    double cos_angle;  // between the camera's heading and the neighbour's, on the horizontal plane
+  };
+  CameraView(double heading, double elevation);
+  Relative towards(const NavGraph& g, int here, int there) const;
+
+ private:
+  float horizon_x_, horizon_y_;  // glm::vec3 camera_horizon_dir, in float as MatterSim keeps it
+  double elevation_;
+};
+
+// The view of a neighbour that DUET's features index (reverie/env.py
+// make_candidate over MatterSim with DUET's camera: 640x480, VFOV 60 degrees,
+// discretized, restricted navigation): of the 36 views from which it is
+// navigable, the one where sqrt(rel_heading^2 + rel_elevation^2) is smallest
+// (the first on ties, in view order).
+int duet_view_index(const NavGraph& g, int here, int there);
+
 // The graphs simulators navigate, with the random engine MatterSim's NavGraph
 // keeps for random start viewpoints.
 class Graphs {

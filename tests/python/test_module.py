@@ -37,7 +37,7 @@ def test_caches_go_to_a_temporary_folder_not_the_trees(world):
     for tree in (SOURCE, os.path.dirname(os.path.dirname(CLI))):  # the source tree; build/bin/mic's build tree
         tree = os.path.realpath(tree)
         assert os.path.commonpath([cache, tree]) != tree, (cache, tree)
-    assert os.path.isdir(os.path.join(cache, "world-v1"))
+    assert os.path.isdir(os.path.join(cache, "world-v2"))
 
 
 def shortest_path_submission(world):

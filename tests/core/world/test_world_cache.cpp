@@ -49,6 +49,8 @@ void expect_same_world(const World& a, const World& b) {
         EXPECT_EQ(na[k].length, nb[k].length);
       }
     }
+    EXPECT_EQ(sa->graph.record_nodes(), sb.graph.record_nodes()) << name;  // the file's records (MatterSim's ix)
+    EXPECT_EQ(sa->graph.excluded_ids(), sb.graph.excluded_ids()) << name;
     EXPECT_EQ(sa->paths.distance_table(), sb.paths.distance_table()) << name;
     EXPECT_EQ(sa->paths.next_hop_table(), sb.paths.next_hop_table()) << name;
     for (int i = 0; i < sa->graph.size(); ++i) {
@@ -214,5 +216,5 @@ TEST(WorldCacheRoot, ATestsDefaultCacheIsOutsideTheBuildAndSourceTrees) {
   EXPECT_FALSE(inside(root, MIC_TEST_SOURCE_DIR)) << root;
   TinyDataRoot data;
   World::load(DataPaths::under(data.root), {"val_seen"});  // the default cache options
-  EXPECT_TRUE(fs::is_directory(root / "world-v1")) << "the default load cached elsewhere than " << root;
+  EXPECT_TRUE(fs::is_directory(root / "world-v2")) << "the default load cached elsewhere than " << root;
 }
