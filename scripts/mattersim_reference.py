@@ -180,6 +180,7 @@ def record_walks(MatterSim, connectivity):
 def replay(MatterSim, connectivity, ref):
     """The recorded starts and actions through MatterSim; its states as record_walks stores them
     (viewpoints through the reference's vocabulary: an id outside it is -1)."""
+    ref = {k: ref[k] for k in ref}  # an NpzFile decompresses an array at every access
     meta = json.loads(str(ref["meta"]))
     settings, scans, vocab = meta["settings"], meta["scans"], meta["vocab"]
     lookup = {scan: {vp: k for k, vp in enumerate(ids)} for scan, ids in vocab.items()}

@@ -290,7 +290,7 @@ TEST(WorldEnvironment, ObservationCandidatesAndObjects) {
       EXPECT_EQ(c.view_index, 15);
     } else {
       EXPECT_EQ(c.viewpoint, "D");
-      EXPECT_NEAR(c.rel_heading, -kPi / 2, 1e-12);
+      EXPECT_NEAR(c.rel_heading, -kPi / 2, 1e-7);  // MatterSim's atan2f: float32
       EXPECT_DOUBLE_EQ(c.distance, 5.0);
       EXPECT_EQ(c.view_index, 12);
     }
