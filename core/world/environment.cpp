@@ -1,23 +1,15 @@
 #include "world/environment.hpp"
 
-#include "world/mattersim.hpp"
-
 #include <cmath>
 #include <stdexcept>
+
+#include "world/mattersim.hpp"
 
 namespace mic::core {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kViewStep = kPi / 6;  // 30 degrees between discretised views
 }  // namespace
-
-double normalize_angle(double a) {
-  a = std::fmod(a, 2 * kPi);
-  if (a <= -kPi) a += 2 * kPi;
-  if (a > kPi) a -= 2 * kPi;
-  return a;
-}
 
 double heading_towards(const Position& a, const Position& b) {
   double h = std::atan2(b.x - a.x, b.y - a.y);
@@ -26,15 +18,6 @@ double heading_towards(const Position& a, const Position& b) {
 
 double elevation_towards(const Position& a, const Position& b) {
   return std::atan2(b.z - a.z, std::hypot(b.x - a.x, b.y - a.y));
-}
-
-int view_index_facing(double heading, double elevation) {
-  double h = std::fmod(heading, 2 * kPi);
-  if (h < 0) h += 2 * kPi;
-  int bin = static_cast<int>(std::lround(h / kViewStep)) % 12;
-  int level = static_cast<int>(std::lround(elevation / kViewStep)) + 1;
-  level = std::max(0, std::min(2, level));
-  return 12 * level + bin;
 }
 
 Environment::Environment(const World& world, int max_actions) : world_(world), max_actions_(max_actions) {

@@ -32,10 +32,6 @@ struct TrajectoryPoint {
 // Absolute heading in [0, 2pi) and elevation of the direction a -> b.
 double heading_towards(const Position& a, const Position& b);
 double elevation_towards(const Position& a, const Position& b);
-// An angle in (-pi, pi].
-double normalize_angle(double radians);
-// The index 0..35 of the discretised view facing (absolute) heading and elevation.
-int view_index_facing(double heading, double elevation);
 
 class Environment {
  public:

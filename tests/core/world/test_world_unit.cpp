@@ -263,13 +263,6 @@ TEST(WorldGeometry, MatterSimConventions) {
   EXPECT_DOUBLE_EQ(heading_towards({0, 0, 0}, {1, 0, 0}), kPi / 2);   // clockwise: +x is 90 degrees
   EXPECT_DOUBLE_EQ(heading_towards({0, 0, 0}, {-1, 0, 0}), 3 * kPi / 2);
   EXPECT_DOUBLE_EQ(elevation_towards({0, 0, 0}, {0, 4, 3}), std::atan2(3.0, 4.0));
-  EXPECT_DOUBLE_EQ(normalize_angle(3 * kPi / 2), -kPi / 2);
-  EXPECT_DOUBLE_EQ(normalize_angle(-kPi), kPi);  // (-pi, pi]
-  EXPECT_EQ(view_index_facing(0, 0), 12);
-  EXPECT_EQ(view_index_facing(kPi / 2, 0), 15);
-  EXPECT_EQ(view_index_facing(2 * kPi - 0.1, 0), 12);  // rounds to bin 12 = bin 0
-  EXPECT_EQ(view_index_facing(kPi, -0.6), 6);           // looking down: level 0
-  EXPECT_EQ(view_index_facing(0, std::atan2(3.0, 4.0)), 24);
 }
 
 TEST(WorldEnvironment, ObservationCandidatesAndObjects) {
