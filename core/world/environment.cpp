@@ -3,19 +3,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "world/mattersim.hpp"
+
 namespace mic::core {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kViewStep = kPi / 6;  // 30 degrees between discretised views
 }  // namespace
-
-double normalize_angle(double a) {
-  a = std::fmod(a, 2 * kPi);
-  if (a <= -kPi) a += 2 * kPi;
-  if (a > kPi) a -= 2 * kPi;
-  return a;
-}
 
 double heading_towards(const Position& a, const Position& b) {
   double h = std::atan2(b.x - a.x, b.y - a.y);
@@ -24,15 +18,6 @@ double heading_towards(const Position& a, const Position& b) {
 
 double elevation_towards(const Position& a, const Position& b) {
   return std::atan2(b.z - a.z, std::hypot(b.x - a.x, b.y - a.y));
-}
-
-int view_index_facing(double heading, double elevation) {
-  double h = std::fmod(heading, 2 * kPi);
-  if (h < 0) h += 2 * kPi;
-  int bin = static_cast<int>(std::lround(h / kViewStep)) % 12;
-  int level = static_cast<int>(std::lround(elevation / kViewStep)) + 1;
-  level = std::max(0, std::min(2, level));
-  return 12 * level + bin;
 }
 
 Environment::Environment(const World& world, int max_actions) : world_(world), max_actions_(max_actions) {
@@ -70,16 +55,16 @@ mic::Observation Environment::observe() const {
   obs.heading = heading_;
   obs.elevation = elevation_;
   obs.step = actions_;
-  const Position& here = g.position(current_);
+  // MatterSim's numbers (its float32 arithmetic) and DUET's view of each neighbour.
+  const mattersim::CameraView view(heading_, elevation_);
   for (const auto& e : g.neighbors(current_)) {
-    const Position& there = g.position(e.to);
-    const double heading = heading_towards(here, there), elevation = elevation_towards(here, there);
+    const mattersim::CameraView::Relative r = view.towards(g, current_, e.to);
     mic::Candidate c;
     c.viewpoint = g.id(e.to);
-    c.rel_heading = normalize_angle(heading - heading_);
-    c.rel_elevation = elevation - elevation_;
-    c.distance = e.length;
-    c.view_index = view_index_facing(heading, elevation);
+    c.rel_heading = r.rel_heading;
+    c.rel_elevation = r.rel_elevation;
+    c.distance = r.rel_distance;
+    c.view_index = mattersim::duet_view_index(g, current_, e.to);
     obs.candidates.push_back(std::move(c));
   }
   obs.objects = world_.objects().visible(g.scan(), obs.viewpoint);
