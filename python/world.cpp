@@ -30,7 +30,13 @@ namespace {
 
 // An Environment with the world it steps in kept alive.
 struct PyEnvironment {
-  PyEnvironment(std::shared_ptr<PyWorld> w, int max_actions) : world(std::move(w)), env(*world->world, max_actions) {}
+  PyEnvironment(std::shared_ptr<PyWorld> w, int max_actions, const std::string& moves)
+      : world(std::move(w)), env(*world->world, max_actions, global_moves(moves)) {}
+  static GlobalMoves global_moves(const std::string& moves) {
+    if (moves == "shortest_path") return GlobalMoves::kShortestPath;
+    if (moves == "seen_graph") return GlobalMoves::kSeenGraph;
+    throw py::value_error("Environment: moves: expected 'shortest_path' or 'seen_graph', got '" + moves + "'");
+  }
   std::shared_ptr<PyWorld> world;
   Environment env;
 };
@@ -121,7 +127,10 @@ void bind_world_class(py::module_& m) {
 void bind_environment(py::module_& m) {
   py::class_<PyEnvironment>(m, "Environment",
       "the core's environment (MatterSim conventions, DUET's global moves): reset(episode), observe(), step(action)")
-      .def(py::init<std::shared_ptr<PyWorld>, int>(), py::arg("world"), py::arg("max_actions") = 15)
+      .def(py::init<std::shared_ptr<PyWorld>, int, const std::string&>(), py::arg("world"), py::arg("max_actions") = 15,
+           py::arg("moves") = "shortest_path",
+           "moves: how a global move walks: 'shortest_path' (in the house) or 'seen_graph' (over the edges at "
+           "viewpoints stood on, as DUET's agent walks its map)")
       .def("reset", [](PyEnvironment& e, const Episode& ep) { e.env.reset(e.world->episode(ep.instr_id)); },
            py::arg("episode"))
       .def("reset", [](PyEnvironment& e, const std::string& id) { e.env.reset(e.world->episode(id)); },

@@ -82,6 +82,8 @@ std::string schema_problem(const mic::PluginDescriptor& d) {
   }
   if ((d.possible_capabilities() & mic::kTrainable) && d.kind != mic::PluginKind::Policy)
     return std::string("only a policy can be trainable (this is a ") + mic::to_string(d.kind) + ")";
+  if ((d.possible_capabilities() & mic::kMovesOnSeenGraph) && d.kind != mic::PluginKind::Policy)
+    return std::string("only a policy can declare how its moves walk (this is a ") + mic::to_string(d.kind) + ")";
   return "";
 }
 

@@ -174,7 +174,7 @@ nlohmann::json param_value_json(const mic::ParamValue& value);
 nlohmann::json params_json(const mic::Params& params);
 
 // Capability bits as names: "reads_oracle", "reads_annotations",
-// "trainable", "needs_language_model", "needs_demo_selector".
+// "trainable", "needs_language_model", "needs_demo_selector", "moves_on_seen_graph".
 std::vector<std::string> capability_names(unsigned capabilities);
 // Every bit that has a name, and the bit of a name (nullopt if none).
 unsigned known_capabilities();

@@ -42,6 +42,8 @@ struct Agent {
   std::string policy_name;
   std::shared_ptr<const mic::Perceiver> perceiver;
   std::string perceiver_name;
+  // How the environment walks the policy's global moves (mic::kMovesOnSeenGraph).
+  GlobalMoves moves = GlobalMoves::kShortestPath;
 };
 
 struct StepRecord {

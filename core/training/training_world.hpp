@@ -41,6 +41,7 @@ struct TrainingOptions {
   // For the episode loop's error messages.
   std::vector<std::string> planner_names;
   std::string perceiver_name = "perceiver", policy_name = "policy";
+  GlobalMoves moves = GlobalMoves::kShortestPath;  // the policy's (mic::kMovesOnSeenGraph)
   // Progress lines; default: stderr with a UTC time stamp.
   std::function<void(const std::string&)> log;
 };

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "mic/base/shortest_paths.hpp"
 #include "world/mattersim.hpp"
 
 namespace mic::core {
@@ -20,7 +21,8 @@ double elevation_towards(const Position& a, const Position& b) {
   return std::atan2(b.z - a.z, std::hypot(b.x - a.x, b.y - a.y));
 }
 
-Environment::Environment(const World& world, int max_actions) : world_(world), max_actions_(max_actions) {
+Environment::Environment(const World& world, int max_actions, GlobalMoves moves)
+    : world_(world), max_actions_(max_actions), moves_(moves) {
   if (max_actions < 1) throw std::invalid_argument("Environment: max_actions must be at least 1");
 }
 
@@ -34,6 +36,7 @@ void Environment::reset(const Episode& episode) {
   heading_ = episode.heading;
   elevation_ = 0.0;
   observed_.clear();
+  stood_.assign(static_cast<std::size_t>(scan_->graph.size()), 0);
   trajectory_ = {{episode.path.front(), heading_, elevation_}};
   actions_ = 0;
   done_ = false;
@@ -43,6 +46,8 @@ void Environment::reset(const Episode& episode) {
 }
 
 void Environment::observe_neighbours() {
+  stood_.resize(static_cast<std::size_t>(scan_->graph.size()), 0);
+  stood_[static_cast<std::size_t>(current_)] = 1;
   for (const auto& e : scan_->graph.neighbors(current_)) observed_.insert(scan_->graph.id(e.to));
 }
 
@@ -110,7 +115,8 @@ std::string Environment::walk_to(const std::string& viewpoint, bool start_is_kno
   // been a candidate (moves keep the contract they always had).
   const bool known = observed_.count(viewpoint) || (start_is_known && viewpoint == trajectory_.front().viewpoint);
   if (target < 0 || !known) return viewpoint + ", which has not been observed as a candidate in this episode";
-  const std::vector<int> path = scan_->paths.path(current_, target);
+  const std::vector<int> path =
+      moves_ == GlobalMoves::kSeenGraph ? seen_graph_path(target) : scan_->paths.path(current_, target);
   if (path.empty()) return viewpoint + ", which cannot be reached from " + g.id(current_);
   for (size_t k = 1; k < path.size(); ++k) {
     heading_ = heading_towards(g.position(path[k - 1]), g.position(path[k]));
@@ -120,6 +126,26 @@ std::string Environment::walk_to(const std::string& viewpoint, bool start_is_kno
   current_ = target;
   observe_neighbours();
   return "";
+}
+
+std::vector<int> Environment::seen_graph_path(int target) const {
+  const NavGraph& g = scan_->graph;
+  // An edge is seen when the agent stood at one of its ends (DUET's map adds
+  // each visited node's edges to its candidates, and nothing else).
+  std::vector<NavGraph::Edge> seen;
+  auto edges_of = [&](int v) -> const std::vector<NavGraph::Edge>& {
+    seen.clear();
+    for (const auto& e : g.neighbors(v))
+      if (stood_[static_cast<std::size_t>(v)] || stood_[static_cast<std::size_t>(e.to)]) seen.push_back(e);
+    return seen;
+  };
+  std::vector<double> dist;
+  std::vector<int> previous;
+  mic::base::shortest_paths(g.size(), current_, edges_of, dist, previous);
+  if (target != current_ && previous[static_cast<std::size_t>(target)] < 0) return {};
+  std::vector<int> path;
+  for (int v = target; v >= 0; v = previous[static_cast<std::size_t>(v)]) path.insert(path.begin(), v);
+  return path;
 }
 
 }  // namespace mic::core

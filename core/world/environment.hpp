@@ -1,6 +1,10 @@
 // MatterSim-style discrete navigation over a World, with DUET's global action
 // space: a Move may name any viewpoint observed so far; the trajectory then
-// records every viewpoint of the shortest path there (and TL counts it).
+// records every viewpoint of the path walked there (and TL counts it): the
+// shortest path in the house (GlobalMoves::kShortestPath), or, for a policy
+// that declares mic::kMovesOnSeenGraph, the shortest path over the graph the
+// agent has seen, the edges at the viewpoints it stood on (kSeenGraph), as
+// DUET's agent walks its own map.
 //
 // Conventions (MatterSim): heading is clockwise from +y, heading = atan2(dx, dy);
 // elevation = atan2(dz, horizontal distance). The 36 views are
@@ -33,9 +37,11 @@ struct TrajectoryPoint {
 double heading_towards(const Position& a, const Position& b);
 double elevation_towards(const Position& a, const Position& b);
 
+enum class GlobalMoves { kShortestPath, kSeenGraph };
+
 class Environment {
  public:
-  explicit Environment(const World& world, int max_actions = 15);
+  explicit Environment(const World& world, int max_actions = 15, GlobalMoves moves = GlobalMoves::kShortestPath);
 
   // Throws std::runtime_error when the episode's scan or start is not loaded.
   void reset(const Episode& episode);
@@ -58,14 +64,18 @@ class Environment {
   // the start, when start_is_known); the reason it cannot ("" when it did).
   std::string walk_to(const std::string& viewpoint, bool start_is_known);
   std::string finish(std::string reason);
+  // Viewpoints from current_ to target over the seen graph (empty: none).
+  std::vector<int> seen_graph_path(int target) const;
 
   const World& world_;
   int max_actions_;
+  GlobalMoves moves_;
   const Episode* episode_ = nullptr;
   const Scan* scan_ = nullptr;
   int current_ = -1;
   double heading_ = 0.0, elevation_ = 0.0;
   std::set<std::string> observed_;  // viewpoints seen as candidates (global action space)
+  std::vector<char> stood_;         // per graph node: the agent stood there (kSeenGraph)
   std::vector<TrajectoryPoint> trajectory_;
   int actions_ = 0;
   bool done_ = false;

@@ -51,6 +51,10 @@ enum Capability : unsigned {
   kTrainable = 1u << 2,           // a Policy whose as_trainable() is non-null; `mic train` trains it
   kNeedsLanguageModel = 1u << 3,  // calls PluginContext::language_model()
   kNeedsDemoSelector = 1u << 4,   // calls PluginContext::demo_selector()
+  // A Policy whose global moves walk, as DUET's agent does, the shortest path
+  // over the graph it has seen (the edges at the viewpoints it stood on), not
+  // over the whole house: the environment walks and TL counts that path.
+  kMovesOnSeenGraph = 1u << 6,
 };
 
 // Capabilities a plugin has always (param empty), or only when its validated

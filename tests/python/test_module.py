@@ -53,6 +53,29 @@ def shortest_path_submission(world):
     return entries
 
 
+def test_seen_graph_moves_walk_back_through_viewpoints_stood_on(world):
+    with pytest.raises(ValueError, match="seen_graph"):
+        mic.Environment(world, moves="everywhere")
+    # Along the goal path and back to the start by one global move: on the
+    # seen graph the walk retraces viewpoints stood on, and is never shorter
+    # than the house's shortest path.
+    for e in world.episodes("val_seen")[:20]:
+        lengths = {}
+        for moves in ("shortest_path", "seen_graph"):
+            env = mic.Environment(world, moves=moves)
+            env.reset(e)
+            for vp in e.path[1:]:
+                assert env.step(mic.Action.move(vp)) == ""
+            assert env.step(mic.Action.stop_at(e.path[0], -1)) == ""
+            walked = [p[0] for p in env.trajectory]
+            assert walked[-1] == e.path[0] and env.actions_taken == len(e.path) - 1
+            back = walked[len(e.path) - 1:]
+            if moves == "seen_graph":
+                assert set(back) <= set(e.path), (e.instr_id, back)
+            lengths[moves] = sum(world.distance(e.scan, a, b) for a, b in zip(back, back[1:]))
+        assert lengths["seen_graph"] >= lengths["shortest_path"] - 1e-9
+
+
 def test_the_environment_and_evaluate_match_mic_eval(world, tmp_path):
     entries = shortest_path_submission(world)
     report = mic.evaluate_entries(world, "val_seen", entries)

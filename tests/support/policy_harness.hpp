@@ -54,8 +54,10 @@ struct EpisodeRun {
 // core::run_episode. Every action must be valid and no plugin may throw (the
 // test fails otherwise).
 inline EpisodeRun run_episode(const mic::core::World& world, const mic::core::Episode& episode, mic::Policy& policy,
-                              const mic::Instruction& w, const mic::Perceiver& perceiver, int max_actions = 15) {
+                              const mic::Instruction& w, const mic::Perceiver& perceiver, int max_actions = 15,
+                              mic::core::GlobalMoves moves = mic::core::GlobalMoves::kShortestPath) {
   mic::core::Agent agent;
+  agent.moves = moves;
   agent.planners.push_back(std::make_shared<FixedInstruction>(w));
   agent.planner_names.push_back("fixed-w");
   agent.policy = std::shared_ptr<mic::Policy>(&policy, [](mic::Policy*) {});

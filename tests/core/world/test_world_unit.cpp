@@ -344,6 +344,30 @@ TEST(WorldEnvironment, GlobalMovesRecordTheWholePath) {
   EXPECT_DOUBLE_EQ(s.spl, 5.0 / (7 + kSqrt10));
 }
 
+TEST(WorldEnvironment, OnTheSeenGraphMovesWalkOnlyEdgesAtViewpointsStoodOn) {
+  TinyDataRoot data;
+  auto w = tiny_world(data);
+  Environment env(*w, 15, GlobalMoves::kSeenGraph);
+  env.reset(*w->find_episode("val_seen", "2_9_0"));  // at A
+  ASSERT_TRUE(env.step(mic::Action::move("B")).empty());
+  // The house's shortest way B-C-D uses C-D, an edge at no viewpoint stood
+  // on; DUET's map knows only A's and B's edges: B-A-D (3 + 5).
+  ASSERT_TRUE(env.step(mic::Action::move("D")).empty());
+  const auto& t = env.trajectory();
+  ASSERT_EQ(t.size(), 4u);
+  EXPECT_EQ(t[2].viewpoint, "A");
+  EXPECT_EQ(t[3].viewpoint, "D");
+  EXPECT_EQ(env.actions_taken(), 2);
+  // Having stood on D, its edge to C is seen: D-C directly.
+  ASSERT_TRUE(env.step(mic::Action::move("C")).empty());
+  EXPECT_EQ(env.trajectory().size(), 5u);
+  EXPECT_EQ(env.trajectory().back().viewpoint, "C");
+  // A stop that names a viewpoint walks the seen graph too: C-B.
+  ASSERT_TRUE(env.step(mic::Action::stop_at("B", -1)).empty());
+  EXPECT_EQ(env.trajectory().size(), 6u);
+  EXPECT_EQ(env.trajectory().back().viewpoint, "B");
+}
+
 TEST(WorldEnvironment, AStopThatNamesAViewpointWalksThereUncounted) {
   TinyDataRoot data;
   auto w = tiny_world(data);
