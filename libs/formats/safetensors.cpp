@@ -216,22 +216,22 @@ std::vector<float> SafetensorsFile::to_float32(const SafeTensor& t) const {
   return out;
 }
 
-void write_safetensors(const std::string& path, const std::vector<SafeTensorF32>& tensors,
-                       const std::map<std::string, std::string>& metadata, const std::string& dtype) {
-  const std::size_t elem = dtype == "F32" ? 4 : (dtype == "F16" || dtype == "BF16") ? 2 : 0;
-  if (elem == 0) throw std::invalid_argument("write_safetensors: dtype must be F32, F16 or BF16, not " + dtype);
+void write_safetensors_bytes(const std::string& path, const std::vector<SafeTensorBytes>& tensors,
+                             const std::map<std::string, std::string>& metadata) {
   nlohmann::json header = nlohmann::json::object();
   if (!metadata.empty()) header["__metadata__"] = metadata;
   std::uint64_t offset = 0;
   for (const auto& t : tensors) {
-    std::int64_t n = 1;
-    for (auto d : t.shape) n *= d;
-    if (n != static_cast<std::int64_t>(t.values.size())) {
-      throw std::invalid_argument("write_safetensors: tensor '" + t.name + "' has " +
-                                  std::to_string(t.values.size()) + " values for its shape");
+    const std::size_t elem = safetensors_dtype_size(t.dtype);
+    if (elem == 0) throw std::invalid_argument("write_safetensors: tensor '" + t.name + "' has unknown dtype " + t.dtype);
+    std::uint64_t n = 1;
+    for (auto d : t.shape) n *= static_cast<std::uint64_t>(d);
+    if (n * elem != t.bytes.size()) {
+      throw std::invalid_argument("write_safetensors: tensor '" + t.name + "' has " + std::to_string(t.bytes.size()) +
+                                  " bytes for its shape and dtype " + t.dtype);
     }
-    const std::uint64_t end = offset + static_cast<std::uint64_t>(n) * elem;
-    header[t.name] = {{"dtype", dtype}, {"shape", t.shape}, {"data_offsets", {offset, end}}};
+    const std::uint64_t end = offset + t.bytes.size();
+    header[t.name] = {{"dtype", t.dtype}, {"shape", t.shape}, {"data_offsets", {offset, end}}};
     offset = end;
   }
   std::string text = header.dump();
@@ -244,20 +244,40 @@ void write_safetensors(const std::string& path, const std::vector<SafeTensorF32>
     for (int i = 0; i < 8; ++i) len[i] = static_cast<unsigned char>(static_cast<std::uint64_t>(text.size()) >> (8 * i));
     f.write(reinterpret_cast<const char*>(len), 8);
     f.write(text.data(), static_cast<std::streamsize>(text.size()));
-    for (const auto& t : tensors) {
-      if (dtype == "F32") {
-        f.write(reinterpret_cast<const char*>(t.values.data()), static_cast<std::streamsize>(t.values.size() * 4));
-      } else {
-        std::vector<std::uint16_t> bits(t.values.size());
-        for (std::size_t i = 0; i < bits.size(); ++i) {
-          bits[i] = dtype == "F16" ? float_to_half(t.values[i]) : float_to_bfloat16(t.values[i]);
-        }
-        f.write(reinterpret_cast<const char*>(bits.data()), static_cast<std::streamsize>(bits.size() * 2));
-      }
-    }
+    for (const auto& t : tensors)
+      f.write(reinterpret_cast<const char*>(t.bytes.data()), static_cast<std::streamsize>(t.bytes.size()));
     if (!f) throw std::runtime_error(tmp + ": write failed");
   }
   std::filesystem::rename(tmp, path);
+}
+
+void write_safetensors(const std::string& path, const std::vector<SafeTensorF32>& tensors,
+                       const std::map<std::string, std::string>& metadata, const std::string& dtype) {
+  if (dtype != "F32" && dtype != "F16" && dtype != "BF16")
+    throw std::invalid_argument("write_safetensors: dtype must be F32, F16 or BF16, not " + dtype);
+  std::vector<SafeTensorBytes> raw;
+  raw.reserve(tensors.size());
+  for (const auto& t : tensors) {
+    std::int64_t n = 1;
+    for (auto d : t.shape) n *= d;
+    if (n != static_cast<std::int64_t>(t.values.size())) {
+      throw std::invalid_argument("write_safetensors: tensor '" + t.name + "' has " +
+                                  std::to_string(t.values.size()) + " values for its shape");
+    }
+    SafeTensorBytes r{t.name, dtype, t.shape, {}};
+    if (dtype == "F32") {
+      const auto* p = reinterpret_cast<const unsigned char*>(t.values.data());
+      r.bytes.assign(p, p + t.values.size() * 4);
+    } else {
+      std::vector<std::uint16_t> bits(t.values.size());
+      for (std::size_t i = 0; i < bits.size(); ++i)
+        bits[i] = dtype == "F16" ? float_to_half(t.values[i]) : float_to_bfloat16(t.values[i]);
+      const auto* p = reinterpret_cast<const unsigned char*>(bits.data());
+      r.bytes.assign(p, p + bits.size() * 2);
+    }
+    raw.push_back(std::move(r));
+  }
+  write_safetensors_bytes(path, raw, metadata);
 }
 
 }  // namespace mic_support

@@ -69,6 +69,19 @@ struct SafeTensorF32 {
 void write_safetensors(const std::string& path, const std::vector<SafeTensorF32>& tensors,
                        const std::map<std::string, std::string>& metadata = {}, const std::string& dtype = "F32");
 
+// One tensor of any safetensors dtype, as its raw little-endian bytes.
+struct SafeTensorBytes {
+  std::string name;
+  std::string dtype;  // as SafeTensor::dtype
+  std::vector<std::int64_t> shape;
+  std::vector<unsigned char> bytes;
+};
+
+// Writes tensors of any dtype (int64 ids, bool masks, ...) atomically; the
+// byte count of each must match its shape and dtype.
+void write_safetensors_bytes(const std::string& path, const std::vector<SafeTensorBytes>& tensors,
+                             const std::map<std::string, std::string>& metadata = {});
+
 // float <-> half / bfloat16 bit conversions (round to nearest even).
 float half_to_float(std::uint16_t h);
 std::uint16_t float_to_half(float f);
