@@ -1,0 +1,164 @@
+// duet: DUET (Chen et al., CVPR 2022; cshizhe/VLN-DUET), the policy MiC
+// fine-tunes, as a mic policy: GlocalTextPathNavCMT (model.hpp) run by DUET's
+// REVERIE agent (rollout.hpp) on DUET's view and object features, with a
+// checkpoint converted by scripts/duet_checkpoint.py.
+//
+// Text: W = [W_I, W_G, W_S] flattened by mic::join (W_I, then
+// render_goal(W_G), then "Step k: ..." per step, one per line; BERT's basic
+// tokenizer treats the line breaks as spaces), tokenized with
+// bert-base-uncased WordPiece as [CLS] pieces [SEP] and cut to
+// max_instr_len as DUET cuts its stored encodings (the cut drops [SEP]).
+// The text is encoded again whenever W changes during an episode.
+//
+// Model config: DUET's JSON (reverie_obj_model_config.json layout) gives the
+// sizes; as get_vlnbert_models() does for fine-tuning, the parameters
+// image_feat_size, angle_feat_size and obj_feat_size replace the JSON's,
+// glocal_fuse is (fusion == dynamic), max_action_steps is 100 and
+// use_lang2visn_attn false.
+//
+// Node positions are MatterSim's: the connectivity files' pose translations
+// (indices 3, 7, 11) as float32, read through PluginContext::data_path.
+#include <filesystem>
+#include <memory>
+
+#include <torch/torch.h>
+
+#include "checkpoint.hpp"
+#include "mic/features/duet_hdf5.hpp"
+#include "mic/mic.hpp"
+#include "mic/tokenizers/wordpiece.hpp"
+#include "rollout.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// A file parameter resolved against the data root; missing is an error naming it.
+std::string existing(const mic::Params& p, mic::PluginContext& ctx, const std::string& name) {
+  const std::string& value = p.get_string(name);
+  if (value.empty()) throw std::invalid_argument("duet: parameter '" + name + "' is required (a file path)");
+  const std::string path = ctx.data_path(value);
+  if (!fs::exists(path)) throw std::runtime_error("duet: parameter '" + name + "': no such file or folder: " + path);
+  return path;
+}
+
+int positive(const mic::Params& p, const std::string& name, int minimum) {
+  const std::int64_t v = p.get_int(name);
+  if (v < minimum)
+    throw std::invalid_argument("duet: parameter '" + name + "': expected at least " + std::to_string(minimum) +
+                                ", got " + std::to_string(v));
+  return static_cast<int>(v);
+}
+
+torch::Device choose_device(const std::string& setting) {
+  if (setting == "cpu") return torch::kCPU;
+  if (setting == "cuda" || setting == "auto") {
+    if (torch::cuda::is_available()) return torch::kCUDA;
+    if (setting == "auto") return torch::kCPU;
+    throw std::runtime_error("duet: parameter 'device' is cuda, but this libtorch sees no CUDA device "
+                             "(Debian's libtorch is CPU-only: build against a CUDA libtorch, README)");
+  }
+  throw std::invalid_argument("duet: parameter 'device': expected auto, cpu or cuda, got '" + setting + "'");
+}
+
+mic_duet::AgentOptions agent_options(const mic::Params& p) {
+  mic_duet::AgentOptions o;
+  o.image_feat_size = positive(p, "image_feat_size", 1);
+  o.angle_feat_size = positive(p, "angle_feat_size", 4);
+  if (o.angle_feat_size % 4 != 0) throw std::invalid_argument("duet: parameter 'angle_feat_size': expected a multiple of 4");
+  o.obj_feat_size = positive(p, "obj_feat_size", 1);
+  o.max_objects = positive(p, "max_objects", 0);
+  o.max_action_len = positive(p, "max_action_len", 1);
+  o.fusion = mic_duet::parse_fusion(p.get_string("fusion"));
+  o.enc_full_graph = p.get_bool("enc_full_graph");
+  return o;
+}
+
+mic_duet::GlocalTextPathNavCMT load_model(const mic::Params& p, mic::PluginContext& ctx, const mic_duet::AgentOptions& o,
+                                          torch::Device device) {
+  mic_duet::DuetConfig config = mic_duet::DuetConfig::from_json_file(existing(p, ctx, "model_config"));
+  config.image_feat_size = o.image_feat_size;
+  config.angle_feat_size = o.angle_feat_size;
+  config.obj_feat_size = o.obj_feat_size;
+  config.glocal_fuse = o.fusion == mic_duet::Fusion::Dynamic;
+  mic_duet::GlocalTextPathNavCMT model(config);
+  mic_duet::load_weights(model, existing(p, ctx, "checkpoint"));
+  model->to(device);
+  model->eval();
+  return model;
+}
+
+class DuetPolicy : public mic::Policy {
+ public:
+  DuetPolicy(const mic::Params& p, mic::PluginContext& ctx)
+      : options_(agent_options(p)),
+        max_instr_len_(positive(p, "max_instr_len", 2)),
+        device_(choose_device(p.get_string("device"))),
+        tokenizer_(mic_support::WordPieceTokenizer::load(existing(p, ctx, "vocab"))),
+        positions_(existing(p, ctx, "connectivity")),
+        views_(existing(p, ctx, "view_features"), options_.image_feat_size),
+        objects_(existing(p, ctx, "object_features")),
+        rollout_(load_model(p, ctx, options_, device_), {&views_, &objects_, &positions_}, options_, device_) {
+    if (ctx.max_actions() < options_.max_action_len)
+      throw std::invalid_argument("duet: the cell's max_actions (" + std::to_string(ctx.max_actions()) +
+                                  ") is below max_action_len (" + std::to_string(options_.max_action_len) +
+                                  "): the environment would end episodes before DUET's own stop rule");
+    if (!views_.keys().empty() && views_.shape(views_.keys().front()).second < options_.image_feat_size)
+      throw std::invalid_argument("duet: parameter 'image_feat_size' (" + std::to_string(options_.image_feat_size) +
+                                  ") is wider than view_features' " +
+                                  std::to_string(views_.shape(views_.keys().front()).second) + " columns");
+  }
+
+  void begin_episode(const mic::EpisodeView& episode, const mic::Instruction& w) override {
+    torch::NoGradGuard no_grad;
+    rollout_.reset({{episode.scan, episode.start_viewpoint, episode.start_heading}});
+    encode(w);
+  }
+
+  mic::Action act(const mic::Observation& obs, const mic::Perception&, const mic::Instruction& w) override {
+    torch::NoGradGuard no_grad;
+    if (w != text_of_) encode(w);  // e.g. SODP re-planned W_S
+    const mic_duet::StepScores scores = rollout_.forward({&obs});
+    return rollout_.act(scores, mic_duet::argmax_decisions(scores)).at(0);
+  }
+
+ private:
+  void encode(const mic::Instruction& w) {
+    std::vector<std::int64_t> ids{tokenizer_.id("[CLS]")};
+    for (const auto& piece : tokenizer_.tokenize(mic::join(w))) ids.push_back(tokenizer_.id(piece));
+    ids.push_back(tokenizer_.id("[SEP]"));
+    if (ids.size() > static_cast<std::size_t>(max_instr_len_)) ids.resize(max_instr_len_);
+    rollout_.set_text(0, ids);
+    text_of_ = w;
+  }
+
+  mic_duet::AgentOptions options_;
+  int max_instr_len_;
+  torch::Device device_;
+  mic_support::WordPieceTokenizer tokenizer_;
+  mic_duet::ScanPositions positions_;
+  mic::features::ViewFeatureStore views_;
+  mic::features::ObjectFeatureStore objects_;
+  mic_duet::Rollout rollout_;
+  mic::Instruction text_of_;  // the W the current text encodes
+};
+
+}  // namespace
+
+MIC_PLUGIN(DuetPolicy, "duet", "1.0.0",
+           "DUET (GlocalTextPathNavCMT) with DUET's REVERIE agent on DUET's features and a converted checkpoint",
+           mic::param("model_config", "", "DUET's model config JSON (reverie_obj_model_config.json layout)"),
+           mic::param("checkpoint", "", "the weights: safetensors with DUET's key names (scripts/duet_checkpoint.py)"),
+           mic::param("view_features", "", "DUET's view features, HDF5 (36, D) per {scan}_{viewpoint}"),
+           mic::param("object_features", "", "DUET's object features, HDF5 with obj_ids/bboxes/directions/sizes"),
+           mic::param("vocab", "tokenizers/bert-base-uncased/vocab.txt", "bert-base-uncased WordPiece vocabulary"),
+           mic::param("connectivity", "connectivity", "folder of {scan}_connectivity.json (MatterSim's positions)"),
+           mic::param("image_feat_size", 768, "view feature columns read (DUET's --image_feat_size)"),
+           mic::param("obj_feat_size", 768, "object feature columns read (DUET's --obj_feat_size)"),
+           mic::param("angle_feat_size", 4, "angle feature width, a multiple of 4 (DUET's --angle_feat_size)"),
+           mic::param("max_objects", 20, "objects per viewpoint, the file's first (DUET's --max_objects)"),
+           mic::param("max_action_len", 15, "DUET's steps per episode; the last one stops (--max_action_len)"),
+           mic::param("max_instr_len", 200, "tokens of W kept, [CLS] included (run_reverie.sh's --max_instr_len)"),
+           mic::param("fusion", "dynamic", "which logits choose: global, local, avg or dynamic (DUET's --fusion)"),
+           mic::param("enc_full_graph", true, "visited nodes in the global map too (DUET's --enc_full_graph)"),
+           mic::param("device", "auto", "auto (CUDA when available), cpu or cuda"));
