@@ -6,8 +6,11 @@ target_compile_options(mic_duet_model PRIVATE ${MIC_WARNINGS})
 set_target_properties(mic_duet_model PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                       VISIBILITY_INLINES_HIDDEN ON)
 
-# The duet policy plugin (the agent: duet.cpp) links the model objects:
-# mic_plugin(duet.cpp TORCH SOURCES $<TARGET_OBJECTS:mic_duet_model> LIBS mic::base mic::formats ...)
+# The duet policy plugin: the agent (duet.cpp, rollout.*, graph_map.*,
+# geometry.*) and its fine-tuning (trainer.*, train_rollout.*, teacher.*).
+mic_plugin(duet.cpp TORCH SOURCES geometry.cpp graph_map.cpp rollout.cpp teacher.cpp train_rollout.cpp trainer.cpp
+           $<TARGET_OBJECTS:mic_duet_model>
+           LIBS mic::base mic::formats mic::features mic::tokenizers)
 
 # mic-duet-forward: the three forward modes on named tensors (forward_io.hpp),
 # for scripts/duet_parity.py and bench/bench_duet.py.

@@ -163,6 +163,10 @@ Rollout::Panorama Rollout::panorama_inputs(const std::vector<int>& rows) {
   }
   p.in.view_img_fts = pad_rows(views).to(device_);
   if (max_objects_here > 0) p.in.obj_img_fts = pad_rows(objects).to(device_);
+  if (options_.feat_dropout > 0 && model_->is_training()) {  // on the padded tensors, as DUET
+    p.in.view_img_fts = torch::dropout(p.in.view_img_fts, options_.feat_dropout, true);
+    if (p.in.obj_img_fts.defined()) p.in.obj_img_fts = torch::dropout(p.in.obj_img_fts, options_.feat_dropout, true);
+  }
   p.in.loc_fts = pad_rows(locs).to(device_);
   p.in.nav_types = pad_rows(types).to(device_);
   p.in.view_lens = torch::tensor(p.view_lens, torch::kLong).to(device_);

@@ -42,6 +42,9 @@ struct AgentOptions {
   int max_objects = 20, max_action_len = 15;
   Fusion fusion = Fusion::Dynamic;
   bool enc_full_graph = true;
+  // VLNBert.drop_env (--feat_dropout): dropout on the view and object
+  // features before the panorama encoder, in training mode only (a trainer sets it).
+  double feat_dropout = 0.0;
 };
 
 struct Sources {

@@ -9,7 +9,6 @@
 #include "mic/base/evenly_spaced.hpp"
 #include "mic/base/hash.hpp"
 #include "mic/base/io.hpp"
-#include "mic/torch_device/device.hpp"
 #include "train_rollout.hpp"
 
 namespace mic_duet {
@@ -68,7 +67,7 @@ class FineTuner {
  public:
   FineTuner(mic::TrainingWorld& world, TrainerParts parts, const FineTuning& p)
       : world_(world), parts_(std::move(parts)), p_(p), folder_(world.checkpoint_dir()),
-        device_(mic::torch_device::pick(world.device(), "duet")),
+        device_(parts_.device),
         batches_(world.episodes("train"), mix(world.seed(), 0, "order"), p.batch_size) {
     parts_.model->to(device_);
     train_agent_ = parts_.agent;

@@ -59,6 +59,7 @@ struct TrainerParts {
   AgentOptions agent;
   std::function<std::vector<std::int64_t>(const mic::Instruction&)> text_ids;
   const ScanDistances* distances = nullptr;
+  torch::Device device = torch::kCPU;  // where to train (the policy resolves world.device())
 };
 
 // A model folder holds a finished fine-tuning (finished.json and best.safetensors).
@@ -66,7 +67,7 @@ bool finished_model(const std::string& dir);
 std::string best_weights(const std::string& dir);  // <dir>/best.safetensors
 
 // Fine-tunes parts.model; on return it holds the selected (best) weights,
-// on world.device().
+// on parts.device.
 void fine_tune(mic::TrainingWorld& world, TrainerParts parts, const FineTuning& p);
 
 // The loss of one rollout (already weighted and divided by the batch size),
