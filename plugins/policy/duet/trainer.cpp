@@ -78,6 +78,7 @@ class FineTuner {
   void run();
 
  private:
+  void seeded_initialisation();
   void iteration(std::int64_t it, nlohmann::json& interval);
   double validate(nlohmann::json& record);
   bool resume(Progress& progress, nlohmann::json& history);
@@ -92,6 +93,19 @@ class FineTuner {
   Minibatches batches_;
   std::unique_ptr<torch::optim::AdamW> optimizer_;
 };
+
+// DUET's random initialisation (no --bert_ckpt_file), drawn from the cell's
+// seed as DUET seeds torch before building the model: the same weights
+// whenever the same cell is trained.
+void FineTuner::seeded_initialisation() {
+  torch::manual_seed(mix(world_.seed(), 0, "init"));
+  GlocalTextPathNavCMT fresh(parts_.model->config());
+  torch::NoGradGuard no_grad;
+  const auto from = fresh->named_parameters();
+  for (auto& p : parts_.model->named_parameters()) p.value().copy_(from[p.key()]);
+  const auto buffers = fresh->named_buffers();
+  for (auto& b : parts_.model->named_buffers()) b.value().copy_(buffers[b.key()]);
+}
 
 // One of DUET's iterations: the rollouts of train_alg, one backward, a clipped step.
 void FineTuner::iteration(std::int64_t it, nlohmann::json& interval) {
@@ -211,6 +225,7 @@ void FineTuner::run() {
   nlohmann::json history = nlohmann::json::array();
   if (!resume(progress, history)) {
     if (!p_.init.empty()) load_weights(parts_.model, p_.init);
+    else seeded_initialisation();
     parts_.model->to(device_);
     world_.log("duet: fine-tuning from " + (p_.init.empty() ? std::string("random weights") : p_.init) + " into " + folder_);
   }

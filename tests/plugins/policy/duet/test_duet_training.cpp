@@ -17,9 +17,11 @@ namespace fs = std::filesystem;
 using mic::testing::duet::Fixture;
 using mic::testing::duet::read_json_file;
 
-// DUET's recipe (dagger, sample, ml_weight 0.2, feat_dropout 0.4, AdamW)
-// with a learning rate for a tiny model and a short schedule.
-const std::string kRecipe = "lr: 0.001, batch_size: 4, log_every: 8, val_episodes: 4";
+// Teacher forcing (DUET's train_alg imitation: its loss is comparable from
+// one iteration to the next, DAgger's depends on where sampling leads), with
+// DUET's feat_dropout, AdamW and clip, a learning rate for a tiny model and a
+// short schedule.
+const std::string kRecipe = "train_alg: imitation, lr: 0.001, batch_size: 4, log_every: 8, val_episodes: 4";
 
 double interval_loss(const nlohmann::json& record) { return record.at("loss_mean").get<double>(); }
 
@@ -41,9 +43,8 @@ TEST(DuetTraining, FineTuningLowersTheLossAndAFreshInstanceActsWithTheBestModel)
   std::string curve;
   for (const auto& r : history) curve += " " + std::to_string(interval_loss(r));
   std::cerr << "duet smoke fine-tuning, mean loss per 8 iterations:" << curve << "\n";
-  // Each iteration: a teacher rollout (x0.2) and a sampled one, 4 episodes each.
-  EXPECT_EQ(history[0].at("loss").size(), 8u);
-  EXPECT_EQ(history[0].at("IL_loss").size(), 16u);
+  EXPECT_EQ(history[0].at("loss").size(), 8u);  // one teacher rollout per iteration
+  EXPECT_EQ(history[0].at("IL_loss").size(), 8u);
   EXPECT_LT(interval_loss(history.back()), 0.7 * interval_loss(history.front())) << curve;
   for (const char* file : {"best.safetensors", "finished.json", "progress.json", "config.json"})
     EXPECT_TRUE(fs::is_regular_file(fs::path(f.ctx.model_dir()) / file)) << file;
@@ -74,6 +75,8 @@ TEST(DuetTraining, AnInterruptedRunResumesToTheSameLosses) {
   const nlohmann::json a = read_json_file(whole / "history.json"), b = read_json_file(parts / "history.json");
   ASSERT_EQ(a.size(), 2u);
   ASSERT_EQ(b.size(), 2u);
+  // DAgger (the default): per iteration a teacher rollout (x ml_weight) and a sampled one.
+  EXPECT_EQ(a[1].at("IL_loss").size(), 8u);
   EXPECT_EQ(a[1].at("batch_ids"), b[1].at("batch_ids"));
   for (std::size_t k = 0; k < a[1].at("loss").size(); ++k)
     EXPECT_NEAR(a[1]["loss"][k].get<double>(), b[1]["loss"][k].get<double>(), 1e-5) << k;
