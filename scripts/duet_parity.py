@@ -77,8 +77,10 @@ def randomize(model, seed):
                 module.weight.normal_(1.0, 0.1)
                 module.bias.normal_(0.0, 0.1)
             elif isinstance(module, torch.nn.Linear):
-                # Spatial relations and the heads' last layers large enough to matter (logits of order 1).
-                std = 1.0 if name.endswith("sprel_linear") else 0.3 if name.endswith("net.3") else 0.02
+                # Spatial relations large enough to matter, the heads' logits of order 1.
+                std = 1.0 if name.endswith("sprel_linear") else 0.02
+                if name.endswith("net.3"):
+                    std = module.in_features ** -0.5
                 module.weight.normal_(0.0, std)
                 module.bias.normal_(0.0, 0.02)
             elif isinstance(module, torch.nn.Embedding):
@@ -103,6 +105,12 @@ def check_keys(model, config):
         sys.exit(f"duet_parity.py: scripts/duet_support/duet_keys.py disagrees with DUET's state_dict: {diff}")
 
 
+def write_config(config, path):
+    """The config in DUET's JSON layout (the keys mic's DuetConfig reads)."""
+    with open(path, "w") as f:
+        json.dump({k: v for k, v in config.items() if k in SMALL}, f, indent=1)
+
+
 def write_weights(model, config, work):
     """Both of DUET's layouts through the converter; they must give the same file."""
     sd = model.state_dict()
@@ -110,8 +118,7 @@ def write_weights(model, config, work):
     torch.save(layouts.finetuned(sd), fine)
     torch.save(layouts.pretraining(sd, config["hidden_size"], config["vocab_size"]), pre)
     config_path = os.path.join(work, "config.json")
-    with open(config_path, "w") as f:
-        json.dump({k: v for k, v in config.items() if k in SMALL or k == "initializer_range"}, f, indent=1)
+    write_config(config, config_path)
     converted = {}
     for name, path in (("finetuned", fine), ("pretraining", pre)):
         out = os.path.join(work, name + ".safetensors")

@@ -75,40 +75,48 @@ struct Inputs {
   }
 };
 
+PanoramaInput panorama_input(Inputs& in) {
+  const char* mode = "panorama";
+  return {in.get("view_img_fts", mode), in.optional("obj_img_fts"), in.get("loc_fts", mode),
+          in.get("nav_types", mode),    in.get("view_lens", mode),   in.get("obj_lens", mode)};
+}
+
+NavigationInput navigation_input(Inputs& in) {
+  const char* mode = "navigation";
+  NavigationInput n;
+  n.txt_embeds = in.get("txt_embeds", mode);
+  n.txt_masks = in.get("txt_masks", mode);
+  n.gmap_img_embeds = in.get("gmap_img_embeds", mode);
+  n.gmap_step_ids = in.get("gmap_step_ids", mode);
+  n.gmap_pos_fts = in.get("gmap_pos_fts", mode);
+  n.gmap_masks = in.get("gmap_masks", mode);
+  n.gmap_pair_dists = in.get("gmap_pair_dists", mode);
+  n.gmap_visited_masks = in.get("gmap_visited_masks", mode);
+  n.gmap_vpids = vpid_lists(in.get("gmap_vpids", mode), "gmap_vpids");
+  n.vp_img_embeds = in.get("vp_img_embeds", mode);
+  n.vp_pos_fts = in.get("vp_pos_fts", mode);
+  n.vp_masks = in.get("vp_masks", mode);
+  n.vp_nav_masks = in.get("vp_nav_masks", mode);
+  n.vp_obj_masks = in.optional("vp_obj_masks");
+  n.vp_cand_vpids = vpid_lists(in.get("vp_cand_vpids", mode), "vp_cand_vpids");
+  return n;
+}
+
 }  // namespace
 
 std::map<std::string, torch::Tensor> run_modes(GlocalTextPathNavCMT& model,
                                                const std::map<std::string, torch::Tensor>& named) {
   Inputs in{named, {}};
   std::map<std::string, torch::Tensor> out;
-  if (named.count("txt_ids")) out["txt_embeds"] = model->forward_text(in.get("txt_ids", "language"), in.get("txt_masks", "language"));
+  if (named.count("txt_ids"))
+    out["txt_embeds"] = model->forward_text(in.get("txt_ids", "language"), in.get("txt_masks", "language"));
   if (named.count("view_img_fts")) {
-    const char* mode = "panorama";
-    PanoramaInput p{in.get("view_img_fts", mode), in.optional("obj_img_fts"), in.get("loc_fts", mode),
-                    in.get("nav_types", mode),    in.get("view_lens", mode),   in.get("obj_lens", mode)};
-    const auto pano = model->forward_panorama(p);
+    const auto pano = model->forward_panorama(panorama_input(in));
     out["pano_embeds"] = pano.embeds;
     out["pano_masks"] = pano.masks;
   }
   if (named.count("gmap_img_embeds")) {
-    const char* mode = "navigation";
-    NavigationInput n;
-    n.txt_embeds = in.get("txt_embeds", mode);
-    n.txt_masks = in.get("txt_masks", mode);
-    n.gmap_img_embeds = in.get("gmap_img_embeds", mode);
-    n.gmap_step_ids = in.get("gmap_step_ids", mode);
-    n.gmap_pos_fts = in.get("gmap_pos_fts", mode);
-    n.gmap_masks = in.get("gmap_masks", mode);
-    n.gmap_pair_dists = in.get("gmap_pair_dists", mode);
-    n.gmap_visited_masks = in.get("gmap_visited_masks", mode);
-    n.gmap_vpids = vpid_lists(in.get("gmap_vpids", mode), "gmap_vpids");
-    n.vp_img_embeds = in.get("vp_img_embeds", mode);
-    n.vp_pos_fts = in.get("vp_pos_fts", mode);
-    n.vp_masks = in.get("vp_masks", mode);
-    n.vp_nav_masks = in.get("vp_nav_masks", mode);
-    n.vp_obj_masks = in.optional("vp_obj_masks");
-    n.vp_cand_vpids = vpid_lists(in.get("vp_cand_vpids", mode), "vp_cand_vpids");
-    const auto nav = model->forward_navigation(n);
+    const auto nav = model->forward_navigation(navigation_input(in));
     out["gmap_embeds"] = nav.gmap_embeds;
     out["vp_embeds"] = nav.vp_embeds;
     out["global_logits"] = nav.global_logits;
@@ -120,6 +128,19 @@ std::map<std::string, torch::Tensor> run_modes(GlocalTextPathNavCMT& model,
   for (const auto& [name, tensor] : named)
     if (!in.used.count(name)) throw std::invalid_argument("input " + name + " is read by no mode");
   return out;
+}
+
+void run_episode(GlocalTextPathNavCMT& model, const std::map<std::string, torch::Tensor>& named, int steps) {
+  Inputs in{named, {}};
+  const auto txt_masks = in.get("txt_masks", "language");
+  const auto txt_embeds = model->forward_text(in.get("txt_ids", "language"), txt_masks);
+  const PanoramaInput pano = panorama_input(in);
+  NavigationInput nav = navigation_input(in);
+  nav.txt_embeds = txt_embeds;
+  for (int t = 0; t < steps; ++t) {
+    model->forward_panorama(pano);
+    model->forward_navigation(nav);
+  }
 }
 
 }  // namespace mic_duet

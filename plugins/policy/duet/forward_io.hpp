@@ -35,4 +35,9 @@ std::vector<std::vector<std::string>> vpid_lists(const torch::Tensor& ids, const
 std::map<std::string, torch::Tensor> run_modes(GlocalTextPathNavCMT& model,
                                                const std::map<std::string, torch::Tensor>& inputs);
 
+// One episode as DUET's agent runs the model: forward_text on txt_ids /
+// txt_masks, then `steps` times forward_panorama and forward_navigation on
+// the inputs' step (navigation reads this episode's text embeddings).
+void run_episode(GlocalTextPathNavCMT& model, const std::map<std::string, torch::Tensor>& inputs, int steps);
+
 }  // namespace mic_duet

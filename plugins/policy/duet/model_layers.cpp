@@ -101,7 +101,11 @@ BertIntermediateImpl::BertIntermediateImpl(const DuetConfig& c) : gelu(is_gelu(c
   dense = register_module("dense", nn::Linear(c.hidden_size, c.intermediate_size));
 }
 
-torch::Tensor BertIntermediateImpl::forward(const torch::Tensor& x) { return activation(dense(x), gelu); }
+torch::Tensor BertIntermediateImpl::forward(const torch::Tensor& x) {
+  const auto h = dense(x);
+  // vilmodel.py's own gelu formula (the same function as torch's, rounded the same way).
+  return gelu ? h * 0.5 * (1.0 + torch::erf(h / std::sqrt(2.0))) : torch::relu(h);
+}
 
 BertLayerImpl::BertLayerImpl(const DuetConfig& c) {
   attention = register_module("attention", BertAttention(c, "self"));
