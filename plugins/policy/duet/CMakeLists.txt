@@ -6,8 +6,17 @@ target_compile_options(mic_duet_model PRIVATE ${MIC_WARNINGS})
 set_target_properties(mic_duet_model PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                       VISIBILITY_INLINES_HIDDEN ON)
 
-# The duet policy plugin (the agent: duet.cpp) links the model objects:
-# mic_plugin(duet.cpp TORCH SOURCES $<TARGET_OBJECTS:mic_duet_model> LIBS mic::base mic::formats ...)
+# DUET's REVERIE agent (geometry, graph map, the batched rollout), compiled
+# once for the plugin and its tests (a trainer reuses the rollout).
+add_library(mic_duet_agent OBJECT geometry.cpp graph_map.cpp rollout.cpp)
+target_link_libraries(mic_duet_agent PRIVATE mic_interfaces mic::base mic::features ${TORCH_LIBRARIES})
+target_compile_options(mic_duet_agent PRIVATE ${MIC_WARNINGS})
+set_target_properties(mic_duet_agent PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+                      VISIBILITY_INLINES_HIDDEN ON)
+
+# The duet policy plugin: the agent and the model objects.
+mic_plugin(duet.cpp TORCH SOURCES $<TARGET_OBJECTS:mic_duet_agent> $<TARGET_OBJECTS:mic_duet_model>
+           LIBS mic::base mic::formats mic::features mic::tokenizers)
 
 # mic-duet-forward: the three forward modes on named tensors (forward_io.hpp),
 # for scripts/duet_parity.py and bench/bench_duet.py.
