@@ -58,8 +58,16 @@ SMALL = dict(duet_parity.SMALL, vocab_size=30522, max_position_embeddings=512)
 def cpu_only():
     torch.Tensor.cuda = lambda self, *a, **k: self
     torch.nn.Module.cuda = lambda self, *a, **k: self
-    if not hasattr(np, "bool"):
+    if "bool" not in np.__dict__:
         np.bool = bool
+
+
+def spread_navigation_logits(model, global_scale, local_scale):
+    """With random weights the local stop logit beats every move at every step (episodes of no moves): scale the
+    action heads' last layers (the global one negated) so that stops, moves and global moves all occur."""
+    with torch.no_grad():
+        model.global_sap_head.net[-1].weight.mul_(global_scale)
+        model.local_sap_head.net[-1].weight.mul_(local_scale)
 
 
 def pick_episodes(data, scans, per_scan):
@@ -224,6 +232,8 @@ def main(argv=None):
     ap.add_argument("--batch", type=int, default=4)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--max-objects", type=int, default=3)
+    ap.add_argument("--global-scale", type=float, default=-30.0)
+    ap.add_argument("--local-scale", type=float, default=1.0)
     ap.add_argument("--work", default="")
     ap.add_argument("--report", default="")
     opts = ap.parse_args(argv)
@@ -243,6 +253,7 @@ def main(argv=None):
     vilmodel = duet_parity.import_duet(opts.duet_repo)
     config = duet_parity.duet_keys.finetune_config(SMALL)
     model = duet_parity.duet_model(vilmodel, config, opts.seed)
+    spread_navigation_logits(model, opts.global_scale, opts.local_scale)
     config_path, weights = duet_parity.write_weights(model, config, work)
 
     duet = duet_run(opts.duet_repo, data, episodes, views, objects, obj2vps, model, args)
