@@ -97,8 +97,7 @@ class DuetPolicy : public mic::Policy {
         tokenizer_(mic_support::WordPieceTokenizer::load(existing(p, ctx, "vocab"))),
         positions_(existing(p, ctx, "connectivity")),
         views_(existing(p, ctx, "view_features"), options_.image_feat_size),
-        objects_(existing(p, ctx, "object_features")),
-        rollout_(load_model(p, ctx, options_, device_), {&views_, &objects_, &positions_}, options_, device_) {
+        objects_(existing(p, ctx, "object_features")) {
     if (ctx.max_actions() < options_.max_action_len)
       throw std::invalid_argument("duet: the cell's max_actions (" + std::to_string(ctx.max_actions()) +
                                   ") is below max_action_len (" + std::to_string(options_.max_action_len) +
@@ -107,19 +106,21 @@ class DuetPolicy : public mic::Policy {
       throw std::invalid_argument("duet: parameter 'image_feat_size' (" + std::to_string(options_.image_feat_size) +
                                   ") is wider than view_features' " +
                                   std::to_string(views_.shape(views_.keys().front()).second) + " columns");
+    rollout_ = std::make_unique<mic_duet::Rollout>(load_model(p, ctx, options_, device_),
+                                                   mic_duet::Sources{&views_, &objects_, &positions_}, options_, device_);
   }
 
   void begin_episode(const mic::EpisodeView& episode, const mic::Instruction& w) override {
     torch::NoGradGuard no_grad;
-    rollout_.reset({{episode.scan, episode.start_viewpoint, episode.start_heading}});
+    rollout_->reset({{episode.scan, episode.start_viewpoint, episode.start_heading}});
     encode(w);
   }
 
   mic::Action act(const mic::Observation& obs, const mic::Perception&, const mic::Instruction& w) override {
     torch::NoGradGuard no_grad;
     if (w != text_of_) encode(w);  // e.g. SODP re-planned W_S
-    const mic_duet::StepScores scores = rollout_.forward({&obs});
-    return rollout_.act(scores, mic_duet::argmax_decisions(scores)).at(0);
+    const mic_duet::StepScores scores = rollout_->forward({&obs});
+    return rollout_->act(scores, mic_duet::argmax_decisions(scores)).at(0);
   }
 
  private:
@@ -128,7 +129,7 @@ class DuetPolicy : public mic::Policy {
     for (const auto& piece : tokenizer_.tokenize(mic::join(w))) ids.push_back(tokenizer_.id(piece));
     ids.push_back(tokenizer_.id("[SEP]"));
     if (ids.size() > static_cast<std::size_t>(max_instr_len_)) ids.resize(max_instr_len_);
-    rollout_.set_text(0, ids);
+    rollout_->set_text(0, ids);
     text_of_ = w;
   }
 
@@ -139,7 +140,7 @@ class DuetPolicy : public mic::Policy {
   mic_duet::ScanPositions positions_;
   mic::features::ViewFeatureStore views_;
   mic::features::ObjectFeatureStore objects_;
-  mic_duet::Rollout rollout_;
+  std::unique_ptr<mic_duet::Rollout> rollout_;  // made once the files and parameters are checked
   mic::Instruction text_of_;  // the W the current text encodes
 };
 

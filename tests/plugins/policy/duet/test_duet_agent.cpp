@@ -8,6 +8,7 @@
 
 #include <fstream>
 #include <random>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -129,18 +130,29 @@ const Files& files() {
   return f;
 }
 
-std::string params(const std::string& extra = "") {
+// The cell's parameters, some replaced: "key: value, key: value".
+std::string params(const std::string& replace = "") {
   const Files& f = files();
-  return "{model_config: " + f.config.string() + ", checkpoint: " + f.weights.string() +
-         ", view_features: " + f.views.string() + ", object_features: " + f.objects.string() +
-         ", vocab: " + std::string(MIC_TEST_DATA) + "/tokenizers/bert-base-uncased/vocab.txt" +
-         ", connectivity: " + (f.root / "connectivity").string() + ", image_feat_size: 16, obj_feat_size: 12" +
-         ", max_objects: 3, device: cpu" + extra + "}";
+  std::map<std::string, std::string> p = {
+      {"model_config", f.config.string()}, {"checkpoint", f.weights.string()},
+      {"view_features", f.views.string()}, {"object_features", f.objects.string()},
+      {"vocab", std::string(MIC_TEST_DATA) + "/tokenizers/bert-base-uncased/vocab.txt"},
+      {"connectivity", (f.root / "connectivity").string()}, {"image_feat_size", "16"}, {"obj_feat_size", "12"},
+      {"max_objects", "3"}, {"device", "cpu"}};
+  std::stringstream in(replace);
+  for (std::string item; std::getline(in, item, ',');) {
+    const auto colon = item.find(':');
+    auto trim = [](std::string t) { return t.substr(t.find_first_not_of(' '), t.find_last_not_of(' ') - t.find_first_not_of(' ') + 1); };
+    p[trim(item.substr(0, colon))] = trim(item.substr(colon + 1));
+  }
+  std::string out = "{";
+  for (const auto& [k, v] : p) out += (out.size() > 1 ? ", " : "") + k + ": " + v;
+  return out + "}";
 }
 
-std::shared_ptr<mic::Policy> duet(const std::string& extra = "") {
+std::shared_ptr<mic::Policy> duet(const std::string& replace = "") {
   static mic::testing::TestContext ctx;
-  return mic::testing::load_plugin<mic::Policy>("duet", params(extra), ctx);
+  return mic::testing::load_plugin<mic::Policy>("duet", params(replace), ctx);
 }
 
 TEST(DuetAgent, EpisodesRunAndStopAtTheBestStopNode) {
@@ -245,30 +257,36 @@ TEST(DuetAgent, ChangedTextIsEncodedAgain) {
 }
 
 TEST(DuetAgent, RefusesBadFilesAndParameters) {
-  auto error = [](const std::string& extra) { return mic::testing::error_of([&] { duet(extra); }); };
-  EXPECT_NE(error(", checkpoint: /nonexistent/w.safetensors").find("'checkpoint'"), std::string::npos);
-  EXPECT_NE(error(", view_features: /nonexistent/v.hdf5").find("'view_features'"), std::string::npos);
-  EXPECT_NE(error(", object_features: /nonexistent/o.hdf5").find("'object_features'"), std::string::npos);
-  EXPECT_NE(error(", model_config: /nonexistent/c.json").find("'model_config'"), std::string::npos);
-  EXPECT_NE(error(", vocab: /nonexistent/vocab.txt").find("'vocab'"), std::string::npos);
-  EXPECT_NE(error(", fusion: sideways").find("'fusion'"), std::string::npos);
-  EXPECT_NE(error(", device: tpu").find("'device'"), std::string::npos);
-  EXPECT_NE(error(", angle_feat_size: 6").find("'angle_feat_size'"), std::string::npos);
-  EXPECT_NE(error(", image_feat_size: 64").find("'image_feat_size'"), std::string::npos);
+  auto error = [](const std::string& replace) { return mic::testing::error_of([&] { duet(replace); }); };
+  // The message names the parameter and, for a file, the path given.
+  auto names = [](const std::string& message, const std::string& param) {
+    return message.find("'" + param + "'") != std::string::npos && message.find("given twice") == std::string::npos &&
+           (message.find("/nonexistent/") != std::string::npos || message.find("expected") != std::string::npos ||
+            message.find("wider") != std::string::npos);
+  };
+  EXPECT_PRED2(names, error("checkpoint: /nonexistent/w.safetensors"), "checkpoint");
+  EXPECT_PRED2(names, error("view_features: /nonexistent/v.hdf5"), "view_features");
+  EXPECT_PRED2(names, error("object_features: /nonexistent/o.hdf5"), "object_features");
+  EXPECT_PRED2(names, error("model_config: /nonexistent/c.json"), "model_config");
+  EXPECT_PRED2(names, error("vocab: /nonexistent/vocab.txt"), "vocab");
+  EXPECT_PRED2(names, error("fusion: sideways"), "fusion");
+  EXPECT_PRED2(names, error("device: tpu"), "device");
+  EXPECT_PRED2(names, error("angle_feat_size: 6"), "angle_feat_size");
+  EXPECT_PRED2(names, error("image_feat_size: 64"), "image_feat_size");
   // Weights of another shape: the key is named.
   const Files& f = files();
   nlohmann::json other = small_config();
   other["intermediate_size"] = 40;
   const fs::path config = f.root / "other_config.json";
   std::ofstream(config) << other.dump();
-  const std::string wrong = error(", model_config: " + config.string());
+  const std::string wrong = error("model_config: " + config.string());
   EXPECT_NE(wrong.find("intermediate"), std::string::npos) << wrong;
   // A config without a field names the file and the field.
   nlohmann::json missing = small_config();
   missing.erase("hidden_size");
   const fs::path bad = f.root / "missing_config.json";
   std::ofstream(bad) << missing.dump();
-  const std::string no_field = error(", model_config: " + bad.string());
+  const std::string no_field = error("model_config: " + bad.string());
   EXPECT_NE(no_field.find("hidden_size"), std::string::npos) << no_field;
   EXPECT_NE(no_field.find("missing_config.json"), std::string::npos) << no_field;
 }
