@@ -116,9 +116,7 @@ class DuetPolicy : public mic::Policy, public mic::Trainable {
         positions_(existing(p, ctx, "connectivity")),
         distances_(existing(p, ctx, "connectivity")),
         views_(existing(p, ctx, "view_features"), options_.image_feat_size),
-        objects_(existing(p, ctx, "object_features")),
-        model_(load_model(p, ctx, options_, weights_, device_)),
-        rollout_(model_, {&views_, &objects_, &positions_}, options_, device_) {
+        objects_(existing(p, ctx, "object_features")) {
     if (ctx.max_actions() < options_.max_action_len)
       throw std::invalid_argument("duet: the cell's max_actions (" + std::to_string(ctx.max_actions()) +
                                   ") is below max_action_len (" + std::to_string(options_.max_action_len) +
@@ -127,6 +125,9 @@ class DuetPolicy : public mic::Policy, public mic::Trainable {
       throw std::invalid_argument("duet: parameter 'image_feat_size' (" + std::to_string(options_.image_feat_size) +
                                   ") is wider than view_features' " +
                                   std::to_string(views_.shape(views_.keys().front()).second) + " columns");
+    model_ = load_model(p, ctx, options_, weights_, device_);
+    rollout_ = std::make_unique<mic_duet::Rollout>(model_, mic_duet::Sources{&views_, &objects_, &positions_}, options_,
+                                                   device_);
   }
 
   void begin_episode(const mic::EpisodeView& episode, const mic::Instruction& w) override {
@@ -134,7 +135,7 @@ class DuetPolicy : public mic::Policy, public mic::Trainable {
       throw std::runtime_error("duet: no finished model in '" + model_dir_ +
                                "' and no checkpoint (fine-tune with `mic train`, or set checkpoint:)");
     torch::NoGradGuard no_grad;
-    rollout_.reset({{episode.scan, episode.start_viewpoint, episode.start_heading}});
+    rollout_->reset({{episode.scan, episode.start_viewpoint, episode.start_heading}});
     encode(w);
   }
 
@@ -142,8 +143,8 @@ class DuetPolicy : public mic::Policy, public mic::Trainable {
     if (weights_.empty()) throw std::logic_error("duet: act() before begin_episode()");
     torch::NoGradGuard no_grad;
     if (w != text_of_) encode(w);  // e.g. SODP re-planned W_S
-    const mic_duet::StepScores scores = rollout_.forward({&obs});
-    return rollout_.act(scores, mic_duet::argmax_decisions(scores)).at(0);
+    const mic_duet::StepScores scores = rollout_->forward({&obs});
+    return rollout_->act(scores, mic_duet::argmax_decisions(scores)).at(0);
   }
 
   mic::Trainable* as_trainable() override { return this; }
@@ -171,7 +172,7 @@ class DuetPolicy : public mic::Policy, public mic::Trainable {
     return ids;
   }
   void encode(const mic::Instruction& w) {
-    rollout_.set_text(0, text_ids(w));
+    rollout_->set_text(0, text_ids(w));
     text_of_ = w;
   }
 
@@ -188,8 +189,8 @@ class DuetPolicy : public mic::Policy, public mic::Trainable {
   mic_duet::ScanDistances distances_;
   mic::features::ViewFeatureStore views_;
   mic::features::ObjectFeatureStore objects_;
-  mic_duet::GlocalTextPathNavCMT model_;
-  mic_duet::Rollout rollout_;
+  mic_duet::GlocalTextPathNavCMT model_{nullptr};
+  std::unique_ptr<mic_duet::Rollout> rollout_;  // made once the files and parameters are checked
   mic::Instruction text_of_;  // the W the current text encodes
 };
 

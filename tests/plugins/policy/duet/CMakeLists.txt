@@ -5,7 +5,8 @@ mic_test(test_duet_model test_duet_model.cpp $<TARGET_OBJECTS:mic_duet_model>
 target_include_directories(test_duet_model PRIVATE ${PROJECT_SOURCE_DIR}/plugins/policy/duet)
 target_compile_definitions(test_duet_model PRIVATE MIC_DUET_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
 # The agent's geometry and graph map on hand-built cases.
-mic_test(test_duet_geometry test_duet_geometry.cpp $<TARGET_OBJECTS:mic_duet_agent> LIBS mic::base mic::features ${TORCH_LIBRARIES})
+mic_test(test_duet_geometry test_duet_geometry.cpp $<TARGET_OBJECTS:mic_duet_agent> $<TARGET_OBJECTS:mic_duet_model>
+         LIBS mic::base mic::formats mic::features ${TORCH_LIBRARIES})
 target_include_directories(test_duet_geometry PRIVATE ${PROJECT_SOURCE_DIR}/plugins/policy/duet)
 # Whole episodes through the plugin and the rollout, on a hand-built scan with
 # feature files, a config and random weights the test writes.
