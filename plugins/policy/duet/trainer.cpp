@@ -224,6 +224,9 @@ void FineTuner::run() {
   Progress progress;
   nlohmann::json history = nlohmann::json::array();
   if (!resume(progress, history)) {
+    // init is read only here: a finished model's folder needs it no more.
+    if (!p_.init.empty() && !fs::is_regular_file(p_.init))
+      throw std::runtime_error("duet: parameter 'init': no such file: " + p_.init);
     if (!p_.init.empty()) load_weights(parts_.model, p_.init);
     else seeded_initialisation();
     parts_.model->to(device_);
@@ -306,8 +309,6 @@ FineTuning FineTuning::from(const mic::Params& p, const std::function<std::strin
   if (f.log_every < 1) refuse("log_every", "at least 1");
   if (f.iters < 0) refuse("iters", "0 or more");
   if (f.feat_dropout < 0 || f.feat_dropout >= 1) refuse("feat_dropout", "a probability in [0, 1)");
-  if (!f.init.empty() && !fs::is_regular_file(f.init))
-    throw std::runtime_error("duet: parameter 'init': no such file: " + f.init);
   return f;
 }
 

@@ -51,6 +51,7 @@ TEST(Configs, PaperTablesHaveThePaperRows) {
     return n;
   };
   EXPECT_EQ(names("paper_table2.yaml"), (std::vector<std::string>{"hli", "hli+gosp", "hli+sodp", "hli+gosp+sodp"}));
+  EXPECT_EQ(names("mic_table2_duet.yaml"), (std::vector<std::string>{"hli", "hli+gosp", "hli+sodp", "hli+gosp+sodp"}));
   EXPECT_EQ(names("paper_table2_offline.yaml"),
             (std::vector<std::string>{"hli", "hli+gosp-prior", "hli+sodp-retrieval", "hli+gosp-prior+sodp-retrieval"}));
   EXPECT_EQ(names("paper_table3.yaml"), (std::vector<std::string>{"baseline", "static", "dynamic"}));
@@ -59,6 +60,21 @@ TEST(Configs, PaperTablesHaveThePaperRows) {
   EXPECT_EQ(baselines.cells.back().name, "oracle");
   EXPECT_EQ(baselines.cells.back().marks(), "(oracle)");
   EXPECT_EQ(baselines.cells[4].marks(), "(annotations)");
+}
+
+// The DUET configs fine-tune (init:, no checkpoint:), so every cell is trainable.
+TEST(Configs, DuetConfigsFineTuneEveryCell) {
+  mic::core::PluginRegistry registry;
+  mic::core::ExperimentOptions o;
+  o.data_root = MIC_TEST_DATA;
+  o.plugin_search_path = std::vector<fs::path>{MIC_TEST_PLUGIN_DIR};
+  for (const char* file : {"duet_reverie.yaml", "mic_table2_duet.yaml"}) {
+    const auto ex = mic::core::load_experiment(fs::path(MIC_CONFIGS_DIR) / file, registry, o);
+    for (const auto& cell : ex.cells) {
+      EXPECT_EQ(cell.policy.name, "duet") << file;
+      EXPECT_TRUE(cell.policy.has(mic::kTrainable)) << file << " " << cell.name;
+    }
+  }
 }
 
 }  // namespace

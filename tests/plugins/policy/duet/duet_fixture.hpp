@@ -20,6 +20,7 @@
 
 #include "duet_hdf5_writer.hpp"
 #include "grid_houses.hpp"
+#include "learned_fixture.hpp"
 #include "plugin_loader.hpp"
 #include "training/training_world.hpp"
 
@@ -35,24 +36,9 @@ inline const char* const kSmallConfig = R"({"hidden_size": 32, "num_attention_he
   "layer_norm_eps": 1e-12, "hidden_dropout_prob": 0.1, "attention_probs_dropout_prob": 0.1,
   "graph_sprels": true, "glocal_fuse": true, "hidden_act": "gelu"})";
 
-class DuetContext : public mic::PluginContext {
- public:
-  explicit DuetContext(fs::path model_dir) : model_dir_(std::move(model_dir)) {}
-  std::string data_path(const std::string& path) const override {
-    return fs::path(path).is_absolute() ? path : (fs::path(MIC_TEST_DATA) / path).string();
-  }
-  std::string cache_dir() const override { return (fs::temp_directory_path() / "mic_test_duet_cache").string(); }
-  std::uint64_t seed() const override { return 0; }
-  int max_actions() const override { return 15; }
-  std::string model_dir() const override { return model_dir_.string(); }
-  std::shared_ptr<mic::LanguageModel> language_model() override { throw std::runtime_error("no language model"); }
-  std::shared_ptr<mic::DemoSelector> demo_selector() override { throw std::runtime_error("no demo selector"); }
-  const mic::Oracle* oracle() const override { return nullptr; }
-  const mic::Annotations* annotations() const override { return nullptr; }
-
- private:
-  fs::path model_dir_;
-};
+// What the core offers the policy (learned's test context: the model folder,
+// the action limit; absolute paths stay as they are).
+using DuetContext = mic::testing::learned::LearnedContext;
 
 inline std::vector<float> random_row(std::mt19937& rng, int n) {
   std::normal_distribution<float> normal(0.f, 1.f);
@@ -70,7 +56,7 @@ struct Fixture {
       : world(grid_houses({"scanA", "scanB", "scanC"}, {0, 4, 1, 3},
                           [](const std::string& scan, int k) { return scan == "scanA" && k % 3 == 0 ? "val_seen" : "train"; })),
         dir(fs::temp_directory_path() / ("mic_test_duet_" + name + "_" + std::to_string(::getpid()))),
-        ctx(dir / "model") {
+        ctx(dir / "model", nullptr) {
     fs::remove_all(dir);
     fs::create_directories(dir / "connectivity");
     write_files();

@@ -63,7 +63,7 @@ TEST(DuetTraining, AnInterruptedRunResumesToTheSameLosses) {
   Fixture f("resume");
   const fs::path whole = f.dir / "whole", parts = f.dir / "parts";
   auto run = [&](const fs::path& dir, int iters) {
-    mic::testing::duet::DuetContext ctx(dir);
+    mic::testing::duet::DuetContext ctx(dir, nullptr);
     auto policy = mic::testing::load_plugin<mic::Policy>("duet", f.params("lr: 0.001, log_every: 4, val_episodes: 2, "
                                                                           "iters: " + std::to_string(iters)), ctx);
     policy->as_trainable()->train(*f.training(dir));
@@ -89,7 +89,7 @@ TEST(DuetTraining, ACellWithACheckpointIsEvaluatedNotTrained) {
     policy->as_trainable()->train(*f.training(f.ctx.model_dir()));  // no iteration: the initial weights
   }
   const std::string weights = (fs::path(f.ctx.model_dir()) / "best.safetensors").string();
-  mic::testing::duet::DuetContext no_folder("");
+  mic::testing::duet::DuetContext no_folder("", nullptr);
   auto fixed = mic::testing::load_plugin<mic::Policy>("duet", f.params("checkpoint: " + weights), no_folder);
   EXPECT_TRUE(fixed->as_trainable()->has_model());
   EXPECT_NE(mic::testing::error_of([&] { fixed->as_trainable()->train(*f.training(f.dir / "other")); })
@@ -106,12 +106,16 @@ TEST(DuetTraining, BadFineTuningParametersAreRefusedByName) {
   Fixture f("bad");
   for (const auto& [params, name] : std::vector<std::pair<std::string, std::string>>{
            {"train_alg: rl", "train_alg"}, {"dagger_sample: greedy", "dagger_sample"},
-           {"select_on: val_unseen", "select_on"}, {"feat_dropout: 1.0", "feat_dropout"},
-           {"init: /nonexistent.safetensors", "init"}})
+           {"select_on: val_unseen", "select_on"}, {"feat_dropout: 1.0", "feat_dropout"}})
     EXPECT_NE(mic::testing::error_of([&] { mic::testing::load_plugin<mic::Policy>("duet", f.params(params), f.ctx); })
                   .find("'" + name + "'"),
               std::string::npos)
         << params;
+  // init is read when fine-tuning starts (a finished model needs it no more).
+  auto policy = mic::testing::load_plugin<mic::Policy>("duet", f.params("init: /nonexistent/w.safetensors"), f.ctx);
+  const std::string missing = mic::testing::error_of([&] { policy->as_trainable()->train(*f.training(f.dir / "m")); });
+  EXPECT_NE(missing.find("'init'"), std::string::npos) << missing;
+  EXPECT_NE(missing.find("/nonexistent/w.safetensors"), std::string::npos) << missing;
 }
 
 }  // namespace
