@@ -154,18 +154,22 @@ double FineTuner::validate(nlohmann::json& record) {
     for (std::size_t i : mic::base::evenly_spaced(ids.size(), static_cast<std::size_t>(p_.val_episodes))) some.push_back(ids[i]);
     ids = std::move(some);
   }
-  std::vector<std::unique_ptr<mic::TrainingEpisode>> finished;
   std::mt19937_64 unused(0);
   RolloutSettings argmax;
   const std::size_t chunk = static_cast<std::size_t>(std::max(p_.batch_size, 8));
+  mic::NavMetrics m;  // the means of the chunks' means, weighted by their episodes
   for (std::size_t at = 0; at < ids.size(); at += chunk) {
     const std::vector<std::string> part(ids.begin() + at, ids.begin() + std::min(ids.size(), at + chunk));
-    BatchRun run = run_batch(world_, parts_, parts_.agent, device_, p_.select_on, part, argmax, unused);
-    for (auto& e : run.episodes) finished.push_back(std::move(e));
+    const BatchRun run = run_batch(world_, parts_, parts_.agent, device_, p_.select_on, part, argmax, unused);
+    std::vector<const mic::TrainingEpisode*> ended;
+    for (const auto& e : run.episodes) ended.push_back(e.get());
+    const mic::NavMetrics c = world_.score(p_.select_on, ended);
+    const double n = static_cast<double>(c.episodes);
+    m.tl += n * c.tl, m.osr += n * c.osr, m.sr += n * c.sr, m.spl += n * c.spl, m.rgs += n * c.rgs, m.rgspl += n * c.rgspl;
+    m.episodes += c.episodes;
   }
-  std::vector<const mic::TrainingEpisode*> view;
-  for (const auto& e : finished) view.push_back(e.get());
-  const mic::NavMetrics m = world_.score(p_.select_on, view);
+  const double n = static_cast<double>(std::max<std::size_t>(1, m.episodes));
+  m.tl /= n, m.osr /= n, m.sr /= n, m.spl /= n, m.rgs /= n, m.rgspl /= n;
   record[p_.select_on] = metrics_json(m);
   return 100 * m.spl;
 }

@@ -1,9 +1,9 @@
 // The duet policy's training fixture: learned's three small grid houses
-// (grid_houses.hpp) with the files DUET reads, written here in their real
-// formats: connectivity files matching the graphs, random view features
-// and object features (HDF5, duet_hdf5_writer.hpp; each object's feature
-// fixed by its id), and a small model config. Vocabulary: the real
-// bert-base-uncased one from the data root.
+// (learned_fixture.hpp, grid_houses.hpp) with the files DUET reads, written
+// here in their real formats: connectivity files matching the graphs,
+// random view features and object features (HDF5, duet_hdf5_writer.hpp;
+// each object's feature fixed by its id), and a small model config.
+// Vocabulary: the real bert-base-uncased one from the data root.
 #pragma once
 
 #include <unistd.h>
@@ -53,8 +53,7 @@ struct Fixture {
   DuetContext ctx;
 
   explicit Fixture(const std::string& name)
-      : world(grid_houses({"scanA", "scanB", "scanC"}, {0, 4, 1, 3},
-                          [](const std::string& scan, int k) { return scan == "scanA" && k % 3 == 0 ? "val_seen" : "train"; })),
+      : world(mic::testing::learned::fixture_world()),
         dir(fs::temp_directory_path() / ("mic_test_duet_" + name + "_" + std::to_string(::getpid()))),
         ctx(dir / "model", nullptr) {
     fs::remove_all(dir);
