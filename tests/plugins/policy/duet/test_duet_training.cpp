@@ -1,8 +1,8 @@
 // Fine-tuning the duet policy with DUET's recipe (plugins/policy/duet/trainer.hpp)
 // on the CPU: the small config on three grid houses. The loss goes down, the
 // folder holds the files `mic run` reloads, a fresh instance acts with the
-// best model, an interrupted run resumes to the same losses, and a cell with
-// a finished checkpoint is not trainable.
+// best model, an interrupted run resumes to the same losses, the time budget
+// holds, and a cell with a finished checkpoint is not trainable.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -80,6 +80,16 @@ TEST(DuetTraining, AnInterruptedRunResumesToTheSameLosses) {
   EXPECT_EQ(a[1].at("batch_ids"), b[1].at("batch_ids"));
   for (std::size_t k = 0; k < a[1].at("loss").size(); ++k)
     EXPECT_NEAR(a[1]["loss"][k].get<double>(), b[1]["loss"][k].get<double>(), 1e-5) << k;
+}
+
+TEST(DuetTraining, NoIntervalStartsPastTheTimeBudget) {
+  Fixture f("budget");
+  auto policy = mic::testing::load_plugin<mic::Policy>(
+      "duet", f.params("train_alg: imitation, log_every: 2, iters: 8, val_episodes: 1, budget_minutes: 0.000001"), f.ctx);
+  policy->as_trainable()->train(*f.training(f.ctx.model_dir()));
+  const nlohmann::json finished = read_json_file(fs::path(f.ctx.model_dir()) / "finished.json");
+  EXPECT_EQ(finished.at("iterations").get<int>(), 2);  // the first interval, then none would end in time
+  EXPECT_TRUE(policy->as_trainable()->has_model());
 }
 
 TEST(DuetTraining, ACellWithACheckpointIsEvaluatedNotTrained) {
