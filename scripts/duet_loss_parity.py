@@ -65,8 +65,38 @@ def scans_of(data, splits):
     return sorted(scans)
 
 
-def mic_train(opts, data, config_path, weights, views, objects, args, work):
-    params = {"model_config": config_path, "init": weights, "view_features": views, "object_features": objects,
+def first_val_seen_scan(data):
+    """The scan of val_seen's first episode, the one `val_episodes: 1` validates."""
+    with open(os.path.join(data, "reverie", "REVERIE_val_seen.json")) as f:
+        return json.load(f)[0]["scan"]
+
+
+def prepare(opts, data, vilmodel, model_config, scans, work):
+    """Features, the model with random weights, its files; DUET's args for the rollout."""
+    args = argparse.Namespace(image_feat_size=model_config["image_feat_size"], obj_feat_size=model_config["obj_feat_size"],
+                              max_objects=opts.max_objects, max_instr_len=200, max_action_len=15,
+                              enc_full_graph=True, fusion="dynamic", ignoreid=-100, detailed_output=False,
+                              feat_dropout=0.0, loss_nav_3=opts.loss_nav_3, seed=opts.seed)
+    views, objects, obj2vps = episodes.write_features(data, scans, work, args.image_feat_size, args.obj_feat_size,
+                                                      args.max_objects, opts.seed)
+    config = duet_parity.duet_keys.finetune_config(model_config)
+    model = duet_parity.duet_model(vilmodel, config, opts.seed)
+    episodes.spread_navigation_logits(model, -30.0, 1.0)  # moves and global moves, not only stops
+    config_path, weights = duet_parity.write_weights(model, config, work)
+    # Dropout off in mic's training mode: the same config with zero dropout.
+    with open(config_path) as f:
+        no_dropout = dict(json.load(f), hidden_dropout_prob=0.0, attention_probs_dropout_prob=0.0)
+    config_path = os.path.join(work, "config_no_dropout.json")
+    with open(config_path, "w") as f:
+        json.dump(no_dropout, f, indent=1)
+    return argparse.Namespace(args=args, model=model, config_path=config_path, weights=weights, views=views,
+                              objects=objects, obj2vps=obj2vps)
+
+
+def mic_train(opts, data, side, work):
+    args = side.args
+    params = {"model_config": side.config_path, "init": side.weights, "view_features": side.views,
+              "object_features": side.objects,
               "image_feat_size": args.image_feat_size, "obj_feat_size": args.obj_feat_size,
               "max_objects": args.max_objects, "max_instr_len": args.max_instr_len, "device": "cpu",
               "train_alg": "imitation", "loss_nav_3": args.loss_nav_3, "feat_dropout": 0.0, "lr": 0.0,
@@ -85,8 +115,9 @@ def mic_train(opts, data, config_path, weights, views, objects, args, work):
         return [(r["batch_ids"], r["IL_loss"][0], r["OG_loss"][0]) for r in json.load(f)]
 
 
-def duet_loss(repo, data, items, ids, views, objects, obj2vps, model, args):
+def duet_loss(repo, data, items, ids, side):
     """DUET's teacher-forced rollout of one minibatch: (IL_loss, OG_loss) as agent.logs records them."""
+    args, model, views, objects, obj2vps = side.args, side.model, side.views, side.objects, side.obj2vps
     sys.path.insert(0, os.path.join(repo, "map_nav_src"))
     from reverie.agent_obj import GMapObjectNavAgent
     from reverie.agent_base import BaseAgent
@@ -130,6 +161,8 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--max-objects", type=int, default=3)
     ap.add_argument("--loss-nav-3", action="store_true")
+    ap.add_argument("--config", choices=["small", "full"], default="small",
+                    help="full: DUET's reverie_obj_model_config.json (768 wide, 9+2+4 layers)")
     ap.add_argument("--tol", type=float, default=1e-4)
     ap.add_argument("--work", default="")
     opts = ap.parse_args(argv)
@@ -137,39 +170,33 @@ def main(argv=None):
     data = os.path.abspath(opts.data)
     work = opts.work or tempfile.mkdtemp(prefix="duet_loss_parity_")
     os.makedirs(work, exist_ok=True)
-    small = episodes.SMALL
-    args = argparse.Namespace(image_feat_size=small["image_feat_size"], obj_feat_size=small["obj_feat_size"],
-                              max_objects=opts.max_objects, max_instr_len=200, max_action_len=15,
-                              enc_full_graph=True, fusion="dynamic", ignoreid=-100, detailed_output=False,
-                              feat_dropout=0.0, loss_nav_3=opts.loss_nav_3, seed=opts.seed)
-
-    views, objects, obj2vps = episodes.write_features(data, scans_of(data, ["train", "val_seen"]), work,
-                                                      args.image_feat_size, args.obj_feat_size, args.max_objects,
-                                                      opts.seed)
     vilmodel = duet_parity.import_duet(opts.duet_repo)
-    config = duet_parity.duet_keys.finetune_config(small)
-    model = duet_parity.duet_model(vilmodel, config, opts.seed)
-    episodes.spread_navigation_logits(model, -30.0, 1.0)  # moves and global moves, not only stops
-    config_path, weights = duet_parity.write_weights(model, config, work)
-    # Dropout off in mic's training mode: the same config with zero dropout.
-    with open(config_path) as f:
-        no_dropout = dict(json.load(f), hidden_dropout_prob=0.0, attention_probs_dropout_prob=0.0)
-    config_path = os.path.join(work, "config_no_dropout.json")
-    with open(config_path, "w") as f:
-        json.dump(no_dropout, f, indent=1)
-
-    ours = mic_train(opts, data, config_path, weights, views, objects, args, work)
+    # The minibatches depend on the cell's seed and the split only: the small
+    # run on features of every train scan gives them; the full-size run then
+    # needs features of their scans (and of the validated val_seen episode's) only.
+    side = prepare(opts, data, vilmodel, episodes.SMALL, scans_of(data, ["train", "val_seen"]), work)
+    ours = mic_train(opts, data, side, work)
+    if opts.config == "full":
+        full = duet_parity.duet_keys.load_config(
+            os.path.join(opts.duet_repo, "pretrain_src", "config", "reverie_obj_model_config.json"))
+        items = train_items(data)
+        scans = sorted({items[i][0]["scan"] for ids, _, _ in ours for i in ids} | {first_val_seen_scan(data)})
+        work = os.path.join(work, "full")
+        os.makedirs(work, exist_ok=True)
+        side = prepare(opts, data, vilmodel, full, scans, work)
+        ours = mic_train(opts, data, side, work)
     items = train_items(data)
     worst, rows = 0.0, []
     for ids, il, og in ours:
-        d_il, d_og = duet_loss(opts.duet_repo, data, items, ids, views, objects, obj2vps, model, args)
+        d_il, d_og = duet_loss(opts.duet_repo, data, items, ids, side)
         diff = max(abs(il - d_il), abs(og - d_og))
         worst = max(worst, diff)
         rows.append({"ids": ids, "mic": {"IL_loss": il, "OG_loss": og}, "duet": {"IL_loss": d_il, "OG_loss": d_og},
                      "max_abs_diff": diff})
-    print(json.dumps({"batches": rows, "work": work, "loss_nav_3": opts.loss_nav_3}, indent=1))
+    print(json.dumps({"batches": rows, "work": work, "config": opts.config, "loss_nav_3": opts.loss_nav_3}, indent=1))
     ok = len(rows) == opts.batches and worst <= opts.tol
-    print(f"{'OK' if ok else 'MISMATCH'}: {len(rows)} minibatches of {opts.batch}; max difference {worst:.3g}")
+    print(f"{'OK' if ok else 'MISMATCH'}: {opts.config} config, {len(rows)} minibatches of {opts.batch}; "
+          f"max difference {worst:.3g}")
     return 0 if ok else 1
 
 
