@@ -81,7 +81,7 @@ PanoramaInput panorama_input(Inputs& in) {
           in.get("nav_types", mode),    in.get("view_lens", mode),   in.get("obj_lens", mode)};
 }
 
-NavigationInput navigation_input(Inputs& in) {
+NavigationInput navigation_inputs(Inputs& in) {
   const char* mode = "navigation";
   NavigationInput n;
   n.txt_embeds = in.get("txt_embeds", mode);
@@ -104,6 +104,11 @@ NavigationInput navigation_input(Inputs& in) {
 
 }  // namespace
 
+NavigationInput navigation_input(const std::map<std::string, torch::Tensor>& named) {
+  Inputs in{named, {}};
+  return navigation_inputs(in);
+}
+
 std::map<std::string, torch::Tensor> run_modes(GlocalTextPathNavCMT& model,
                                                const std::map<std::string, torch::Tensor>& named) {
   Inputs in{named, {}};
@@ -116,7 +121,7 @@ std::map<std::string, torch::Tensor> run_modes(GlocalTextPathNavCMT& model,
     out["pano_masks"] = pano.masks;
   }
   if (named.count("gmap_img_embeds")) {
-    const auto nav = model->forward_navigation(navigation_input(in));
+    const auto nav = model->forward_navigation(navigation_inputs(in));
     out["gmap_embeds"] = nav.gmap_embeds;
     out["vp_embeds"] = nav.vp_embeds;
     out["global_logits"] = nav.global_logits;
@@ -135,8 +140,9 @@ void run_episode(GlocalTextPathNavCMT& model, const std::map<std::string, torch:
   const auto txt_masks = in.get("txt_masks", "language");
   const auto txt_embeds = model->forward_text(in.get("txt_ids", "language"), txt_masks);
   const PanoramaInput pano = panorama_input(in);
-  NavigationInput nav = navigation_input(in);
+  NavigationInput nav = navigation_inputs(in);
   nav.txt_embeds = txt_embeds;
+  nav.txt_memory = model->text_memory(txt_embeds);  // once per instruction, as an agent does
   for (int t = 0; t < steps; ++t) {
     model->forward_panorama(pano);
     model->forward_navigation(nav);

@@ -35,6 +35,9 @@ std::vector<std::vector<std::string>> vpid_lists(const torch::Tensor& ids, const
 std::map<std::string, torch::Tensor> run_modes(GlocalTextPathNavCMT& model,
                                                const std::map<std::string, torch::Tensor>& inputs);
 
+// The navigation mode's inputs of `named` (the names above).
+NavigationInput navigation_input(const std::map<std::string, torch::Tensor>& named);
+
 // One episode as DUET's agent runs the model: forward_text on txt_ids /
 // txt_masks, then `steps` times forward_panorama and forward_navigation on
 // the inputs' step (navigation reads this episode's text embeddings).

@@ -122,10 +122,13 @@ NavigationOutput GlocalTextPathNavCMTImpl::forward_navigation(const NavigationIn
                      g.gmap_pos_embeddings->forward(in.gmap_pos_fts);
   torch::Tensor graph_sprels;
   if (g.sprel_linear) graph_sprels = g.sprel_linear(in.gmap_pair_dists.unsqueeze(3)).squeeze(3).unsqueeze(1);
-  gmap_embeds = g.encoder(in.txt_embeds, in.txt_masks, gmap_embeds, in.gmap_masks, graph_sprels);
+  const TextMemory* memory = in.txt_memory.get();
+  gmap_embeds = g.encoder(in.txt_embeds, in.txt_masks, gmap_embeds, in.gmap_masks, graph_sprels,
+                          memory ? &memory->global : nullptr);
 
   auto vp_embeds = in.vp_img_embeds + local_encoder->vp_pos_embeddings->forward(in.vp_pos_fts);
-  vp_embeds = local_encoder->encoder(in.txt_embeds, in.txt_masks, vp_embeds, in.vp_masks, torch::Tensor());
+  vp_embeds = local_encoder->encoder(in.txt_embeds, in.txt_masks, vp_embeds, in.vp_masks, torch::Tensor(),
+                                     memory ? &memory->local : nullptr);
 
   torch::Tensor fuse_weights;
   if (sap_fuse_linear) {
@@ -150,6 +153,11 @@ NavigationOutput GlocalTextPathNavCMTImpl::forward_navigation(const NavigationIn
     out.obj_logits = og_head(vp_embeds).squeeze(2).masked_fill(in.vp_obj_masks.logical_not(), -kInf);
   }
   return out;
+}
+
+std::shared_ptr<const TextMemory> GlocalTextPathNavCMTImpl::text_memory(const torch::Tensor& txt_embeds) {
+  return std::make_shared<const TextMemory>(TextMemory{global_encoder->encoder->text_key_values(txt_embeds),
+                                                       local_encoder->encoder->text_key_values(txt_embeds)});
 }
 
 // DUET's dynamic fusion: a node gets its global score plus the local score

@@ -9,6 +9,7 @@
 // local viewpoint branches, their fusion and object grounding) once per step.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -28,12 +29,22 @@ struct PanoramaInput {            // DUET's _panorama_feature_variable, batch-fi
 };
 struct PanoramaOutput { torch::Tensor embeds, masks; };  // B x L x H, B x L bool
 
+// The text's keys and values in every cross-modal layer of both branches.
+// They depend on the text alone, so an agent computes them once per
+// instruction (GlocalTextPathNavCMTImpl::text_memory) and passes them with
+// each navigation step instead of projecting the text again at every step;
+// the outputs are the same.
+struct TextMemory {
+  TextKeyValues global, local;
+};
+
 struct NavigationInput {          // DUET's _nav_gmap_variable + _nav_vp_variable
   torch::Tensor txt_embeds, txt_masks;
   torch::Tensor gmap_img_embeds, gmap_step_ids, gmap_pos_fts, gmap_masks, gmap_pair_dists, gmap_visited_masks;
   std::vector<std::vector<std::string>> gmap_vpids;     // "" stands for DUET's None (the stop token)
   torch::Tensor vp_img_embeds, vp_pos_fts, vp_masks, vp_nav_masks, vp_obj_masks;  // vp_obj_masks may be undefined
   std::vector<std::vector<std::string>> vp_cand_vpids;  // "" for None
+  std::shared_ptr<const TextMemory> txt_memory;         // optional: text_memory(txt_embeds) of this text
 };
 struct NavigationOutput { torch::Tensor gmap_embeds, vp_embeds, global_logits, local_logits, fused_logits, obj_logits; };
 
@@ -75,6 +86,7 @@ class GlocalTextPathNavCMTImpl : public torch::nn::Module {
   torch::Tensor forward_text(const torch::Tensor& txt_ids, const torch::Tensor& txt_masks);
   PanoramaOutput forward_panorama(const PanoramaInput& in);
   NavigationOutput forward_navigation(const NavigationInput& in);
+  std::shared_ptr<const TextMemory> text_memory(const torch::Tensor& txt_embeds);
   const DuetConfig& config() const { return config_; }
 
   BertEmbeddings embeddings{nullptr};

@@ -68,9 +68,17 @@ static torch::Tensor merge_heads(const torch::Tensor& x) {
 
 torch::Tensor BertAttentionHeadsImpl::forward(const torch::Tensor& hidden, const torch::Tensor& context,
                                               const torch::Tensor& mask) {
+  const auto [k, v] = key_values(context);
+  return attend(hidden, k, v, mask);
+}
+
+std::pair<torch::Tensor, torch::Tensor> BertAttentionHeadsImpl::key_values(const torch::Tensor& context) {
+  return {split_heads(key(context), heads), split_heads(value(context), heads)};
+}
+
+torch::Tensor BertAttentionHeadsImpl::attend(const torch::Tensor& hidden, const torch::Tensor& k, const torch::Tensor& v,
+                                             const torch::Tensor& mask) {
   const auto q = split_heads(query(hidden), heads);
-  const auto k = split_heads(key(context), heads);
-  const auto v = split_heads(value(context), heads);
   auto scores = torch::matmul(q, k.transpose(-1, -2)) / std::sqrt(static_cast<double>(q.size(-1)));
   if (mask.defined()) scores = scores + mask;
   const auto probs = dropout(torch::softmax(scores, -1));
@@ -95,6 +103,12 @@ BertAttentionImpl::BertAttentionImpl(const DuetConfig& c, const char* heads_name
 torch::Tensor BertAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& context,
                                          const torch::Tensor& mask) {
   return output(heads(x, context, mask), x);
+}
+
+torch::Tensor BertAttentionImpl::forward_cached(const torch::Tensor& x,
+                                                const std::pair<torch::Tensor, torch::Tensor>& context_kv,
+                                                const torch::Tensor& mask) {
+  return output(heads->attend(x, context_kv.first, context_kv.second, mask), x);
 }
 
 BertIntermediateImpl::BertIntermediateImpl(const DuetConfig& c) : gelu(is_gelu(c)) {
@@ -144,8 +158,9 @@ GraphLXRTXLayerImpl::GraphLXRTXLayerImpl(const DuetConfig& c) {
 }
 
 torch::Tensor GraphLXRTXLayerImpl::forward(const torch::Tensor& lang, const torch::Tensor& lang_mask,
-                                           const torch::Tensor& visn, const torch::Tensor& visn_mask) {
-  auto x = visual_attention(visn, lang, lang_mask);
+                                           const torch::Tensor& visn, const torch::Tensor& visn_mask,
+                                           const std::pair<torch::Tensor, torch::Tensor>* lang_kv) {
+  auto x = lang_kv ? visual_attention->forward_cached(visn, *lang_kv, lang_mask) : visual_attention(visn, lang, lang_mask);
   x = visn_self_att(x, x, visn_mask);
   return visn_output(visn_inter(x), x);
 }
@@ -157,13 +172,24 @@ CrossmodalEncoderImpl::CrossmodalEncoderImpl(const DuetConfig& c) {
 
 torch::Tensor CrossmodalEncoderImpl::forward(const torch::Tensor& txt_embeds, const torch::Tensor& txt_masks,
                                              torch::Tensor img_embeds, const torch::Tensor& img_masks,
-                                             const torch::Tensor& graph_sprels) {
+                                             const torch::Tensor& graph_sprels, const TextKeyValues* text_kv) {
   const auto txt_mask = extend_neg_masks(txt_masks);
   auto img_mask = extend_neg_masks(img_masks);
   if (graph_sprels.defined()) img_mask = img_mask + graph_sprels;  // the same sum in every layer
-  for (const auto& m : *x_layers)
-    img_embeds = m->as<GraphLXRTXLayer>()->forward(txt_embeds, txt_mask, img_embeds, img_mask);
+  if (text_kv && text_kv->layers.size() != x_layers->size())
+    throw std::invalid_argument("duet: text keys / values of " + std::to_string(text_kv->layers.size()) +
+                                " layers for " + std::to_string(x_layers->size()) + " cross-modal layers");
+  for (size_t i = 0; i < x_layers->size(); ++i)
+    img_embeds = x_layers[i]->as<GraphLXRTXLayer>()->forward(txt_embeds, txt_mask, img_embeds, img_mask,
+                                                             text_kv ? &text_kv->layers[i] : nullptr);
   return img_embeds;
+}
+
+TextKeyValues CrossmodalEncoderImpl::text_key_values(const torch::Tensor& txt_embeds) {
+  TextKeyValues kv;
+  for (const auto& m : *x_layers)
+    kv.layers.push_back(m->as<GraphLXRTXLayer>()->visual_attention->heads->key_values(txt_embeds));
+  return kv;
 }
 
 MultiheadSelfAttentionImpl::MultiheadSelfAttentionImpl(int64_t embed_dim, int64_t heads_, double dropout_)

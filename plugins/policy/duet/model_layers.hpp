@@ -3,6 +3,9 @@
 // DUET's attribute names so that parameter names equal DUET's state_dict keys.
 #pragma once
 
+#include <utility>
+#include <vector>
+
 #include <torch/torch.h>
 
 #include "config.hpp"
@@ -30,6 +33,10 @@ class BertAttentionHeadsImpl : public torch::nn::Module {
  public:
   BertAttentionHeadsImpl(const DuetConfig& c);
   torch::Tensor forward(const torch::Tensor& hidden, const torch::Tensor& context, const torch::Tensor& mask);
+  // The context's keys and values split into heads, and attention over them.
+  std::pair<torch::Tensor, torch::Tensor> key_values(const torch::Tensor& context);
+  torch::Tensor attend(const torch::Tensor& hidden, const torch::Tensor& keys, const torch::Tensor& values,
+                       const torch::Tensor& mask);
   torch::nn::Linear query{nullptr}, key{nullptr}, value{nullptr};
   torch::nn::Dropout dropout{nullptr};
   int64_t heads;
@@ -52,6 +59,9 @@ class BertAttentionImpl : public torch::nn::Module {
  public:
   BertAttentionImpl(const DuetConfig& c, const char* heads_name);
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& context, const torch::Tensor& mask);
+  // With the context's keys / values already computed (BertAttentionHeads::key_values).
+  torch::Tensor forward_cached(const torch::Tensor& x, const std::pair<torch::Tensor, torch::Tensor>& context_kv,
+                               const torch::Tensor& mask);
   BertAttentionHeads heads{nullptr};
   BertResidualOutput output{nullptr};
 };
@@ -91,8 +101,9 @@ TORCH_MODULE(LanguageEncoder);
 class GraphLXRTXLayerImpl : public torch::nn::Module {
  public:
   explicit GraphLXRTXLayerImpl(const DuetConfig& c);
+  // lang_kv: the text's keys / values of visual_attention, or null to compute them from lang.
   torch::Tensor forward(const torch::Tensor& lang, const torch::Tensor& lang_mask, const torch::Tensor& visn,
-                        const torch::Tensor& visn_mask);
+                        const torch::Tensor& visn_mask, const std::pair<torch::Tensor, torch::Tensor>* lang_kv);
   BertAttention visual_attention{nullptr}, visn_self_att{nullptr};
   BertIntermediate visn_inter{nullptr};
   BertResidualOutput visn_output{nullptr};
@@ -103,12 +114,20 @@ class GraphLXRTXLayerImpl : public torch::nn::Module {
 };
 TORCH_MODULE(GraphLXRTXLayer);
 
+// The text's keys and values in each cross-modal layer (they depend on the text only).
+struct TextKeyValues {
+  std::vector<std::pair<torch::Tensor, torch::Tensor>> layers;
+};
+
 class CrossmodalEncoderImpl : public torch::nn::Module {
  public:
   explicit CrossmodalEncoderImpl(const DuetConfig& c);
-  // graph_sprels: B x 1 x L x L added to the visual self-attention mask, or undefined.
+  // graph_sprels: B x 1 x L x L added to the visual self-attention mask, or
+  // undefined; text_kv: text_key_values(txt_embeds), or null to compute them.
   torch::Tensor forward(const torch::Tensor& txt_embeds, const torch::Tensor& txt_masks, torch::Tensor img_embeds,
-                        const torch::Tensor& img_masks, const torch::Tensor& graph_sprels);
+                        const torch::Tensor& img_masks, const torch::Tensor& graph_sprels,
+                        const TextKeyValues* text_kv = nullptr);
+  TextKeyValues text_key_values(const torch::Tensor& txt_embeds);
   torch::nn::ModuleList x_layers{nullptr};
 };
 TORCH_MODULE(CrossmodalEncoder);

@@ -152,3 +152,20 @@ TEST(DuetForwardIo, UnknownInputIsAnError) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(DuetModel, TextMemoryGivesTheSameNavigation) {
+  auto model = fixture_model();
+  torch::InferenceMode inference;
+  auto nav = mic_duet::navigation_input(mic_duet::read_tensors(kFixtures + "/inputs_objects.safetensors"));
+  const auto plain = model->forward_navigation(nav);
+  nav.txt_memory = model->text_memory(nav.txt_embeds);
+  const auto cached = model->forward_navigation(nav);
+  EXPECT_TRUE(torch::equal(plain.gmap_embeds, cached.gmap_embeds));
+  EXPECT_TRUE(torch::equal(plain.vp_embeds, cached.vp_embeds));
+  EXPECT_TRUE(torch::equal(plain.fused_logits, cached.fused_logits));
+  EXPECT_TRUE(torch::equal(plain.obj_logits, cached.obj_logits));
+}
+
+}  // namespace
