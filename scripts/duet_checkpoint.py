@@ -111,8 +111,7 @@ def main(argv=None):
     except (CheckpointError, OSError) as e:
         sys.exit(f"duet_checkpoint.py: {e}")
     if dropped:
-        print(f"dropped {len(dropped)} keys the model does not use, as DUET does: "
-              + ", ".join(dropped[:8]) + (" ..." if len(dropped) > 8 else ""))
+        print(f"dropped {len(dropped)} keys the model does not use, as DUET does:\n  " + "\n  ".join(dropped))
     safetensors_io.write(args.output, weights, {"format": "pt", "source": os.path.basename(args.input)})
     print(f"wrote {args.output}: {len(weights)} tensors")
 

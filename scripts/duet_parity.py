@@ -20,6 +20,8 @@ the last line printed is the maximum difference.
 outputs for the C++ test (tests/plugins/policy/duet/fixtures).
 """
 import argparse
+import contextlib
+import io
 import json
 import os
 import subprocess
@@ -122,7 +124,8 @@ def write_weights(model, config, work):
     converted = {}
     for name, path in (("finetuned", fine), ("pretraining", pre)):
         out = os.path.join(work, name + ".safetensors")
-        duet_checkpoint.main([path, out, "--config", config_path])
+        with contextlib.redirect_stdout(io.StringIO()):  # the list of dropped keys
+            duet_checkpoint.main([path, out, "--config", config_path])
         converted[name] = safetensors_io.read(out)
     a, b = converted["finetuned"], converted["pretraining"]
     if a.keys() != b.keys() or any(not torch.equal(a[k], b[k]) for k in a) or any(
