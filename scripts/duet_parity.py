@@ -233,6 +233,11 @@ def cases(config, seed):
     return out
 
 
+# Each check returns its max difference (inf on a mismatch). A loss check (DUET's
+# nav / og cross-entropy of one update against mic's trainer) takes the same arguments.
+CHECKS = [check_forward]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--duet-repo", required=True, help="a checkout of cshizhe/VLN-DUET")
@@ -260,7 +265,8 @@ def main():
                 safetensors_io.write(os.path.join(fixture, "weights.safetensors"), safetensors_io.read(weights))
                 with open(config_path) as src, open(os.path.join(fixture, "config.json"), "w") as dst:
                     dst.write(src.read())
-            results[name] = check_forward(model, config, args.seed, tool, config_path, weights, work, fixture)
+            results[name] = max(check(model, config, args.seed, tool, config_path, weights, work, fixture)
+                                for check in CHECKS)
         del model
     ok = all(d <= TOLERANCE for d in results.values())
     print("PASS" if ok else "FAIL", "(tolerance %g):" % TOLERANCE,
