@@ -12,7 +12,7 @@ objects) and navigation (a graph of 6 visited and up to 12 unvisited nodes)
 on one representative step. DUET's side runs in this process under
 torch.no_grad() with torch.set_num_threads(--threads); mic's is
 mic-duet-forward --episode-steps with --threads, eval, inference mode. Both
-times exclude loading; the best of --repeat episodes each.
+times exclude loading; the two alternate, the best of --repeat episodes each.
 """
 import argparse
 import os
@@ -40,32 +40,32 @@ def episode_batch(config, B, g):
     return text_batch(config, txt_lens, g), panorama_batch(config, 36, obj_lens, n_cands, g), spec
 
 
-def duet_episode_ms(model, text, pano, nav, steps, repeat):
-    best = float("inf")
+def duet_episode_ms(model, text, pano, nav, steps):
     with torch.no_grad():
-        for r in range(repeat + 1):  # the first is a warm-up
-            start = time.perf_counter()
-            txt_embeds = model("language", text)
-            nav["txt_embeds"] = txt_embeds
-            for _ in range(steps):
-                model("panorama", pano)
-                model("navigation", nav)
-            took = (time.perf_counter() - start) * 1000
-            if r:
-                best = min(best, took)
-    return best
+        start = time.perf_counter()
+        nav["txt_embeds"] = model("language", text)
+        for _ in range(steps):
+            model("panorama", pano)
+            model("navigation", nav)
+        return (time.perf_counter() - start) * 1000
 
 
-def mic_episode_ms(tool, config_path, weights, inputs, steps, repeat, threads, work):
-    in_path, out_path = os.path.join(work, "in.safetensors"), os.path.join(work, "out.safetensors")
-    safetensors_io.write(in_path, inputs)
-    best = float("inf")
-    for _ in range(repeat):
-        p = subprocess.run([tool, "--config", config_path, "--weights", weights, "--inputs", in_path, "--out", out_path,
-                            "--threads", str(threads), "--repeat", "1", "--episode-steps", str(steps)],
-                           capture_output=True, text=True, check=True)
-        best = min(best, float(re.search(r"mean_ms ([0-9.e+-]+)", p.stdout).group(1)))
-    return best
+def mic_episode_ms(tool, config_path, weights, in_path, steps, threads, work):
+    """One timed episode after a warm-up one (mic-duet-forward --episode-steps)."""
+    p = subprocess.run([tool, "--config", config_path, "--weights", weights, "--inputs", in_path,
+                        "--out", os.path.join(work, "out.safetensors"), "--threads", str(threads), "--repeat", "1",
+                        "--episode-steps", str(steps)], capture_output=True, text=True, check=True)
+    return float(re.search(r"mean_ms ([0-9.e+-]+)", p.stdout).group(1))
+
+
+def best_of_interleaved(model, text, pano, nav, args, tool, config_path, weights, in_path, work):
+    """DUET and mic alternate, so that the load of a shared machine falls on both alike."""
+    duet_episode_ms(model, text, pano, nav, args.steps)  # warm-up
+    duet, mic = [], []
+    for _ in range(args.repeat):
+        duet.append(duet_episode_ms(model, text, pano, nav, args.steps))
+        mic.append(mic_episode_ms(tool, config_path, weights, in_path, args.steps, args.threads, work))
+    return min(duet), min(mic)
 
 
 def main():
@@ -100,8 +100,10 @@ def main():
             inputs = dict(text)
             inputs.update({k: v for k, v in pano.items() if v is not None})
             inputs.update({k: vpid_tensor(v) if k.endswith("vpids") else v for k, v in nav.items() if v is not None})
-            duet_ms = duet_episode_ms(model, text, pano, nav, args.steps, args.repeat) / B
-            mic_ms = mic_episode_ms(tool, config_path, weights, inputs, args.steps, args.repeat, args.threads, work) / B
+            in_path = os.path.join(work, "in.safetensors")
+            safetensors_io.write(in_path, inputs)
+            duet_ms, mic_ms = best_of_interleaved(model, text, pano, nav, args, tool, config_path, weights, in_path, work)
+            duet_ms, mic_ms = duet_ms / B, mic_ms / B
             print(f"| {B} | {duet_ms:.1f} | {mic_ms:.1f} | {duet_ms / mic_ms:.2f}x |", flush=True)
     print(f"load after: {os.getloadavg()[0]:.1f}")
 

@@ -187,8 +187,10 @@ torch::Tensor CrossmodalEncoderImpl::forward(const torch::Tensor& txt_embeds, co
 
 TextKeyValues CrossmodalEncoderImpl::text_key_values(const torch::Tensor& txt_embeds) {
   TextKeyValues kv;
-  for (const auto& m : *x_layers)
-    kv.layers.push_back(m->as<GraphLXRTXLayer>()->visual_attention->heads->key_values(txt_embeds));
+  for (const auto& m : *x_layers) {
+    auto [k, v] = m->as<GraphLXRTXLayer>()->visual_attention->heads->key_values(txt_embeds);
+    kv.layers.emplace_back(k.contiguous(), v.contiguous());  // copied once, not by every step's matmul
+  }
   return kv;
 }
 
