@@ -19,6 +19,7 @@ namespace py = pybind11;
 void bind_types(py::module_& m);    // the contract's value types, plugin interfaces, the context (types.cpp)
 void bind_world(py::module_& m);    // data, world, environment, evaluation (world.cpp)
 void bind_running(py::module_& m);  // experiments, runs, results, agents of C++ plugins (running.cpp)
+void bind_stats(py::module_& m);    // mic.stats: bootstrap, McNemar, Holm (stats.cpp)
 
 // JSON <-> Python (dict, list, str, int, float, bool, None), through Python's json module.
 py::object to_python(const nlohmann::json& j);

@@ -74,8 +74,10 @@ py::dict table_row(const TableRow& r) {
              "errors"_a = r.failed, "lm_answers"_a = r.lm_answers, "lm_prompt_tokens"_a = r.lm_prompt_tokens,
              "lm_completion_tokens"_a = r.lm_completion_tokens);
   for (std::size_t k = 0; k < 6; ++k) {
-    d[kMetricKeys[k]] = r.mean[k];
-    if (r.aggregate) d[(std::string(kMetricKeys[k]) + "_std").c_str()] = r.std[k];
+    const std::string key = kMetricKeys[k];
+    d[key.c_str()] = r.mean[k];
+    if (r.aggregate) d[(key + "_std").c_str()] = r.std[k];
+    d[(key + "_interval").c_str()] = r.has_interval ? py::object(py::make_tuple(r.ci[k].lo, r.ci[k].hi)) : py::none();
   }
   return d;
 }
@@ -85,7 +87,7 @@ py::dict read_table(const fs::path& out) {
   py::list rows;
   for (const auto& r : t.rows) rows.append(table_row(r));
   return py::dict("experiment"_a = t.experiment, "rows"_a = rows, "unfinished"_a = t.unfinished,
-                  "markdown"_a = t.markdown());
+                  "markdown"_a = t.markdown(), "json"_a = to_python(t.to_json()));
 }
 
 py::list read_episodes(const fs::path& cell_dir) {
@@ -219,8 +221,8 @@ void bind_running(py::module_& m) {
         "runs an experiment file as `mic run` does; returns {out, table, exit_code, interrupted, cells, lm} (lm: "
         "this run's LM token totals, {model, cache})");
   m.def("read_table", &read_table, py::arg("out"),
-        "a run folder's matrix table: {experiment, rows: [{cell, marks, TL, OSR, SR, SPL, RGS, RGSPL, ...}], "
-        "unfinished, markdown}");
+        "a run folder's matrix table: {experiment, rows: [{cell, marks, TL, TL_interval (lo, hi), OSR, ...}], "
+        "unfinished, markdown, json (table.json: intervals, differences to the baseline)}");
   m.def("read_episodes", &read_episodes, py::arg("cell_dir"), "a cell folder's episodes.jsonl records");
   m.def("plugin_search_path", [] {
     std::vector<std::string> out;

@@ -45,17 +45,18 @@ py::list trajectory_list(const std::vector<TrajectoryPoint>& trajectory) {
 struct Evaluation {
   py::object metrics, per_episode;
   std::vector<std::string> warnings;
-  std::size_t episodes = 0;
+  std::size_t episodes = 0, split_episodes = 0;
 };
 
-Evaluation evaluate_entries(const PyWorld& w, const std::string& split, const std::vector<SubmissionEntry>& entries) {
+Evaluation evaluate_entries(const PyWorld& w, const std::string& split, const std::vector<SubmissionEntry>& entries,
+                            bool subset) {
   EvaluationReport report;
   {
     py::gil_scoped_release unlocked;
-    report = evaluate(*w.world, split, entries);
+    report = evaluate(*w.world, split, entries, subset);
   }
   return {to_python(report.metrics.to_json()), to_python(per_episode_to_json(report.per_episode)), report.warnings,
-          report.metrics.episodes};
+          report.metrics.episodes, report.split_episodes};
 }
 
 void bind_world_class(py::module_& m) {
@@ -148,12 +149,14 @@ void bind_evaluation(py::module_& m) {
       .def_readonly("metrics", &Evaluation::metrics, "{TL, OSR, SR, SPL, RGS, RGSPL}: what `mic eval --json` prints")
       .def_readonly("per_episode", &Evaluation::per_episode, "what `mic eval --per-episode` writes")
       .def_readonly("warnings", &Evaluation::warnings)
-      .def_readonly("episodes", &Evaluation::episodes)
+      .def_readonly("episodes", &Evaluation::episodes, "instructions scored")
+      .def_readonly("split_episodes", &Evaluation::split_episodes, "instructions in the split")
       .def("__repr__", [](const Evaluation& e) { return "Evaluation(" + std::string(py::repr(e.metrics)) + ")"; });
-  m.def("evaluate", [](const PyWorld& w, const std::string& split, const fs::path& submission) {
-    return evaluate_entries(w, split, read_submission(submission));
-  }, py::arg("world"), py::arg("split"), py::arg("submission"),
-        "scores a submission file with the official metrics, as `mic eval` does");
+  m.def("evaluate", [](const PyWorld& w, const std::string& split, const fs::path& submission, bool subset) {
+    return evaluate_entries(w, split, read_submission(submission), subset);
+  }, py::arg("world"), py::arg("split"), py::arg("submission"), py::arg("subset") = false,
+        "scores a submission file with the official metrics, as `mic eval` does; subset=True scores exactly the "
+        "instructions it holds (`mic eval --subset`; .episodes of .split_episodes)");
 }
 
 }  // namespace

@@ -8,7 +8,7 @@ pkgs=(build-essential cmake pkg-config
       libboost-dev libboost-program-options-dev libboost-filesystem-dev
       libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
       nlohmann-json3-dev libsqlite3-dev libcurl4-openssl-dev libxxhash-dev libhdf5-dev
-      python3-torch python3-networkx python3-dev pybind11-dev python3-pybind11 python3-pytest
+      python3-torch python3-networkx python3-dev pybind11-dev python3-pybind11 python3-pytest python3-scipy
       chromium)  # chromium: the report pages' browser test (tests/core/report/browser_check.py)
 missing=()
 for p in "${pkgs[@]}"; do

@@ -21,7 +21,9 @@ int run_eval(const std::vector<std::string>& args) {
       "with the official REVERIE metrics: TL (metres), OSR, SR, SPL, RGS, RGSPL (percent).\n"
       "As in the official script, consecutive trajectory viewpoints need not be adjacent:\n"
       "each hop counts its shortest-path distance. Ids not in the split are ignored with a\n"
-      "warning; missing or duplicate ids, unknown viewpoints and a wrong start are errors.\n"
+      "warning; missing or duplicate ids, unknown viewpoints and a wrong start are errors\n"
+      "(with --subset, ids of the split the submission lacks are not: it scores exactly\n"
+      "the instructions it holds, and says how many of the split that is).\n"
       "predObjId is an integer below 2^31 (or null), read exactly: anything else is an error\n"
       "naming the instr_id; each trajectory point is [viewpoint, heading, elevation].\n"
       "DUET's prediction files ([{\"instr_id\", \"trajectory\": [[viewpoint, ...] per step],\n"
@@ -33,6 +35,8 @@ int run_eval(const std::vector<std::string>& args) {
       ("config", po::value(&config), "YAML file whose `data:` section overrides data paths")
       ("split", po::value(&split)->default_value("val_seen"), "split to score against (train, val_seen, ...)")
       ("submission", po::value(&submission), "the submission JSON file")
+      ("subset", "score exactly the split's instructions the submission holds (e.g. a cell run with "
+                 "`episodes: N`); the default checks that every instruction of the split is there, as the leaderboard does")
       ("json", "print one JSON object {TL, OSR, SR, SPL, RGS, RGSPL} at full precision")
       ("duet-metrics", "also DUET's own definitions (its SPL and RGSPL use the annotated path's length): "
                        "a second line, or with --json the object {\"official\": {...}, \"duet\": {...}}")
@@ -59,19 +63,22 @@ int run_eval(const std::vector<std::string>& args) {
   // Deliberately never freed: the process ends right after scoring, and
   // tearing down every scan's tables and object maps cost ~15% of the run.
   new std::shared_ptr<const World>(world);
-  const EvaluationReport report = evaluate(*world, split, predictions.entries);
+  const EvaluationReport report = evaluate(*world, split, predictions.entries, vm.count("subset") != 0);
   for (const auto& w : report.warnings) std::cerr << "mic eval: warning: " << w << "\n";
   if (!per_episode.empty()) mic::base::write_atomic(per_episode, per_episode_to_json(report.per_episode).dump(1) + "\n");
 
   const Metrics& m = report.metrics;
+  if (report.subset)
+    std::cerr << "mic eval: subset: " << m.episodes << " of the " << report.split_episodes << " instructions of " << split
+              << " scored\n";
   const bool duet = vm.count("duet-metrics") != 0;
   const nlohmann::json duet_scores = duet ? duet_metrics(*world, split, report) : nlohmann::json();
   if (vm.count("json")) {
     std::cout << (duet ? nlohmann::json{{"official", m.to_json()}, {"duet", duet_scores}} : m.to_json()).dump() << "\n";
     return 0;
   }
-  std::printf("%s: %zu episodes\nTL %.2f  OSR %.2f  SR %.2f  SPL %.2f  RGS %.2f  RGSPL %.2f\n", split.c_str(), m.episodes,
-              m.tl, 100 * m.osr, 100 * m.sr, 100 * m.spl, 100 * m.rgs, 100 * m.rgspl);
+  std::printf("%s: %zu episodes%s\nTL %.2f  OSR %.2f  SR %.2f  SPL %.2f  RGS %.2f  RGSPL %.2f\n", split.c_str(), m.episodes,
+              report.subset ? (" (a subset of " + std::to_string(report.split_episodes) + ")").c_str() : "", m.tl, 100 * m.osr, 100 * m.sr, 100 * m.spl, 100 * m.rgs, 100 * m.rgspl);
   if (duet) {
     std::printf("DUET's definitions: lengths %.2f  oracle_sr %.2f  sr %.2f  spl %.2f  rgs %.2f  rgspl %.2f\n",
                 duet_scores["lengths"].get<double>(), duet_scores["oracle_sr"].get<double>(),

@@ -194,7 +194,8 @@ const std::pair<mic::Capability, const char*> kCapabilityNames[] = {
     {mic::kReadsAnnotations, "reads_annotations"},
     {mic::kTrainable, "trainable"},
     {mic::kNeedsLanguageModel, "needs_language_model"},
-    {mic::kNeedsDemoSelector, "needs_demo_selector"}};
+    {mic::kNeedsDemoSelector, "needs_demo_selector"},
+    {mic::kUsesSeed, "uses_seed"}};
 }  // namespace
 
 std::vector<std::string> capability_names(unsigned c) {

@@ -1,5 +1,7 @@
 #include "report/cell_pages.hpp"
 
+#include "runner/table.hpp"
+
 #include <cmath>
 #include <map>
 #include <set>
@@ -192,11 +194,31 @@ std::string cell_page(const CellAnalysis& c, bool episode_links) {
   return s.str();
 }
 
-std::string compare_page(const CellAnalysis& a, const CellAnalysis& b) {
+std::string paired_html(const PairedComparison& c) {
+  std::ostringstream s;
+  s << "<h2>Paired tests</h2><p class='meta'>" << c.episodes << " paired episodes in " << c.scans << " scans"
+    << (c.unpaired ? " (" + std::to_string(c.unpaired) + " of one cell only left out)" : "") << "; B = " << esc(c.b)
+    << ", A = " << esc(c.a) << "; 95% intervals of B - A: " << esc(c.options.describe())
+    << ". OSR, SR, RGS: exact McNemar on the discordant episodes; TL, SPL, RGSPL: paired bootstrap.</p>"
+    << "<table><thead><tr><th>metric</th><th>A</th><th>B</th><th>B - A</th><th>95% interval</th><th>p</th>"
+       "<th>test</th></tr></thead><tbody>";
+  for (std::size_t k = 0; k < 6; ++k) {
+    const MetricDifference& m = c.metrics[k];
+    s << "<tr><td>" << kMetricKeys[k] << "</td><td>" << num(m.a) << "</td><td>" << num(m.b) << "</td><td>"
+      << (m.diff >= 0 ? "+" : "") << num(m.diff) << "</td><td>[" << num(m.ci.lo) << ", " << num(m.ci.hi) << "]</td><td>"
+      << num(m.p, 4) << "</td><td>" << test_name(k);
+    if (kBinaryMetric[k]) s << " (A only " << m.a_only << ", B only " << m.b_only << ")";
+    s << "</td></tr>";
+  }
+  s << "</tbody></table>";
+  return s.str();
+}
+
+std::string compare_page(const CellAnalysis& a, const CellAnalysis& b, const std::string& paired) {
   const std::string key = pair_key(*a.cell, *b.cell);
   std::ostringstream s;
   s << page_head(a.cell->name + " vs " + b.cell->name + " - mic", "../") << "<h1>" << esc(cell_title(*a.cell)) << " vs "
-    << esc(cell_title(*b.cell)) << "</h1>";
+    << esc(cell_title(*b.cell)) << "</h1>" << paired;
   for (int side = 0; side < 2; ++side) {
     const CellAnalysis& x = side ? b : a;
     const CellAnalysis& y = side ? a : b;

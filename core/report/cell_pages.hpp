@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "report/episode_facts.hpp"
+#include "runner/comparison.hpp"
 #include "report/run_data.hpp"
 
 namespace mic::core::report {
@@ -33,7 +34,10 @@ std::string pair_key(const CellRun& a, const CellRun& b);                      /
 std::vector<std::string> solved_only_by(const CellAnalysis& a, const CellAnalysis& b);
 
 std::string cell_page(const CellAnalysis& cell, bool episode_links);
-std::string compare_page(const CellAnalysis& a, const CellAnalysis& b);
+// `paired`: the paired tests' table (paired_html), or why there is none.
+std::string compare_page(const CellAnalysis& a, const CellAnalysis& b, const std::string& paired);
+// A PairedComparison (runner/comparison.hpp) as an HTML table.
+std::string paired_html(const PairedComparison& c);
 // `pairs`: the compared pairs, as indexes into `cells`.
 std::string analysis_page(const std::string& experiment, const std::vector<CellAnalysis>& cells,
                           const std::vector<std::pair<size_t, size_t>>& pairs);

@@ -11,7 +11,10 @@
 #include "report/cell_pages.hpp"
 #include "report/episode_page.hpp"
 #include "report/html.hpp"
+#include "runner/comparison.hpp"
 #include "runner/report.hpp"
+#include "runner/results_store.hpp"
+#include "runner/table.hpp"
 #include "world/parallel.hpp"
 
 namespace mic::core::report {
@@ -89,9 +92,25 @@ std::vector<std::pair<size_t, size_t>> compared_pairs(const std::vector<CellAnal
   return out;
 }
 
-void write_pair(const World& world, const FloorCache& floors, const CellAnalysis& a, const CellAnalysis& b, Writer& w) {
+// The paired tests of two cells from their summaries (the official scores),
+// or a line saying why there are none (a cell not finished, no scans).
+std::string paired_section(const fs::path& run_dir, const CellAnalysis& a, const CellAnalysis& b,
+                           const stats::BootstrapOptions& options) {
+  try {
+    const nlohmann::json sa = finished_summary(run_dir / a.cell->folder), sb = finished_summary(run_dir / b.cell->folder);
+    if (sa.is_null() || sb.is_null() || sa["metrics"].is_null() || sb["metrics"].is_null())
+      return "<p class='meta'>No paired tests: a cell is not finished or has no ground truth.</p>";
+    return paired_html(compare_scores(a.cell->name, EpisodeScores::of_summary(sa, a.cell->folder), b.cell->name,
+                                      EpisodeScores::of_summary(sb, b.cell->folder), options));
+  } catch (const std::exception& e) {
+    return "<p class='meta'>No paired tests: " + esc(e.what()) + "</p>";
+  }
+}
+
+void write_pair(const World& world, const FloorCache& floors, const CellAnalysis& a, const CellAnalysis& b,
+                const std::string& paired, Writer& w) {
   const std::string key = pair_key(*a.cell, *b.cell);
-  w.write("compare/" + key + ".html", compare_page(a, b));
+  w.write("compare/" + key + ".html", compare_page(a, b, paired));
   std::vector<std::string> ids = solved_only_by(a, b);
   for (const auto& id : solved_only_by(b, a)) ids.push_back(id);
   parallel_for(ids.size(), [&](size_t k) {
@@ -172,7 +191,9 @@ SiteStats write_report_site(const fs::path& run_dir, const fs::path& out, const 
     w.write("index.html", render_report(run_dir, ro));
     w.write("analysis.html", analysis_page(run.experiment, cells, pairs));
     for (const auto& c : cells) write_cell(*world, floors, c, opt.episode_pages, w);
-    for (const auto& [i, j] : pairs) write_pair(*world, floors, cells[i], cells[j], w);
+    const TableOptions table_options = table_options_of(base::read_json(run_dir / "experiment.json"));
+    for (const auto& [i, j] : pairs)
+      write_pair(*world, floors, cells[i], cells[j], paired_section(run_dir, cells[i], cells[j], table_options.intervals), w);
   } catch (...) {
     std::error_code ec;
     fs::remove_all(fresh, ec);  // no half-written folder left beside the report

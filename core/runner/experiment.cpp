@@ -393,11 +393,13 @@ std::string axis_label(const std::string& axis, const CellConfig& cell, const Ce
 }
 
 // The name: labels of the values that vary (or of an include entry's keys);
-// the group drops the seed, so that seeds average together.
+// the group drops the seed, so that seeds average together. A cell that
+// uses no seed is not named by it (it runs once for the whole axis).
 void name_cell(CellConfig& cell, const RawCell& rc, const CellValues& values, const Experiment& ex,
                std::map<std::string, int>& names) {
   std::string name, group;
   for (const auto& axis : rc.name_axes) {
+    if (axis == "seed" && !cell.uses_seed() && rc.explicit_name.empty()) continue;
     const std::string l = axis_label(axis, cell, values);
     name += (name.empty() ? "" : "_") + l;
     if (axis != "seed") group += (group.empty() ? "" : "_") + l;
@@ -408,6 +410,46 @@ void name_cell(CellConfig& cell, const RawCell& rc, const CellValues& values, co
   if (int n = ++names[name]; n > 1) name += "#" + std::to_string(n);
   cell.name = name;
   cell.group = group;
+}
+
+// `intervals: {by: scan | episode, resamples: N, seed: S}`, each optional.
+stats::BootstrapOptions read_intervals(const Parser& p, const YAML::Node& root) {
+  stats::BootstrapOptions o;
+  YAML::Node n = root["intervals"];
+  if (!n) return o;
+  if (!n.IsMap()) p.fail(n, "intervals: expected a map {by: scan | episode, resamples: N, seed: S}");
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    const std::string key = p.scalar(it->first, "intervals key");
+    if (key == "by") {
+      const std::string by = p.scalar(it->second, "intervals.by");
+      if (by != "scan" && by != "episode") p.fail(it->second, "intervals.by: expected scan or episode, got '" + by + "'");
+      o.by_scan = by == "scan";
+    } else if (key == "resamples") {
+      o.resamples = static_cast<std::size_t>(p.integer(it->second, "intervals.resamples", 100));
+    } else if (key == "seed") {
+      o.seed = static_cast<std::uint64_t>(p.integer(it->second, "intervals.seed", 0));
+    } else {
+      p.fail(it->first, "intervals: unknown key '" + key + "' (known: by, resamples, seed)");
+    }
+  }
+  return o;
+}
+
+// The seed axis is not crossed with a cell that uses no seed: a second such
+// cell equal to an earlier one but for the seed is left out, and the earlier
+// one records the seed. True when `cell` was folded so.
+bool fold_unused_seed(const CellConfig& cell, std::map<std::string, std::size_t>& seedless, Experiment& ex) {
+  if (cell.uses_seed()) return false;
+  json key = cell.resolved;
+  key.erase("seed");
+  auto [it, added] = seedless.emplace(key.dump(), ex.cells.size());
+  if (added) return false;
+  CellConfig& kept = ex.cells[it->second];
+  kept.seeds_not_crossed.push_back(cell.seed);
+  if (kept.seeds_not_crossed.size() == 1)
+    ex.warnings.push_back("cell " + kept.name + ": no plugin of it uses the seed (none declares uses_seed), so the seed "
+                          "axis is not crossed with it: it runs once, for seed " + std::to_string(kept.seed));
+  return true;
 }
 
 }  // namespace
@@ -449,6 +491,7 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
 
   std::set<std::string> hashes;
   std::map<std::string, int> names;
+  std::map<std::string, std::size_t> seedless;  // config without seed -> cell, for cells that use none
   for (const auto& rc : raw) {
     CellValues values(rc, defaults);
     CellConfig cell = choose_cell(p, root, values, ex);
@@ -459,8 +502,20 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
       ex.warnings.push_back("a cell repeats an earlier one (same resolved config " + cell.hash + "); it runs once");
       continue;
     }
+    if (fold_unused_seed(cell, seedless, ex)) continue;
     name_cell(cell, rc, values, ex, names);
     ex.cells.push_back(std::move(cell));
+  }
+  ex.table.intervals = read_intervals(p, root);
+  if (YAML::Node b = root["baseline"]) {
+    ex.table.baseline = p.scalar(b, "baseline");
+    std::string known;
+    bool found = false;
+    for (const auto& c : ex.cells) {
+      found = found || c.name == ex.table.baseline;
+      known += (known.empty() ? "" : ", ") + c.name;
+    }
+    if (!found) p.fail(b, "baseline: no cell named '" + ex.table.baseline + "' (the cells: " + known + ")");
   }
   return ex;
 }

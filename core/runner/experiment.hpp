@@ -14,6 +14,11 @@
 //     policy.params.max_steps: [5, 10]   # any plugin parameter
 //   exclude: [{planner: [hli], seed: 1}]
 //   include: [{name: oracle, policy: oracle}]
+//   baseline: hli                   # the table gives each cell's paired difference to it
+//   intervals: {by: scan, resamples: 2000, seed: 0}   # the tables' 95% bootstrap intervals
+//
+// A cell none of whose plugins declares mic::kUsesSeed is not crossed with
+// the seed axis: it runs once (its first seed), and the table says so.
 //
 // Every error names FILE:LINE:COLUMN (1-based) of the offending YAML node.
 #pragma once
@@ -29,6 +34,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "plugins/registry.hpp"
+#include "runner/table.hpp"
 #include "world/data_root.hpp"
 
 namespace mic::core {
@@ -87,11 +93,15 @@ struct CellConfig {
   nlohmann::json resolved;  // canonical: every plugin with version and all parameters
   std::string hash;         // first 16 hex digits of SHA-256(resolved.dump())
 
+  // The seed axis's other values, not run: no plugin of the cell uses the seed.
+  std::vector<std::uint64_t> seeds_not_crossed;
+
   std::string folder() const;  // "<name, file-system safe>-<hash>"
   // Whether any plugin of the cell, as configured, has capability `c`.
   bool any_has(mic::Capability c) const;
   bool reads_oracle() const { return any_has(mic::kReadsOracle); }
   bool reads_annotations() const { return any_has(mic::kReadsAnnotations); }
+  bool uses_seed() const { return any_has(mic::kUsesSeed); }
   // "(oracle)" / "(annotations)" / "(oracle, annotations)" or "": what the
   // cell reads, from the resolved capabilities of its plugins.
   std::string marks() const;
@@ -105,6 +115,7 @@ struct Experiment {
   std::vector<std::filesystem::path> plugin_path;  // extra folders, resolved
   std::filesystem::path lm_cache;  // the file's `lm_cache:` (resolved), empty when unset
   std::vector<CellConfig> cells;   // expansion order
+  TableOptions table;              // `intervals:` and `baseline:` (a cell name, checked)
   std::vector<std::string> warnings;
 
   std::vector<std::string> splits() const;  // distinct, in first-use order

@@ -23,7 +23,7 @@ namespace mic::core::experiment_file {
 
 inline const std::vector<std::string> kTopKeys = {"name",        "description", "data",     "split",    "splits",
                                                   "episodes",    "max_actions", "plugin_path", "lm_cache", "defaults",
-                                                  "matrix",      "exclude",     "include"};
+                                                  "matrix",      "exclude",     "include",     "baseline", "intervals"};
 inline const std::vector<std::string> kPluginAxes = {"planner", "perceiver", "demo_selector", "policy", "lm"};
 inline const std::vector<std::string> kValueAxes = {"split", "seed", "max_actions", "train_synthetic", "train_r2r"};
 

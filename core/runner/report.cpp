@@ -27,11 +27,19 @@ std::string row_label(const TableRow& r) {
   return r.cell + (r.aggregate ? " (mean)" : "") + (r.marks.empty() ? "" : " " + r.marks);
 }
 
-// A horizontal bar chart of one metric over the rows.
+// The whisker of a bar: the 95% interval, else (no per-episode scans) the
+// seeds' mean +- std of an aggregate row; {0, 0} for none.
+std::pair<double, double> whisker(const TableRow& r, size_t metric) {
+  if (r.has_interval) return {r.ci[metric].lo, r.ci[metric].hi};
+  if (r.aggregate) return {r.mean[metric] - r.std[metric], r.mean[metric] + r.std[metric]};
+  return {0, 0};
+}
+
+// A horizontal bar chart of one metric over the rows, whiskers at the 95% intervals.
 std::string bar_chart(const MatrixTable& t, size_t metric) {
   const int label_w = 260, bar_w = 360, row_h = 22, pad = 6;
   double max = 0;
-  for (const auto& r : t.rows) max = std::max(max, r.mean[metric] + r.std[metric]);
+  for (const auto& r : t.rows) max = std::max({max, r.mean[metric], whisker(r, metric).second});
   if (metric > 0) max = std::max(max, 1.0);  // rates: at least a 0..1 % scale
   if (max <= 0) max = 1;
   const int h = static_cast<int>(t.rows.size()) * row_h + 2 * pad;
@@ -46,8 +54,8 @@ std::string bar_chart(const MatrixTable& t, size_t metric) {
     s << "<text x='" << label_w - 6 << "' y='" << y + 15 << "' text-anchor='end' class='l'>" << esc(row_label(r))
       << "</text><rect x='" << label_w << "' y='" << y + 3 << "' width='" << num(w, 1) << "' height='" << row_h - 6
       << "' class='" << (r.aggregate ? "agg" : r.marks.empty() ? "bar" : "mark") << "'/>";
-    if (r.aggregate && r.std[metric] > 0) {
-      const double a = bar_w * (r.mean[metric] - r.std[metric]) / max, b = bar_w * (r.mean[metric] + r.std[metric]) / max;
+    if (const auto [lo, hi] = whisker(r, metric); hi > lo) {
+      const double a = bar_w * lo / max, b = bar_w * hi / max;
       s << "<line x1='" << num(label_w + std::max(0.0, a), 1) << "' x2='" << num(label_w + b, 1) << "' y1='" << y + 11
         << "' y2='" << y + 11 << "' class='err'/>";
     }
@@ -69,11 +77,32 @@ std::string table_html(const MatrixTable& t, const std::map<std::string, std::st
       << (r.marks.empty() ? "" : " <span class='mark'>" + esc(r.marks) + "</span>");
     if (auto l = links.find(r.folder); !r.folder.empty() && l != links.end()) s << " <a href='" << esc(l->second) << "'>episodes</a>";
     s << "</td>";
-    for (size_t k = 0; k < 6; ++k)
-      s << "<td>" << (!r.scored ? std::string("n/a") : num(r.mean[k]) + (r.aggregate ? " ± " + num(r.std[k]) : "")) << "</td>";
+    for (size_t k = 0; k < 6; ++k) {
+      s << "<td>" << (!r.scored ? std::string("n/a") : num(r.mean[k]) + (r.aggregate ? " ± " + num(r.std[k]) : ""));
+      if (r.has_interval) s << " <small>[" << num(r.ci[k].lo, 1) << ", " << num(r.ci[k].hi, 1) << "]</small>";
+      s << "</td>";
+    }
     s << "<td>" << r.episodes << "</td><td>" << r.failed << "</td></tr>\n";
   }
   s << "</tbody></table>\n";
+  if (t.comparisons > 0) {
+    s << "<h3>Difference to the baseline " << esc(t.options.baseline) << "</h3><p class='meta'>Row - baseline, paired by "
+         "episode, [95% interval]; * p &lt; 0.05 after Holm's correction over the " << t.comparisons
+      << " comparisons (exact McNemar for OSR, SR, RGS; paired bootstrap for TL, SPL, RGSPL).</p><table><thead><tr><th>Cell</th>";
+    for (const char* k : kMetricKeys) s << "<th>Δ" << k << "</th>";
+    s << "</tr></thead><tbody>\n";
+    for (const auto& r : t.rows) {
+      if (!r.has_baseline_difference) continue;
+      s << "<tr><td>" << esc(r.cell) << (r.marks.empty() ? "" : " <span class='mark'>" + esc(r.marks) + "</span>") << "</td>";
+      for (size_t k = 0; k < 6; ++k) {
+        const BaselineDifference& d = r.vs_baseline;
+        s << "<td>" << (d.diff[k] >= 0 ? "+" : "") << num(d.diff[k]) << " <small>[" << num(d.ci[k].lo, 1) << ", "
+          << num(d.ci[k].hi, 1) << "] p " << num(d.p_holm[k], 3) << "</small>" << (d.significant(k) ? " *" : "") << "</td>";
+      }
+      s << "</tr>\n";
+    }
+    s << "</tbody></table>\n";
+  }
   if (!t.unfinished.empty()) {
     s << "<p>Not finished:";
     for (const auto& u : t.unfinished) s << " " << esc(u) << ";";
@@ -159,8 +188,10 @@ std::string render_report(const fs::path& out, const ReportOptions& options) {
   s << "<h1>" << esc(table.experiment) << "</h1><p class='meta'>" << esc(out.string()) << " &middot; "
     << manifest.at("cells").size() << " cell(s)</p>\n<h2>Results</h2>\n" << table_html(table, options.cell_links)
     << options.extra_html;
-  s << "<p class='meta'>TL in metres; the rates in percent (official REVERIE metrics). Red rows read ground truth "
-       "or annotations (upper bounds).</p>\n<h2>Metrics</h2>\n";
+  s << "<p class='meta'>TL in metres; the rates in percent (official REVERIE metrics). [a, b]: 95% interval, percentile "
+    << esc(table.options.intervals.describe()) << ". Red rows read ground truth or annotations (upper bounds).</p>\n";
+  for (const auto& n : table.notes) s << "<p class='meta'>" << esc(n) << "</p>\n";
+  s << "<h2>Metrics</h2>\n";
   if (!table.rows.empty()) {
     for (size_t k = 0; k < 6; ++k) s << bar_chart(table, k);
   }

@@ -121,15 +121,17 @@ void write_manifest(const Experiment& ex, const RunOptions& opt, const fs::path&
     for (const Episode* e : p.share) share.push_back(e->instr_id);
     cells.push_back({{"name", p.cell->name}, {"group", p.cell->group}, {"hash", p.cell->hash},
                      {"folder", p.dir.filename().string()},
-                     {"episodes", p.episodes.size()}, {"shard_episodes", share}});
+                     {"episodes", p.episodes.size()}, {"shard_episodes", share},
+                     {"uses_seed", p.cell->uses_seed()}, {"seeds_not_crossed", p.cell->seeds_not_crossed}});
     own_folders.insert(p.dir.filename().string());
   }
-  write_atomic(out / "experiment.json", json{{"experiment", ex.name},
-                                             {"file", fs::absolute(ex.file).string()},
-                                             {"shard", shard_json(opt.shard)},
-                                             {"data_root", fs::absolute(ex.data.root).lexically_normal().string()},
-                                             {"cells", cells}}
-                                                .dump(2) + "\n");
+  json manifest = {{"experiment", ex.name},
+                   {"file", fs::absolute(ex.file).string()},
+                   {"shard", shard_json(opt.shard)},
+                   {"data_root", fs::absolute(ex.data.root).lexically_normal().string()},
+                   {"cells", cells}};
+  manifest.update(table_options_json(ex.table));  // "intervals", "baseline": how the table is computed
+  write_atomic(out / "experiment.json", manifest.dump(2) + "\n");
   size_t stale = 0;
   for (const auto& entry : fs::directory_iterator(out)) {
     if (entry.is_directory() && fs::exists(entry.path() / "config.json") &&

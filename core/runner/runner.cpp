@@ -218,6 +218,23 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
   outcome.finished = run.fatal.empty() && run.infrastructure.empty() && outcome.reused + outcome.ran == plan.share.size();
 }
 
+// A finished cell scored before per-episode scores named their scan (which
+// the table's intervals resample) is scored again from its episode log: the
+// same metrics, now with the scans.
+void rescore_without_scans(const CellPlan& plan, const World& world, CellOutcome& outcome, std::ostream& log) {
+  const json summary = finished_summary(plan.dir);
+  const json& per = summary.contains("per_episode") ? summary["per_episode"] : json();
+  if (!per.is_array() || per.empty() || per.front().contains("scan")) return;
+  try {
+    auto records = canonical_order(plan.config, read_episode_log(plan.dir / "episodes.jsonl"), plan.dir);
+    finalize_cell(world, plan.config, records, plan.dir);
+    log << "cell " << plan.cell->name << ": scored again (its summary.json predates per-episode scans)\n";
+  } catch (const std::exception& e) {
+    outcome.error = std::string("scoring failed: ") + e.what();
+    outcome.finished = false;
+  }
+}
+
 // One cell of the run: reused when finished, else run and, when complete, scored.
 CellOutcome run_plan(const CellPlan& plan, bool done, const World& world, const Experiment& ex, const RunOptions& opt,
                      PluginRegistry& registry, LanguageModelPool& lms, const fs::path& cache_root, int jobs,
@@ -229,6 +246,7 @@ CellOutcome run_plan(const CellPlan& plan, bool done, const World& world, const 
   if (done) {
     outcome.reused = outcome.episodes;
     outcome.finished = true;
+    rescore_without_scans(plan, world, outcome, log);
     return outcome;
   }
   if (opt.stop && opt.stop->load()) return outcome;

@@ -128,7 +128,7 @@ std::vector<SubmissionEntry> read_submission(const std::filesystem::path& file) 
 json per_episode_to_json(const std::vector<EpisodeScore>& scores) {
   json out = json::array();
   for (const auto& s : scores)
-    out.push_back({{"instr_id", s.instr_id}, {"trajectory_length", s.trajectory_length}, {"success", s.success},
+    out.push_back({{"instr_id", s.instr_id}, {"scan", s.scan}, {"trajectory_length", s.trajectory_length}, {"success", s.success},
                    {"oracle_success", s.oracle_success}, {"rgs", s.rgs}, {"spl", s.spl}, {"rgspl", s.rgspl}});
   return out;
 }
@@ -163,6 +163,7 @@ EpisodeScore score_episode(const World& world, const Episode& episode, const Sub
 
   EpisodeScore s;
   s.instr_id = episode.instr_id;
+  s.scan = episode.scan;
   // As eval_release.py: consecutive points need not be adjacent; each hop
   // counts its shortest-path distance (0 for a repeated viewpoint).
   for (size_t k = 1; k < nodes.size(); ++k) {
@@ -203,11 +204,14 @@ Metrics summarize(const std::vector<EpisodeScore>& scores) {
   return m;
 }
 
-EvaluationReport evaluate(const World& world, const std::string& split, const std::vector<SubmissionEntry>& entries) {
-  const auto& episodes = world.episodes(split);
-  if (!episodes.empty() && !episodes.front().has_goal())
+EvaluationReport evaluate(const World& world, const std::string& split, const std::vector<SubmissionEntry>& entries,
+                          bool subset) {
+  const auto& all = world.episodes(split);
+  if (!all.empty() && !all.front().has_goal())
     throw std::runtime_error("split " + split + " has no ground truth (test is scored by the REVERIE leaderboard)");
   EvaluationReport report;
+  report.split_episodes = all.size();
+  report.subset = subset;
   std::unordered_map<std::string, const SubmissionEntry*> by_id;
   std::vector<std::string> duplicates, unknown, missing, bad;
   for (const auto& e : entries) {
@@ -217,24 +221,30 @@ EvaluationReport evaluate(const World& world, const std::string& split, const st
     }
     if (!by_id.emplace(e.instr_id, &e).second) duplicates.push_back(e.instr_id);
   }
-  for (const auto& ep : episodes)
-    if (!by_id.count(ep.instr_id)) missing.push_back(ep.instr_id);
+  std::vector<const Episode*> episodes;  // scored, in split order
+  for (const auto& ep : all) {
+    if (by_id.count(ep.instr_id)) episodes.push_back(&ep);
+    else if (!subset) missing.push_back(ep.instr_id);
+  }
+  if (subset && episodes.empty())
+    throw std::runtime_error("invalid submission: none of its " + std::to_string(entries.size()) +
+                             " instruction id(s) is in " + split);
   if (!unknown.empty())
     report.warnings.push_back(std::to_string(unknown.size()) + " instruction id(s) not in " + split +
                               " were ignored (as the official script does): " + some_of(unknown));
 
   std::ostringstream problems;
   if (!missing.empty())
-    problems << "\n  missing " << missing.size() << " of " << episodes.size() << " instruction ids of " << split << ": "
-             << some_of(missing);
+    problems << "\n  missing " << missing.size() << " of " << all.size() << " instruction ids of " << split << ": "
+             << some_of(missing) << " (a submission of a subset scores with --subset)";
   if (!duplicates.empty())
     problems << "\n  " << duplicates.size() << " duplicate instruction id(s): " << some_of(duplicates);
   if (!missing.empty() || !duplicates.empty()) throw std::runtime_error("invalid submission:" + problems.str());
 
   report.per_episode.reserve(episodes.size());
-  for (const auto& ep : episodes) {
+  for (const Episode* ep : episodes) {
     try {
-      report.per_episode.push_back(score_episode(world, ep, *by_id.at(ep.instr_id)));
+      report.per_episode.push_back(score_episode(world, *ep, *by_id.at(ep->instr_id)));
     } catch (const std::runtime_error& err) {
       bad.push_back(err.what());
     }
@@ -249,10 +259,10 @@ EvaluationReport evaluate(const World& world, const std::string& split, const st
   // The official RGS compares ids only; say so when a prediction is not even
   // visible where the agent stopped (an agent run by mic cannot do this).
   std::vector<std::string> unseen;
-  for (const auto& ep : episodes) {
-    const SubmissionEntry& e = *by_id.at(ep.instr_id);
-    if (e.pred_obj_id >= 0 && !world.objects().is_visible(ep.scan, e.trajectory.back().viewpoint, e.pred_obj_id))
-      unseen.push_back(ep.instr_id);
+  for (const Episode* ep : episodes) {
+    const SubmissionEntry& e = *by_id.at(ep->instr_id);
+    if (e.pred_obj_id >= 0 && !world.objects().is_visible(ep->scan, e.trajectory.back().viewpoint, e.pred_obj_id))
+      unseen.push_back(ep->instr_id);
   }
   if (!unseen.empty())
     report.warnings.push_back(std::to_string(unseen.size()) +

@@ -38,6 +38,7 @@ struct Metrics {
 
 struct EpisodeScore {
   std::string instr_id;
+  std::string scan;  // the episode's house: intervals resample whole scans (core/stats)
   double trajectory_length = 0;
   bool success = false, oracle_success = false, rgs = false;
   double spl = 0, rgspl = 0;
@@ -59,7 +60,7 @@ int submission_object_id(const nlohmann::json& v, const std::string& file, const
                          const std::string& instr);
 SubmissionEntry leaderboard_entry(const nlohmann::json& item, const std::string& file, const std::string& where);
 nlohmann::json submission_to_json(const std::vector<SubmissionEntry>& entries);  // predObjId -1 -> null
-// [{instr_id, trajectory_length, success, oracle_success, rgs, spl, rgspl}]
+// [{instr_id, scan, trajectory_length, success, oracle_success, rgs, spl, rgspl}]
 nlohmann::json per_episode_to_json(const std::vector<EpisodeScore>& scores);
 
 // Scores one episode exactly as the official script.
@@ -72,11 +73,17 @@ struct EvaluationReport {
   Metrics metrics;
   std::vector<EpisodeScore> per_episode;
   std::vector<std::string> warnings;  // e.g. ids not in the split (ignored, as the official script does)
+  std::size_t split_episodes = 0;     // instructions in the split (metrics.episodes of them were scored)
+  bool subset = false;                // scored as a subset (evaluate's `subset`)
 };
 
 // Checks the submission against the split (missing or duplicate ids, unknown
 // viewpoints, wrong start: std::runtime_error saying how many and a few of
-// them) and scores it.
-EvaluationReport evaluate(const World& world, const std::string& split, const std::vector<SubmissionEntry>& entries);
+// them) and scores it. With `subset`, the split's instructions the
+// submission does not hold are not an error: exactly those it holds are
+// scored (a cell run on `episodes: N`); the default is the leaderboard's
+// whole-split check.
+EvaluationReport evaluate(const World& world, const std::string& split, const std::vector<SubmissionEntry>& entries,
+                          bool subset = false);
 
 }  // namespace mic::core

@@ -51,6 +51,10 @@ enum Capability : unsigned {
   kTrainable = 1u << 2,           // a Policy whose as_trainable() is non-null; `mic train` trains it
   kNeedsLanguageModel = 1u << 3,  // calls PluginContext::language_model()
   kNeedsDemoSelector = 1u << 4,   // calls PluginContext::demo_selector()
+  // Its output depends on PluginContext::seed() (sampling, a random walk,
+  // training). A cell none of whose plugins declares it is deterministic:
+  // the core runs it once for a seed axis instead of repeating it per seed.
+  kUsesSeed = 1u << 5,
 };
 
 // Capabilities a plugin has always (param empty), or only when its validated

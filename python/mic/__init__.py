@@ -19,11 +19,12 @@ from ._mic import *  # noqa: F401,F403
 from ._mic import evaluate
 
 
-def evaluate_entries(world, split, entries):
+def evaluate_entries(world, split, entries, subset=False):
     """Scores [{'instr_id', 'trajectory', 'predObjId'}] given as Python objects,
-    through the same reader and checks as a submission file."""
+    through the same reader and checks as a submission file (subset: as
+    mic.evaluate's)."""
     with _tempfile.TemporaryDirectory() as tmp:
         path = _os.path.join(tmp, "submission.json")
         with open(path, "w") as f:
             _json.dump(list(entries), f)
-        return evaluate(world, split, path)
+        return evaluate(world, split, path, subset)

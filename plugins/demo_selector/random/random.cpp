@@ -47,4 +47,5 @@ class RandomSelector : public mic::DemoSelector {
 }  // namespace
 
 MIC_PLUGIN(RandomSelector, "random", "1.0.0", "a random demonstration, seeded per instruction",
+           mic::capability(mic::kUsesSeed),
            mic_support::pool_param(), mic_support::pool_file_param());

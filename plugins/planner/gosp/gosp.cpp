@@ -58,7 +58,9 @@ class GoalOrientedStaticPlanner : public mic::Planner {
 
 MIC_PLUGIN(GoalOrientedStaticPlanner, "gosp", "1.0.0",
            "MiC goal-oriented static planning: asks the LM for the target object and its usual room (W_G)",
-           mic::capability(mic::kNeedsLanguageModel),
+           // The seed reaches the LM when sampling (temperature > 0; a double
+           // cannot decide a capability, so greedy cells declare it too).
+           mic::capability(mic::kNeedsLanguageModel | mic::kUsesSeed),
            mic::param("max_new_tokens", 16, "tokens per answer"),
            mic::param("temperature", 0.0, "sampling temperature; 0 = greedy (deterministic)"),
            mic::param("top_k", 0, "top-k filter when sampling; 0 = none"),

@@ -168,7 +168,9 @@ class SceneOrientedDynamicPlanner : public mic::Planner {
 
 MIC_PLUGIN(SceneOrientedDynamicPlanner, "sodp", "1.0.0",
            "MiC scene-oriented dynamic planning: asks the LM for the next step (W_S), re-planning when the room changes",
-           mic::capability(mic::kNeedsLanguageModel | mic::kNeedsDemoSelector),
+           // The seed reaches the LM when sampling (temperature > 0; a double
+           // cannot decide a capability, so greedy cells declare it too).
+           mic::capability(mic::kNeedsLanguageModel | mic::kNeedsDemoSelector | mic::kUsesSeed),
            mic::param("mode", "dynamic", "\"dynamic\" (re-plan on room change) or \"static\" (one fixed prompt)"),
            mic::param("max_steps", 8, "most steps added per episode (bounds the prompts)"),
            mic::param("num_objects", 3, "perceived objects named in the scene description"),

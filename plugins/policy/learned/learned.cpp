@@ -146,7 +146,7 @@ class LearnedPolicy : public mic::Policy, public mic::Trainable {
 // inputs change, so that a model of another version is never loaded.
 MIC_PLUGIN(LearnedPolicy, "learned", "2.2.0",
            "graph transformer over W, the episode's graph memory and the visible objects, trained by `mic train`",
-           mic::capability(mic::kTrainable),
+           mic::capability(mic::kTrainable | mic::kUsesSeed),  // the seed drives initialisation, shuffling, dropout, DAgger
            mic::capability_when(mic::kReadsAnnotations, "object_names", "annotations"),
            mic::param("object_names", "none",
                       "none: the perceiver's labels and object ids/views/boxes only; annotations: also the "

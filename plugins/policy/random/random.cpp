@@ -45,4 +45,5 @@ class RandomPolicy : public mic::Policy {
 
 MIC_PLUGIN(RandomPolicy, "random", "1.0.0",
            "seeded random walk over navigable neighbours, then a random visible object",
+           mic::capability(mic::kUsesSeed),
            mic::param("max_moves", 14, "the walk length is drawn from 0..max_moves (keep it below the action limit)"));

@@ -54,7 +54,7 @@ TEST(CellPages, CompareListsWhatEachSolvesAloneWithSideBySideLinks) {
   Cells c;
   EXPECT_EQ(solved_only_by(c.aa, c.ab), (std::vector<std::string>{"e1"}));
   EXPECT_EQ(solved_only_by(c.ab, c.aa), (std::vector<std::string>{"e3"}));
-  const std::string html = compare_page(c.aa, c.ab);
+  const std::string html = compare_page(c.aa, c.ab, "<p>paired</p>");
   EXPECT_NE(html.find("Solved by hli, not by hli seed 1 (1)</h3><p class='ids'><a href='hli-1--hli-2/e1.html'>e1</a>"),
             std::string::npos) << html;
   EXPECT_NE(html.find("<a href='hli-1--hli-2/e3.html'>e3</a>"), std::string::npos);

@@ -33,7 +33,8 @@
       mic::capability_when(mic::kReadsAnnotations, "reads_annotations", "true"),                                  \
       mic::capability_when(mic::kReadsOracle, "reads_oracle", "true"),                                            \
       mic::capability_when(mic::kNeedsLanguageModel, "needs_language_model", "true"),                             \
-      mic::capability_when(mic::kNeedsDemoSelector, "needs_demo_selector", "true")
+      mic::capability_when(mic::kNeedsDemoSelector, "needs_demo_selector", "true"),                             \
+      mic::capability(mic::kUsesSeed) /* a class may read context.seed(): seed axes are crossed */
 
 namespace mic::python {
 

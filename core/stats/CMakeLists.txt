@@ -1,0 +1,1 @@
+mic_core_area(stats)

@@ -1,0 +1,1 @@
+mic_plugin(oracle_plan.cpp LIBS mic::reverie)
