@@ -65,6 +65,22 @@ def test_the_environment_and_evaluate_match_mic_eval(world, tmp_path):
     assert report.per_episode == json.loads((tmp_path / "per.json").read_text())
 
 
+def test_a_subset_scores_with_subset_true_as_mic_eval_subset(world, tmp_path):
+    entries = shortest_path_submission(world)[::7]  # 198 of 1,384
+    path = tmp_path / "subset.json"
+    path.write_text(json.dumps(entries))
+    with pytest.raises(RuntimeError, match="missing 1186 of 1384"):
+        mic.evaluate(world, "val_seen", str(path))
+    report = mic.evaluate(world, "val_seen", str(path), subset=True)
+    assert (report.episodes, report.split_episodes) == (len(entries), 1384)
+    assert [e["instr_id"] for e in report.per_episode] == [e["instr_id"] for e in entries]
+    assert all(e["scan"] for e in report.per_episode)
+    cli = subprocess.run([CLI, "eval", "--data", DATA, "--split", "val_seen", "--submission", str(path), "--json",
+                          "--subset"], capture_output=True, text=True, check=True)
+    assert report.metrics == json.loads(cli.stdout)
+    assert f"subset: {len(entries)} of the 1384 instructions of val_seen scored" in cli.stderr
+
+
 def test_w_is_edited_in_place():
     w = mic.Instruction()
     w.steps = [mic.Step("leave the room", "me")]

@@ -192,3 +192,43 @@ TEST(Experiment, ErrorsNameFileLineAndColumn) {
 }
 
 }  // namespace
+
+TEST(Experiment, ASeedAxisIsNotCrossedWithACellThatUsesNoSeed) {
+  auto dir = mic::testing::scratch("seedless");
+  // test-walker declares uses_seed, oracle does not: the walker runs per
+  // seed, the oracle once (seed 0), named without the seed.
+  auto p = parse(dir,
+                 "defaults: {perceiver: test-rooms}\n"
+                 "matrix:\n"
+                 "  policy: [test-walker, oracle]\n"
+                 "  seed: [0, 1, 2]\n");
+  const auto& cells = p->ex.cells;
+  ASSERT_EQ(cells.size(), 4u);
+  EXPECT_EQ(cells[0].name, "test-walker_seed0");
+  EXPECT_TRUE(cells[0].uses_seed());
+  EXPECT_TRUE(cells[0].seeds_not_crossed.empty());
+  EXPECT_EQ(cells[3].name, "oracle");
+  EXPECT_FALSE(cells[3].uses_seed());
+  EXPECT_EQ(cells[3].seed, 0u);
+  EXPECT_EQ(cells[3].seeds_not_crossed, (std::vector<std::uint64_t>{1, 2}));
+  bool warned = false;
+  for (const auto& w : p->ex.warnings) warned |= w.find("cell oracle: no plugin of it uses the seed") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(Experiment, BaselineAndIntervalsAreReadAndChecked) {
+  auto dir = mic::testing::scratch("baseline");
+  const std::string base = "defaults: {perceiver: test-rooms, policy: test-walker}\nmatrix:\n  seed: [0, 1]\n";
+  auto p = parse(dir, base + "baseline: seed0\nintervals: {by: episode, resamples: 500, seed: 3}\n");
+  EXPECT_EQ(p->ex.table.baseline, "seed0");
+  EXPECT_FALSE(p->ex.table.intervals.by_scan);
+  EXPECT_EQ(p->ex.table.intervals.resamples, 500u);
+  EXPECT_EQ(p->ex.table.intervals.seed, 3u);
+  EXPECT_TRUE(parse(dir, base)->ex.table.intervals.by_scan);
+  std::string e = error_of(dir, base + "baseline: nope\n");
+  EXPECT_NE(e.find("exp.yaml:9:11: baseline: no cell named 'nope' (the cells: seed0, seed1)"), std::string::npos) << e;
+  e = error_of(dir, base + "intervals: {by: house}\n");
+  EXPECT_NE(e.find("intervals.by: expected scan or episode"), std::string::npos) << e;
+  e = error_of(dir, base + "intervals: {resamples: 10}\n");
+  EXPECT_NE(e.find("intervals.resamples: expected at least 100"), std::string::npos) << e;
+}

@@ -484,6 +484,28 @@ TEST(WorldEvaluation, BadSubmissionsSayHowManyAndWhich) {
   EXPECT_NE(msg.find("no path from A to E"), std::string::npos) << msg;
 }
 
+TEST(WorldEvaluation, ASubsetScoresExactlyTheInstructionsItHolds) {
+  TinyDataRoot data;
+  auto w = tiny_world(data);
+  // Two of the four: the default refuses, --subset scores those two.
+  const std::vector<SubmissionEntry> sub = {entry("1_7_0", {"A", "B", "C"}, 7), entry("2_9_0", {"A", "B"}, -1)};
+  const std::string msg = error_of([&] { evaluate(*w, "val_seen", sub); });
+  EXPECT_NE(msg.find("missing 2 of 4"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--subset"), std::string::npos) << msg;
+  const auto report = evaluate(*w, "val_seen", sub, true);
+  EXPECT_TRUE(report.subset);
+  EXPECT_EQ(report.split_episodes, 4u);
+  EXPECT_EQ(report.metrics.episodes, 2u);
+  EXPECT_DOUBLE_EQ(report.metrics.sr, 0.5);
+  EXPECT_DOUBLE_EQ(report.metrics.tl, (7 + 3) / 2.0);
+  ASSERT_EQ(report.per_episode.size(), 2u);
+  EXPECT_EQ(report.per_episode[0].scan, "tiny");
+  // A subset still may not repeat an id, and must hold one of the split.
+  EXPECT_NE(error_of([&] { evaluate(*w, "val_seen", {sub[0], sub[0]}, true); }).find("1 duplicate"), std::string::npos);
+  EXPECT_NE(error_of([&] { evaluate(*w, "val_seen", {entry("99_1_0", {"A"}, 1)}, true); }).find("none of its 1"),
+            std::string::npos);
+}
+
 TEST(WorldEvaluation, SubmissionFilesRoundTripAndErrors) {
   TinyDataRoot data;
   std::vector<SubmissionEntry> sub = {entry("1_7_0", {"A", "B"}, 7), entry("2_9_0", {"A"}, -1)};
