@@ -240,9 +240,10 @@ std::string analysis_page(const std::string& experiment, const std::vector<CellA
       << " episodes)</li>";
   s << "</ul><h2>Compared</h2><ul>";
   for (const auto& [i, j] : pairs) {
+    const std::size_t only_i = solved_only_by(cells[i], cells[j]).size(), only_j = solved_only_by(cells[j], cells[i]).size();
     s << "<li><a href='compare/" << pair_key(*cells[i].cell, *cells[j].cell) << ".html'>" << esc(cells[i].cell->name)
-      << " vs " << esc(cells[j].cell->name) << "</a>: " << solved_only_by(cells[i], cells[j]).size() << " / "
-      << solved_only_by(cells[j], cells[i]).size() << " solved by one only</li>";
+      << " vs " << esc(cells[j].cell->name) << "</a>: " << only_i << " / " << only_j
+      << " solved by one only (SR: exact McNemar p = " << num(stats::mcnemar_exact_p(only_i, only_j), 3) << ")</li>";
   }
   s << "</ul><h2>Outcomes</h2>" << outcome_chart(cells) << "<h2>Seeds' spread</h2>" << seed_spread_charts(cells);
   std::vector<const CellAnalysis*> all;

@@ -52,12 +52,19 @@ TEST(Bootstrap, ConstantDataGivesAPointAndTheSameSeedTheSameInterval) {
   auto ci = st::bootstrap_means({{3, 3, 3, 3, 3}}, scans, o);
   EXPECT_DOUBLE_EQ(ci[0].lo, 3.0);
   EXPECT_DOUBLE_EQ(ci[0].hi, 3.0);
-  const std::vector<std::vector<double>> data = {{0, 100, 0, 0, 100}, {1, 2, 3, 4, 5}};
-  const auto a = st::bootstrap_means(data, scans, o), b = st::bootstrap_means(data, scans, o);
+  // 60 episodes in 12 scans: the same seed, the same interval; another, another.
+  std::vector<std::vector<double>> data(2);
+  std::vector<int> many;
+  for (int i = 0; i < 60; ++i) {
+    data[0].push_back(i % 7 == 0 ? 100 : 0);
+    data[1].push_back(i % 5);
+    many.push_back(i % 12);
+  }
+  const auto a = st::bootstrap_means(data, many, o), b = st::bootstrap_means(data, many, o);
   EXPECT_EQ(a[0].lo, b[0].lo);
   EXPECT_EQ(a[1].hi, b[1].hi);
   o.seed = 1;
-  const auto c = st::bootstrap_means(data, scans, o);
+  const auto c = st::bootstrap_means(data, many, o);
   EXPECT_TRUE(c[0].lo != a[0].lo || c[0].hi != a[0].hi || c[1].lo != a[1].lo || c[1].hi != a[1].hi);
 }
 
