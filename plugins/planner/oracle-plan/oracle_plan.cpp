@@ -10,6 +10,8 @@
 //         kitchen"), the last one ending "and stop near the {object}" (a
 //         path that stays in one room: the single step "stop near the ...").
 // `parts: [goal]`, `[steps]` or both (the default) chooses what is written.
+// A target not annotated at its goal viewpoint (7 of val_seen's 1,384
+// episodes) has no name: W_G stays empty and the steps end without it.
 //
 // The room labels: the contract lets a planner see the perception only where
 // the agent stands, not ask the cell's perceiver about the goal viewpoint. So
