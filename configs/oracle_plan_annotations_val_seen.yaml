@@ -1,5 +1,5 @@
-# configs/oracle_plan_val_seen.yaml with the annotations perceiver (and the
-# CLIP rooms) and an explorer that grounds by the annotated names: every row reads annotations
+# configs/oracle_plan_val_seen.yaml with the annotations perceiver and an
+# explorer that grounds by the annotated names: every row reads annotations
 # (marked), so this is the planners' headroom for a policy that can see and
 # name the objects, where the CLIP-only table shows none.
 #   mic run configs/oracle_plan_annotations_val_seen.yaml --jobs 2
@@ -7,10 +7,9 @@ name: oracle_plan_annotations_val_seen
 split: val_seen
 max_actions: 15
 defaults:
-  # upper bound: the ten largest annotated objects in view; rooms: the MiC CLIP
-  # labels (what roasp-clip-labels and oracle-plan read), without which no
-  # room of W could be followed (the annotations perceiver names none by default)
-  perceiver: {name: annotations, params: {top_k: 10, room_file: mic/ROASP/room-VitB32.json}}
+  # upper bound: the ten largest annotated objects in view, and no room (as in
+  # explorer_val_seen.yaml), so W's rooms and W_S's room steps cannot be followed here
+  perceiver: {name: annotations, params: {top_k: 10}}
   demo_selector: tfidf
   policy: {name: explorer, params: {object_names: annotations}}   # grounds by the annotated names
   seed: 0
