@@ -57,7 +57,7 @@ TEST(Bootstrap, ConstantDataGivesAPointAndTheSameSeedTheSameInterval) {
   std::vector<int> many;
   for (int i = 0; i < 60; ++i) {
     data[0].push_back(i % 7 == 0 ? 100 : 0);
-    data[1].push_back(i % 5);
+    data[1].push_back(std::sin(i) * i);  // continuous: quantiles move with the draws
     many.push_back(i % 12);
   }
   const auto a = st::bootstrap_means(data, many, o), b = st::bootstrap_means(data, many, o);
