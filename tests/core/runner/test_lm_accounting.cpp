@@ -107,7 +107,8 @@ TEST(LmAccounting, EpisodesCellsAndTheRunCountTokensSplitIntoModelCallsAndCacheA
   const LmUsage cell0 = LmUsage::of_record(mic::base::read_json(first.cells[0].dir / "summary.json"));
   EXPECT_NE(csv.find("," + std::to_string(cell0.model.answers + cell0.cache.answers) + "," +
                      std::to_string(cell0.model.prompt_tokens + cell0.cache.prompt_tokens) + "," +
-                     std::to_string(cell0.model.completion_tokens + cell0.cache.completion_tokens) + "\n"),
+                     std::to_string(cell0.model.completion_tokens + cell0.cache.completion_tokens) +
+                     ","),  // then the intervals' columns
             std::string::npos)
       << csv;
 

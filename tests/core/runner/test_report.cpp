@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <regex>
 
 #include "runner/report.hpp"
 #include "runner/table.hpp"
@@ -51,7 +52,11 @@ TEST(Report, RowsShowEachCellsMetricsAndInstructionsAreEscaped) {
   const auto r = mic::core::run_experiment(mic::testing::fixture_run_options(dir, file, "out", 1, log), registry);
   ASSERT_EQ(r.exit_code(), 0) << log.str();
   ASSERT_EQ(r.cells.size(), 3u);
-  const std::string html = mic::core::render_report(dir / "out");
+  const std::string with_intervals = mic::core::render_report(dir / "out");
+  // Every metric carries its interval; the checks below read the values without them.
+  EXPECT_NE(with_intervals.find("<td>100.00 <small>[100.0, 100.0]</small></td>"), std::string::npos) << with_intervals;
+  EXPECT_NE(with_intervals.find("cluster bootstrap by scan, 2000 resamples, seed 0"), std::string::npos);
+  const std::string html = std::regex_replace(with_intervals, std::regex(" <small>\\[[^\\]]*\\]</small>"), "");
 
   // The oracle walks the shortest paths (6, 8, 4, 6, 8, 4 m: mean 6 m) and
   // grounds the target: TL 6.00, every rate 100.00.
@@ -80,7 +85,8 @@ TEST(Report, RowsShowEachCellsMetricsAndInstructionsAreEscaped) {
     const double sd = std::abs(seeds[0][k] - seeds[1][k]) / std::sqrt(2.0);  // n - 1 = 1
     group.push_back(two_digits(mean) + " ± " + two_digits(sd));
   }
-  EXPECT_NE(html.find("2 seeds</small></td>" + metric_cells(group) + "<td>24</td>"), std::string::npos) << html;
+  // Two seeds of the same 12 episodes: 12 distinct episodes.
+  EXPECT_NE(html.find("2 seeds</small></td>" + metric_cells(group) + "<td>12</td>"), std::string::npos) << html;
 
   // Markup characters in the instruction and the experiment name are text.
   EXPECT_NE(html.find("<b>W<sub>I</sub></b> " + kEscapedInstruction + "</div>"), std::string::npos) << html;
