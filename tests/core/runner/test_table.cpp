@@ -63,10 +63,10 @@ TEST(MatrixTable, SeedGroupsGetTheirMeanAndSampleStdAndOtherCellsDoNot) {
   EXPECT_NE(md.find("Not finished (no results yet): hli_seed3;"), std::string::npos) << md;
   const std::string csv = t.csv();
   EXPECT_NE(csv.find("hli,,val_seen,mean,3,36,3,21.3333,22.3333,23.3333,24.3333,25.3333,26.3333,15.2753,15.2753,15.2753,"
-                     "15.2753,15.2753,15.2753,0,0,0\n"),
+                     "15.2753,15.2753,15.2753,0,0,0,"),  // then the intervals' and the baseline's columns
             std::string::npos)
       << csv;
-  EXPECT_NE(csv.find("gosp_seed0,,val_seen,,1,10,0,50.0000,51.0000,52.0000,53.0000,54.0000,55.0000,,,,,,,0,0,0\n"),
+  EXPECT_NE(csv.find("gosp_seed0,,val_seen,,1,10,0,50.0000,51.0000,52.0000,53.0000,54.0000,55.0000,,,,,,,0,0,0,"),
             std::string::npos)
       << csv;
 }
@@ -105,7 +105,7 @@ TEST(MatrixTable, LmTotalsFromSummariesAreTabulatedAndSummedOverSeeds) {
   EXPECT_EQ(t.rows[2].lm_answers, 8u);
   EXPECT_EQ(t.rows[2].lm_prompt_tokens, 80u);
   const std::string csv = t.csv();
-  EXPECT_NE(csv.find(",lm_answers,lm_prompt_tokens,lm_completion_tokens\n"), std::string::npos) << csv;
-  EXPECT_NE(csv.find(",4,40,8\n"), std::string::npos) << csv;
-  EXPECT_NE(csv.find(",8,80,16\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",lm_answers,lm_prompt_tokens,lm_completion_tokens,TL_lo,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",4,40,8,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",8,80,16,"), std::string::npos) << csv;
 }

@@ -1,0 +1,2 @@
+mic_test(test_oracle_plan test_oracle_plan.cpp LIBS mic_plugin_registry nlohmann_json::nlohmann_json)
+add_dependencies(test_oracle_plan mic_planner_oracle_plan)
