@@ -55,6 +55,7 @@ TEST(CellPages, CompareListsWhatEachSolvesAloneWithSideBySideLinks) {
   EXPECT_EQ(solved_only_by(c.aa, c.ab), (std::vector<std::string>{"e1"}));
   EXPECT_EQ(solved_only_by(c.ab, c.aa), (std::vector<std::string>{"e3"}));
   const std::string html = compare_page(c.aa, c.ab, "<p>paired</p>");
+  EXPECT_NE(html.find("</h1><p>paired</p>"), std::string::npos) << "the paired tests open the page";
   EXPECT_NE(html.find("Solved by hli, not by hli seed 1 (1)</h3><p class='ids'><a href='hli-1--hli-2/e1.html'>e1</a>"),
             std::string::npos) << html;
   EXPECT_NE(html.find("<a href='hli-1--hli-2/e3.html'>e3</a>"), std::string::npos);
@@ -83,4 +84,28 @@ TEST(CellPages, AnalysisChartsOutcomesAndTheSeedsSpread) {
   EXPECT_EQ(count(html, "<line class='err'"), 2u) << "error bars for the seed group only";
   EXPECT_EQ(html.find("SR per goal distance: random"), std::string::npos) << "one cell: no spread chart";
   EXPECT_NE(analysis_page("exp", {c.aa, c.ac}, {}).find("No cells here differ only in their seed"), std::string::npos);
+}
+
+TEST(CellPages, PairedTestsTableShowsDifferencesIntervalsAndTheDiscordantCounts) {
+  mic::core::EpisodeScores a, b;
+  for (int i = 0; i < 8; ++i) {
+    for (auto* s : {&a, &b}) {
+      s->ids.push_back("e" + std::to_string(i));
+      s->scans.push_back("s" + std::to_string(i % 4));
+    }
+    // SR: A solves e0, e1; B solves e1, e2, e3.
+    const double sa = i < 2 ? 100 : 0, sb = (i >= 1 && i <= 3) ? 100 : 0;
+    for (std::size_t k = 0; k < 6; ++k) {
+      a.values[k].push_back(k == 0 ? 10.0 : sa);
+      b.values[k].push_back(k == 0 ? 12.0 : sb);
+    }
+  }
+  mic::core::stats::BootstrapOptions o;
+  o.resamples = 200;
+  const std::string html = paired_html(mic::core::compare_scores("A", a, "B", b, o));
+  EXPECT_NE(html.find("8 paired episodes in 4 scans"), std::string::npos) << html;
+  EXPECT_NE(html.find("<td>SR</td><td>25.00</td><td>37.50</td><td>+12.50</td>"), std::string::npos) << html;
+  EXPECT_NE(html.find("exact McNemar (A only 1, B only 2)"), std::string::npos) << html;
+  EXPECT_NE(html.find("<td>TL</td><td>10.00</td><td>12.00</td><td>+2.00</td><td>[2.00, 2.00]</td>"), std::string::npos)
+      << html;
 }
