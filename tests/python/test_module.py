@@ -133,6 +133,12 @@ def test_run_and_read_the_results(tmp_path):
     assert rows["explorer"]["lm_answers"] == 0 and result["cells"][0]["lm"]["model"]["calls"] == 0
     metrics = json.loads((tmp_path / "out" / rows["explorer"]["folder"] / "metrics.json").read_text())
     assert metrics["SPL"] == rows["explorer"]["SPL"]
+    # Every metric with its 95% interval, as table.json holds it.
+    lo, hi = rows["explorer"]["SPL_interval"]
+    assert lo <= rows["explorer"]["SPL"] <= hi
+    saved = json.loads((tmp_path / "out" / "table.json").read_text())
+    assert table["json"] == saved and saved["rows"][0]["SPL"]["interval"] == [lo, hi]
+    assert saved["options"]["intervals"] == {"by": "scan", "resamples": 2000, "seed": 0, "level": 0.95}
     records = mic.read_episodes(str(tmp_path / "out" / rows["explorer"]["folder"]))
     assert len(records) == 16 and all(r["w"]["goal"]["source"] == "gosp-prior" for r in records)
 
