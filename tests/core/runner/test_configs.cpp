@@ -59,6 +59,13 @@ TEST(Configs, PaperTablesHaveThePaperRows) {
   EXPECT_EQ(baselines.cells.back().name, "oracle");
   EXPECT_EQ(baselines.cells.back().marks(), "(oracle)");
   EXPECT_EQ(baselines.cells[4].marks(), "(annotations)");
+  // Table 2 beside the planners' upper bound: its rows are marked, and compared with hli.
+  const auto upper = mic::core::load_experiment(fs::path(MIC_CONFIGS_DIR) / "oracle_plan_val_seen.yaml", registry, o);
+  ASSERT_EQ(upper.cells.size(), 7u);
+  EXPECT_EQ(upper.table.baseline, "hli");
+  EXPECT_EQ(upper.cells[3].marks(), "");
+  EXPECT_EQ(upper.cells[6].name, "hli+oracle-plan");
+  EXPECT_EQ(upper.cells[6].marks(), "(oracle, annotations)");
 }
 
 }  // namespace
