@@ -195,6 +195,7 @@ const std::pair<mic::Capability, const char*> kCapabilityNames[] = {
     {mic::kTrainable, "trainable"},
     {mic::kNeedsLanguageModel, "needs_language_model"},
     {mic::kNeedsDemoSelector, "needs_demo_selector"},
+    {mic::kUsesSeed, "uses_seed"},
     {mic::kMovesOnSeenGraph, "moves_on_seen_graph"}};
 }  // namespace
 

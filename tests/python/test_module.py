@@ -88,6 +88,22 @@ def test_the_environment_and_evaluate_match_mic_eval(world, tmp_path):
     assert report.per_episode == json.loads((tmp_path / "per.json").read_text())
 
 
+def test_a_subset_scores_with_subset_true_as_mic_eval_subset(world, tmp_path):
+    entries = shortest_path_submission(world)[::7]  # 198 of 1,384
+    path = tmp_path / "subset.json"
+    path.write_text(json.dumps(entries))
+    with pytest.raises(RuntimeError, match="missing 1186 of 1384"):
+        mic.evaluate(world, "val_seen", str(path))
+    report = mic.evaluate(world, "val_seen", str(path), subset=True)
+    assert (report.episodes, report.split_episodes) == (len(entries), 1384)
+    assert [e["instr_id"] for e in report.per_episode] == [e["instr_id"] for e in entries]
+    assert all(e["scan"] for e in report.per_episode)
+    cli = subprocess.run([CLI, "eval", "--data", DATA, "--split", "val_seen", "--submission", str(path), "--json",
+                          "--subset"], capture_output=True, text=True, check=True)
+    assert report.metrics == json.loads(cli.stdout)
+    assert f"subset: {len(entries)} of the 1384 instructions of val_seen scored" in cli.stderr
+
+
 def test_w_is_edited_in_place():
     w = mic.Instruction()
     w.steps = [mic.Step("leave the room", "me")]
@@ -140,6 +156,12 @@ def test_run_and_read_the_results(tmp_path):
     assert rows["explorer"]["lm_answers"] == 0 and result["cells"][0]["lm"]["model"]["calls"] == 0
     metrics = json.loads((tmp_path / "out" / rows["explorer"]["folder"] / "metrics.json").read_text())
     assert metrics["SPL"] == rows["explorer"]["SPL"]
+    # Every metric with its 95% interval, as table.json holds it.
+    lo, hi = rows["explorer"]["SPL_interval"]
+    assert lo <= rows["explorer"]["SPL"] <= hi
+    saved = json.loads((tmp_path / "out" / "table.json").read_text())
+    assert table["json"] == saved and saved["rows"][0]["SPL"]["interval"] == [lo, hi]
+    assert saved["options"]["intervals"] == {"by": "scan", "resamples": 2000, "seed": 0, "level": 0.95}
     records = mic.read_episodes(str(tmp_path / "out" / rows["explorer"]["folder"]))
     assert len(records) == 16 and all(r["w"]["goal"]["source"] == "gosp-prior" for r in records)
 
