@@ -19,10 +19,11 @@ with:
   * the same token ids (bert-base-uncased WordPiece, duet_episode_support/wordpiece.py
     writes DUET's `instr_encoding`s, the plugin tokenizes W itself).
 Exit 0 only when every episode's action targets (each move, then the stop
-node) and predicted object are identical. It also reports how often DUET's
-walk along its own map (FloydGraph over the edges it observed) differs from
-the full graph's shortest path that mic's environment walks for the same
-action, and the trajectory lengths of both.
+node), predicted object and walked trajectory are identical: the duet policy
+declares mic::kMovesOnSeenGraph, so mic's environment walks each global move
+along the graph the agent has seen, as DUET walks its own map (FloydGraph
+over the edges it observed). The report also gives how many actions walk
+more than one hop and the trajectory lengths of both.
 
 DUET's code runs unmodified; its imports of line_profiler and jsonlines get
 the stand-ins of scripts/duet_episode_support, `transformers` gets
@@ -211,6 +212,9 @@ def compare(duet, ours, world_distance):
             continue
         walks = split_walk(r["trajectory"], targets)
         differ = [a != b for a, b in zip(duet_paths, walks)]
+        if any(differ):
+            k = differ.index(True)
+            bad.append(f"{instr_id}: action {k} walked {walks[k]} in mic, {duet_paths[k]} in DUET")
         stats["episodes"] += 1
         stats["actions"] += len(targets)
         stats["multi_hop_actions"] += sum(len(p) > 1 for p in duet_paths)
@@ -266,8 +270,9 @@ def main(argv=None):
     if opts.report:
         with open(opts.report, "w") as f:
             json.dump(report, f, indent=1)
-    print(f"episodes identical: {len(ours) - len(bad)} / {len(ours)}; DUET's map path differs from mic's walk on "
-          f"{stats['actions_path_differs']} of {stats['actions']} actions ({stats['episodes_path_differs']} episodes)")
+    print(f"episodes identical: {len(ours) - len(bad)} / {len(ours)} ({stats['actions']} actions, "
+          f"{stats['multi_hop_actions']} walking more than one hop; walked paths differ on "
+          f"{stats['actions_path_differs']}; TL mic {stats['tl_mic']:.2f} m, DUET {stats['tl_duet']:.2f} m)")
     return 0 if not bad and len(ours) == len(duet) else 1
 
 

@@ -199,7 +199,8 @@ class DuetPolicy : public mic::Policy, public mic::Trainable {
 MIC_PLUGIN(DuetPolicy, "duet", "1.0.0",
            "DUET (GlocalTextPathNavCMT) with DUET's REVERIE agent on DUET's features and a converted checkpoint",
            mic::param("model_config", "", "DUET's model config JSON (reverie_obj_model_config.json layout)"),
-           mic::capability_when(mic::kTrainable, "checkpoint", ""),
+           mic::capability_when(mic::kTrainable | mic::kUsesSeed, "checkpoint", ""),
+           mic::capability(mic::kMovesOnSeenGraph),  // DUET walks its own map's paths
            mic::param("checkpoint", "", "finished weights to evaluate (safetensors with DUET's key names, "
                                         "scripts/duet_checkpoint.py); empty: the cell is fine-tuned by `mic train` from init"),
            mic::param("view_features", "", "DUET's view features, HDF5 (36, D) per {scan}_{viewpoint}"),
