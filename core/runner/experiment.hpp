@@ -36,6 +36,7 @@
 #include "plugins/registry.hpp"
 #include "runner/table.hpp"
 #include "world/data_root.hpp"
+#include "world/environment.hpp"
 
 namespace mic::core {
 
@@ -60,6 +61,8 @@ struct PluginChoice {
   // descriptor's rules and the validated parameters: nothing is constructed.
   unsigned capabilities() const;
   bool has(mic::Capability c) const { return (capabilities() & c) != 0; }
+  // How the environment walks this policy's global moves (mic::kMovesOnSeenGraph).
+  GlobalMoves global_moves() const { return has(mic::kMovesOnSeenGraph) ? GlobalMoves::kSeenGraph : GlobalMoves::kShortestPath; }
   std::vector<std::string> given_params;  // the keys the config set (for labels only)
 };
 

@@ -87,7 +87,7 @@ bool make_agents(const CellConfig& cell, CellContext& ctx, std::vector<Agent>& a
       }
       a.policy = ctx.create<mic::Policy>(cell.policy);
       a.policy_name = cell.policy.label();
-      if (cell.policy.has(mic::kMovesOnSeenGraph)) a.moves = GlobalMoves::kSeenGraph;
+      a.moves = cell.policy.global_moves();
       a.perceiver = perceiver;
       a.perceiver_name = cell.perceiver.label();
       const mic::Trainable* t = cell.policy.has(mic::kTrainable) ? a.policy->as_trainable() : nullptr;

@@ -87,7 +87,7 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   for (const auto& p : cell.planners) o.planner_names.push_back(p.label());
   o.perceiver_name = cell.perceiver.label();
   o.policy_name = cell.policy.label();
-  if (cell.policy.has(mic::kMovesOnSeenGraph)) o.moves = GlobalMoves::kSeenGraph;
+  o.moves = cell.policy.global_moves();
   CellTrainingWorld training(
       world,
       [&ctx, &cell] {

@@ -12,6 +12,13 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 }  // namespace
 
+double normalize_angle(double a) {
+  a = std::fmod(a, 2 * kPi);
+  if (a <= -kPi) a += 2 * kPi;
+  if (a > kPi) a -= 2 * kPi;
+  return a;
+}
+
 double heading_towards(const Position& a, const Position& b) {
   double h = std::atan2(b.x - a.x, b.y - a.y);
   return h < 0 ? h + 2 * kPi : h;
@@ -60,15 +67,20 @@ mic::Observation Environment::observe() const {
   obs.heading = heading_;
   obs.elevation = elevation_;
   obs.step = actions_;
-  // MatterSim's numbers (its float32 arithmetic) and DUET's view of each neighbour.
-  const mattersim::CameraView view(heading_, elevation_);
+  // Angles and distances in double precision from the graph's positions:
+  // within 1e-4 rad and 1e-5 m of MatterSim's float32 values (tested), and
+  // unchanged from the values every trained policy here was trained on (in
+  // float32 the exact ties of regular test grids break differently). The
+  // view is the one DUET's make_candidate picks, exactly (DUET's features
+  // index it).
+  const Position& here = g.position(current_);
   for (const auto& e : g.neighbors(current_)) {
-    const mattersim::CameraView::Relative r = view.towards(g, current_, e.to);
+    const Position& there = g.position(e.to);
     mic::Candidate c;
     c.viewpoint = g.id(e.to);
-    c.rel_heading = r.rel_heading;
-    c.rel_elevation = r.rel_elevation;
-    c.distance = r.rel_distance;
+    c.rel_heading = normalize_angle(heading_towards(here, there) - heading_);
+    c.rel_elevation = elevation_towards(here, there) - elevation_;
+    c.distance = e.length;
     c.view_index = mattersim::duet_view_index(g, current_, e.to);
     obs.candidates.push_back(std::move(c));
   }
@@ -130,14 +142,12 @@ std::string Environment::walk_to(const std::string& viewpoint, bool start_is_kno
 
 std::vector<int> Environment::seen_graph_path(int target) const {
   const NavGraph& g = scan_->graph;
-  // An edge is seen when the agent stood at one of its ends (DUET's map adds
-  // each visited node's edges to its candidates, and nothing else).
-  std::vector<NavGraph::Edge> seen;
+  // DUET's map holds the edges of the viewpoints the agent stood on, and its
+  // paths pass only through such viewpoints (FloydGraph relaxes through
+  // visited nodes only): a walk continues from a viewpoint stood on alone.
+  static const std::vector<NavGraph::Edge> kNone;
   auto edges_of = [&](int v) -> const std::vector<NavGraph::Edge>& {
-    seen.clear();
-    for (const auto& e : g.neighbors(v))
-      if (stood_[static_cast<std::size_t>(v)] || stood_[static_cast<std::size_t>(e.to)]) seen.push_back(e);
-    return seen;
+    return stood_[static_cast<std::size_t>(v)] ? g.neighbors(v) : kNone;
   };
   std::vector<double> dist;
   std::vector<int> previous;

@@ -2,17 +2,17 @@
 // space: a Move may name any viewpoint observed so far; the trajectory then
 // records every viewpoint of the path walked there (and TL counts it): the
 // shortest path in the house (GlobalMoves::kShortestPath), or, for a policy
-// that declares mic::kMovesOnSeenGraph, the shortest path over the graph the
-// agent has seen, the edges at the viewpoints it stood on (kSeenGraph), as
-// DUET's agent walks its own map.
+// that declares mic::kMovesOnSeenGraph, the shortest path through viewpoints
+// the agent stood on (kSeenGraph: every viewpoint of it but the last was
+// stood on), as DUET's agent walks its own map.
 //
 // Conventions (MatterSim): heading is clockwise from +y, heading = atan2(dx, dy);
 // elevation = atan2(dz, horizontal distance). The 36 views are
 // 12 * elevation_level + heading_bin with levels -30, 0, +30 degrees (0, 1, 2)
 // and 30-degree heading bins. A candidate's rel_heading, rel_elevation and
-// distance are MatterSim's for the agent's pose (its float32 arithmetic,
-// mattersim.hpp), its view_index the view DUET's features index for it
-// (mattersim::duet_view_index). After a move the agent faces its last hop, at
+// distance are MatterSim's for the agent's pose, in double precision (within
+// 1e-4 rad / 1e-5 m of its float32 values, mattersim.hpp), its view_index
+// exactly the view DUET's features index for it (mattersim::duet_view_index). After a move the agent faces its last hop, at
 // elevation 0. STOP does not count as an action (nor the walk of a Stop that
 // names a viewpoint); every Move does, and at
 // max_actions the episode ends with no object predicted.
@@ -36,6 +36,8 @@ struct TrajectoryPoint {
 // Absolute heading in [0, 2pi) and elevation of the direction a -> b.
 double heading_towards(const Position& a, const Position& b);
 double elevation_towards(const Position& a, const Position& b);
+// An angle in (-pi, pi].
+double normalize_angle(double radians);
 
 enum class GlobalMoves { kShortestPath, kSeenGraph };
 

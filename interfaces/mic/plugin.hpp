@@ -56,8 +56,8 @@ enum Capability : unsigned {
   // the core runs it once for a seed axis instead of repeating it per seed.
   kUsesSeed = 1u << 5,
   // A Policy whose global moves walk, as DUET's agent does, the shortest path
-  // over the graph it has seen (the edges at the viewpoints it stood on), not
-  // over the whole house: the environment walks and TL counts that path.
+  // through the viewpoints it stood on (its map), not through the whole
+  // house: the environment walks and TL counts that path.
   kMovesOnSeenGraph = 1u << 6,
 };
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The report's pages in a real browser (headless Chromium from Debian).
 
-Runs a small matrix with seeds on the real data (two policies x two seeds,
+Runs a small matrix with seeds on the real data (two policies x two seeds;
+the explorer, which uses no seed, runs once;
 a few val_seen episodes), writes `mic report`, and opens the pages from
 disk in Chromium: each loads with no console message (the pages have no
 scripts: any message is an error), every link is relative and reaches a
@@ -174,8 +175,11 @@ def main():
         fail("index.html does not link every cell's page")
     analysis = open(pages[1]).read()
     # (the error bars' lengths are the unit tests' business: here the seeds may agree)
-    if analysis.count("(mean ± std over 2 seeds)") != 2 or "<rect class='outcome " not in analysis:
-        fail("analysis.html has no chart per seed group or no outcome chart")
+    # The explorer declares no use of the seed (mic::kUsesSeed): it runs once,
+    # so only the random walk is a group of 2 seeds.
+    if analysis.count("(mean ± std over 2 seeds)") != 1 or "<rect class='outcome " not in analysis:
+        fail("analysis.html has no chart for the random walk's seed group, or one for the seedless explorer, "
+             "or no outcome chart")
 
     # The longest walk of the first cell, and a side-by-side page.
     folder = manifest["cells"][0]["folder"]

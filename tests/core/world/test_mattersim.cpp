@@ -1,7 +1,8 @@
 // core/world/mattersim (MatterSim's simulator over mic's graphs) on the tiny
 // world and on the real data; and mic's Environment candidates equal to what
 // the simulator gives: MatterSim's rel_heading, rel_elevation and distance for
-// the agent's pose, and the view DUET's make_candidate picks of the 36.
+// the agent's pose (within 1e-4 rad / 1e-5 m: the Environment keeps double
+// precision), and exactly the view DUET's make_candidate picks of the 36.
 // (The simulator itself is checked against the real MatterSim by
 // tests/python/test_mattersim.py on recorded walks.)
 #include <gtest/gtest.h>
@@ -67,9 +68,10 @@ void expect_candidates_as_mattersim(const mic::Observation& obs, mattersim::Simu
   for (const auto& c : obs.candidates) {
     ASSERT_TRUE(by_id.count(c.viewpoint)) << c.viewpoint;
     const auto& loc = *by_id[c.viewpoint];
-    EXPECT_EQ(c.rel_heading, loc.rel_heading) << obs.viewpoint << " -> " << c.viewpoint;
-    EXPECT_EQ(c.rel_elevation, loc.rel_elevation) << obs.viewpoint << " -> " << c.viewpoint;
-    EXPECT_EQ(c.distance, loc.rel_distance) << obs.viewpoint << " -> " << c.viewpoint;
+    // Double precision against MatterSim's float32 (environment.cpp says why).
+    EXPECT_LT(std::abs(normalize_angle(c.rel_heading - loc.rel_heading)), 1e-4) << obs.viewpoint << " -> " << c.viewpoint;
+    EXPECT_NEAR(c.rel_elevation, loc.rel_elevation, 1e-4) << obs.viewpoint << " -> " << c.viewpoint;
+    EXPECT_NEAR(c.distance, loc.rel_distance, 1e-5 * std::max(1.0, c.distance)) << obs.viewpoint << " -> " << c.viewpoint;
     ASSERT_TRUE(point_ids.count(c.viewpoint)) << c.viewpoint << " is in no view of " << obs.viewpoint;
     EXPECT_EQ(c.view_index, point_ids.at(c.viewpoint)) << obs.viewpoint << " -> " << c.viewpoint;
     ++*checked;

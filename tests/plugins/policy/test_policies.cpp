@@ -99,7 +99,8 @@ TEST(OraclePolicy, DescriptorSaysOracle) {
   };
   EXPECT_EQ(possible("oracle"), unsigned{mic::kReadsOracle});
   EXPECT_EQ(possible("explorer"), unsigned{mic::kReadsAnnotations});  // only with object_names: annotations
-  EXPECT_EQ(possible("random"), unsigned{mic::kNoCapabilities});
+  EXPECT_EQ(possible("random"), unsigned{mic::kUsesSeed});
+  EXPECT_EQ(possible("duet"), unsigned{mic::kTrainable | mic::kUsesSeed | mic::kMovesOnSeenGraph});  // fine-tuned unless given a checkpoint
 }
 
 TEST(OraclePolicy, RefusesWithoutOracle) {

@@ -232,9 +232,9 @@ TEST_F(SodpTest, RetrievalAndSodpDeclareWhatTheyAskTheContextFor) {
   EXPECT_EQ(retrieval.descriptor.capabilities_for(plugin_params(retrieval, "")), unsigned{mic::kNeedsDemoSelector});
   const auto& sodp = find_plugin(mic::PluginKind::Planner, "sodp");
   EXPECT_EQ(sodp.descriptor.capabilities_for(plugin_params(sodp, "")),
-            unsigned{mic::kNeedsLanguageModel | mic::kNeedsDemoSelector});
+            unsigned{mic::kNeedsLanguageModel | mic::kNeedsDemoSelector | mic::kUsesSeed});
   const auto& gosp = find_plugin(mic::PluginKind::Planner, "gosp");
-  EXPECT_EQ(gosp.descriptor.capabilities_for(plugin_params(gosp, "")), unsigned{mic::kNeedsLanguageModel});
+  EXPECT_EQ(gosp.descriptor.capabilities_for(plugin_params(gosp, "")), unsigned{mic::kNeedsLanguageModel | mic::kUsesSeed});
   const auto& prior = find_plugin(mic::PluginKind::Planner, "gosp-prior");
   EXPECT_EQ(prior.descriptor.possible_capabilities(), unsigned{mic::kNoCapabilities});
   ctx.grant_declared(retrieval.descriptor, plugin_params(retrieval, ""));

@@ -169,3 +169,34 @@ TEST(DuetModel, TextMemoryGivesTheSameNavigation) {
 }
 
 }  // namespace
+
+// The port is device-neutral: on a CUDA device (a CUDA libtorch,
+// docs/gpu.md) the fixture's outputs equal the CPU's; elsewhere ctest
+// reports this test as skipped.
+TEST(DuetModel, RunsOnCudaAsOnTheCpu) {
+  if (!torch::cuda::is_available())
+    GTEST_SKIP() << "no CUDA device (Debian's libtorch is CPU-only; build with -DTorch_DIR=<a CUDA libtorch>)";
+  auto model = fixture_model();
+  torch::InferenceMode inference;
+  const auto inputs = mic_duet::read_tensors(kFixtures + "/inputs_objects.safetensors");
+  const auto on_cpu = mic_duet::run_modes(model, inputs);
+  model->to(torch::kCUDA);
+  std::map<std::string, torch::Tensor> on_device;
+  // Viewpoint id lists stay on the host, where the agent keeps them.
+  for (const auto& [name, t] : inputs)
+    on_device[name] = name.find("vpids") == std::string::npos ? t.to(torch::kCUDA) : t;
+  const auto on_gpu = mic_duet::run_modes(model, on_device);
+  ASSERT_EQ(on_gpu.size(), on_cpu.size());
+  for (const auto& [name, ref] : on_cpu) {
+    SCOPED_TRACE(name);
+    const auto got = on_gpu.at(name).cpu();
+    ASSERT_EQ(got.sizes(), ref.sizes());
+    if (ref.scalar_type() == torch::kBool) {
+      EXPECT_TRUE(torch::equal(got, ref));
+      continue;
+    }
+    const auto finite = torch::isfinite(ref);
+    EXPECT_TRUE(torch::equal(finite, torch::isfinite(got)));
+    EXPECT_LE((got - ref).masked_select(finite).abs().max().item<float>(), 1e-4f);
+  }
+}
