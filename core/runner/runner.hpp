@@ -1,7 +1,7 @@
 // Runs an experiment: every cell's episodes on a thread pool, through the one
 // episode loop (episode_loop.hpp), logged durably (results_store.hpp), scored
 // and tabled. Results do not depend on --jobs: each worker has its own
-// planners and policy, plugins seed per episode (mic::episode_seed) and the
+// planners and policy, plugins seed per episode (mic::key_seed of the episode key) and the
 // outputs are written in the split's order, whatever order episodes finish in.
 //
 // Resume is automatic: a cell whose folder (found by config hash, which

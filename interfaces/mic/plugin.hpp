@@ -156,7 +156,7 @@ class PluginContext {
   virtual std::string data_path(const std::string& path) const = 0;
   // A folder where the plugin may cache derived files (created on demand).
   virtual std::string cache_dir() const = 0;
-  // The experiment cell's seed; combine with episode_seed() per episode.
+  // The experiment cell's seed; per episode, mic::key_seed(seed(), episode key).
   virtual std::uint64_t seed() const = 0;
   // The environment's action limit for this cell (moves before the episode
   // ends with no object): policies that plan against a budget read it here.

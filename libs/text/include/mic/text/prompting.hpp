@@ -29,7 +29,8 @@ std::string task_sentence(const std::string& instruction);
 // Decoding from the parameters `<prefix>max_new_tokens` (int),
 // `<prefix>temperature` (double, 0 = greedy), `top_k` (int) and
 // `<prefix>stop` (string list); `seed` is used when sampling (pass
-// mic::episode_seed(ctx.seed(), instr_id) so results do not depend on workers).
+// mic::key_seed(ctx.seed(), episode.instr_id), the episode key's seed, so
+// results do not depend on workers).
 mic::Decoding decoding_from_params(const mic::Params& params, std::uint64_t seed, const std::string& prefix = "");
 
 // Sends one prompt, appends {source, prompt, completion, cached} to
