@@ -125,6 +125,14 @@ void find_superseded(CellPlan& p, const std::map<std::string, std::vector<FoundF
   }
 }
 
+// Renames a cell folder <folder>.superseded-N (the first N free); its new name.
+fs::path set_aside(const fs::path& dir) {
+  fs::path aside;
+  for (int n = 1; aside.empty() || fs::exists(aside); ++n) aside = dir.string() + ".superseded-" + std::to_string(n);
+  fs::rename(dir, aside);
+  return aside;
+}
+
 json shard_json(const Shard& shard) {
   return shard.active() ? json{{"index", shard.index}, {"count", shard.count}} : json(nullptr);
 }
@@ -186,6 +194,12 @@ std::vector<CellPlan> make_plans(const Experiment& ex, const World& world, const
     for (const Episode* e : p.episodes) ids.push_back(e->instr_id);
     p.config = cell_config_json(ex, cell, ids);
     find_superseded(p, found, opt, log);
+    p.stale_model = stale_model(p.dir);
+    if (!p.stale_model.empty() && opt.reuse_stale) {
+      log << "cell " << cell.name << ": --reuse-stale: " << p.dir.string() << " ran with a model trained by other code ("
+          << p.stale_model << "); its row is marked (stale)\n";
+      p.stale = (p.stale.empty() ? "" : p.stale + "; ") + "its model was trained by other code: " + p.stale_model;
+    }
     plans.push_back(std::move(p));
   }
   return plans;
@@ -193,15 +207,39 @@ std::vector<CellPlan> make_plans(const Experiment& ex, const World& world, const
 
 void set_aside_for_rerun(std::vector<CellPlan>& plans, const RunOptions& opt, std::ostream& log) {
   for (auto& p : plans) {
-    if (!std::count(opt.rerun.begin(), opt.rerun.end(), p.cell->name) || !fs::exists(p.dir)) continue;
-    fs::path aside;
-    for (int n = 1; aside.empty() || fs::exists(aside); ++n) aside = p.dir.string() + ".superseded-" + std::to_string(n);
-    fs::rename(p.dir, aside);
-    log << "cell " << p.cell->name << ": --rerun: " << p.dir.filename().string() << " set aside as "
-        << aside.filename().string() << " (kept); the cell runs anew\n";
-    p.superseded.push_back(aside.filename().string() + ": set aside by --rerun");
+    const bool rerun = std::count(opt.rerun.begin(), opt.rerun.end(), p.cell->name) > 0;
+    const bool stale_model = !p.stale_model.empty() && !opt.reuse_stale;
+    if ((!rerun && !stale_model) || !fs::exists(p.dir)) continue;
+    const fs::path aside = set_aside(p.dir);
+    const std::string why = rerun ? "set aside by --rerun" : "ran with a model trained by other code (" + p.stale_model + ")";
+    log << "cell " << p.cell->name << ": " << p.dir.filename().string() << " " << why << ": set aside as "
+        << aside.filename().string() << " (kept); the cell runs anew" << (rerun ? "" : ", with its model trained anew")
+        << "\n";
+    p.superseded.push_back(aside.filename().string() + ": " + why);
     p.dir = p.dir.parent_path() / p.cell->folder();
+    p.stale_model.clear();
   }
+}
+
+std::string stale_model(const fs::path& cell_dir) {
+  const fs::path file = cell_dir / "model.json";
+  if (!fs::exists(file)) return "";
+  return read_json(file).value("stale", "");
+}
+
+std::string record_model(const fs::path& cell_dir, const PolicyModel& model, std::size_t logged) {
+  const fs::path file = cell_dir / "model.json";
+  const std::string dir = fs::absolute(model.dir).lexically_normal().string();
+  if (fs::exists(file)) {
+    const std::string before = read_json(file).value("dir", "");
+    if (before != dir && logged > 0)
+      return "its " + std::to_string(logged) + " logged episode(s) ran with the model in " + before + " (" +
+             file.string() + "), this run's model is " + dir + "; `--rerun` the cell to run it anew with this model";
+  }
+  json record = {{"dir", dir}};
+  if (!model.stale.empty()) record["stale"] = model.stale;
+  write_atomic(file, record.dump(2) + "\n");
+  return "";
 }
 
 void write_manifest(const Experiment& ex, const RunOptions& opt, const fs::path& out, const std::vector<CellPlan>& plans,
@@ -264,6 +302,7 @@ void dry_run_report(const std::vector<CellPlan>& plans, const RunOptions& opt, s
     log << "  " << p.cell->name << p.cell->marks() << "  " << p.cell->hash << "  " << p.share.size()
         << " episode(s)" << (finished ? ", finished" : logged ? ", " + std::to_string(logged) + " logged" : "")
         << (p.stale.empty() ? "" : ", stale (--reuse-stale)")
+        << (p.stale_model.empty() || opt.reuse_stale ? "" : ", ran with a model trained by other code: runs anew")
         << (std::count(opt.rerun.begin(), opt.rerun.end(), p.cell->name) ? ", runs anew (--rerun)" : "") << "\n";
     for (const auto& s : p.superseded) log << "    superseded: " << s << "\n";
   }

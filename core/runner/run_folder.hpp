@@ -26,7 +26,19 @@ struct CellPlan {
   // changed ("FOLDER: planner hli's library changed (...)"); kept, not used.
   std::vector<std::string> superseded;
   std::string stale;  // --reuse-stale: why the reused folder `dir` is stale ("" when it is not)
+  // Why the episodes in `dir` were run with a stale model (its model.json;
+  // "" when they were not): without --reuse-stale the folder is set aside.
+  std::string stale_model;
 };
+
+// <cell folder>/model.json of a trainable cell: the model folder its episodes
+// ran with and, when --reuse-stale handed it a model trained by other code,
+// why ({"dir": ..., "stale": ...}). Why its model is stale ("" when it is not
+// or there is no record).
+std::string stale_model(const std::filesystem::path& cell_dir);
+// Records the cell's model in model.json; an error ("" when none) when the
+// `logged` episodes already in the folder ran with another model folder.
+std::string record_model(const std::filesystem::path& cell_dir, const PolicyModel& model, std::size_t logged);
 
 // results/<experiment name> unless --out gives one; a shard's own subfolder.
 std::filesystem::path output_folder(const RunOptions& opt, const Experiment& ex);
@@ -36,8 +48,9 @@ void check_manifest(const RunOptions& opt, const std::filesystem::path& out);
 // warns once per split when `episodes: N` exceeds it.
 std::vector<CellPlan> make_plans(const Experiment& ex, const World& world, const RunOptions& opt,
                                  const std::filesystem::path& out, std::ostream& log);
-// --rerun: renames each named cell's folder <folder>.superseded-N (kept), so
-// that the cell runs anew; throws naming the cells when a name is unknown.
+// --rerun, and (without --reuse-stale) a folder whose episodes ran with a
+// stale model: renames the cell's folder <folder>.superseded-N (kept), so
+// that the cell runs anew.
 void set_aside_for_rerun(std::vector<CellPlan>& plans, const RunOptions& opt, std::ostream& log);
 // experiment.json; notes cell folders that belong to no cell of this experiment.
 void write_manifest(const Experiment& ex, const RunOptions& opt, const std::filesystem::path& out,

@@ -60,18 +60,18 @@ int RunResult::exit_code() const {
 
 namespace {
 
-// The cell's model folder when its policy is trainable ("" otherwise); sets
-// outcome.error and returns nullopt when the model cannot be had.
-std::optional<std::string> policy_model_dir(const CellConfig& cell, const Experiment& ex, const RunOptions& opt,
-                                            LanguageModelPool& lms, CellOutcome& outcome) {
-  if (!cell.policy.has(mic::kTrainable)) return std::string();
+// The cell's model when its policy is trainable (an empty folder otherwise);
+// sets outcome.error and returns nullopt when the model cannot be had.
+std::optional<PolicyModel> policy_model(const CellConfig& cell, const Experiment& ex, const RunOptions& opt,
+                                        LanguageModelPool& lms, CellOutcome& outcome) {
+  if (!cell.policy.has(mic::kTrainable)) return PolicyModel("");
   if (!opt.prepare_policy) {
     outcome.error = "policy " + cell.policy.label() + " is trainable, but this run has no way to find its model";
     return std::nullopt;
   }
   try {
     const CrashStage stage("policy " + cell.policy.label() + ": preparing its model");
-    return opt.prepare_policy(cell, ex.data, lms).string();
+    return opt.prepare_policy(cell, ex.data, lms);
   } catch (const std::exception& e) {
     outcome.error = std::string("preparing its policy's model failed: ") + e.what();
     return std::nullopt;
@@ -250,10 +250,15 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
   // per worker: the planner chain and the policy.
   CrashSlot start(plan.dir, kStartSlot);  // a crash from here to the first episode: the cell cannot run
   start.begin("starting");
-  const std::optional<std::string> model_dir = policy_model_dir(cell, ex, opt, lms, outcome);
-  if (!model_dir) return;
-  if (!model_dir->empty()) log << "cell " << cell.name << ": policy model " << *model_dir << "\n";
-  CellContext ctx(cell, world, ex.data, cache_root, lms, registry, *model_dir);
+  const std::optional<PolicyModel> model = policy_model(cell, ex, opt, lms, outcome);
+  if (!model) return;
+  const std::string model_dir = model->dir.string();
+  if (!model_dir.empty()) {
+    log << "cell " << cell.name << ": policy model " << model_dir << (model->stale.empty() ? "" : " (stale)") << "\n";
+    outcome.error = record_model(plan.dir, *model, episode_log.finished().size());
+    if (!outcome.error.empty()) return;
+  }
+  CellContext ctx(cell, world, ex.data, cache_root, lms, registry, model_dir);
   // Episodes waiting on a coalescing LM use no CPU: run enough of them that
   // one batch fills while the previous one is in the model (twice the batch).
   const int in_flight = cell.any_has(mic::kNeedsLanguageModel) && lms.batching().enabled()
@@ -261,7 +266,7 @@ void run_cell(const CellPlan& plan, const World& world, const Experiment& ex, co
                             : jobs;
   const int workers = std::max(1, std::min<int>(in_flight, static_cast<int>(pending.size())));
   std::vector<Agent> agents(workers);
-  if (!make_agents(cell, ctx, agents, *model_dir, outcome)) return;
+  if (!make_agents(cell, ctx, agents, model_dir, outcome)) return;
   start.end();
 
   CellRun run(pending);

@@ -41,6 +41,16 @@ struct Shard {
 // "K/N" with 1 <= K <= N; throws std::invalid_argument saying what is expected.
 Shard parse_shard(const std::string& text);
 
+// The model a trainable cell runs with (RunOptions::prepare_policy).
+struct PolicyModel {
+  PolicyModel(std::filesystem::path dir, std::string stale = "") : dir(std::move(dir)), stale(std::move(stale)) {}
+  std::filesystem::path dir;
+  // Why the model is stale ("" when it is not): --reuse-stale handed the cell
+  // a model trained by other code. The cell's folder records it (model.json)
+  // and its row is marked (stale).
+  std::string stale;
+};
+
 struct RunOptions {
   std::filesystem::path experiment;
   std::filesystem::path out;     // default: results/<experiment name>[/shard-K-of-N]
@@ -79,8 +89,7 @@ struct RunOptions {
   // PluginContext::model_dir(); `mic run` sets it from core/training (which
   // the runner cannot depend on), training the model first when it is
   // missing unless --no-train. It throws when the model cannot be had.
-  std::function<std::filesystem::path(const CellConfig&, const DataPaths&, LanguageModelPool&)>
-      prepare_policy;
+  std::function<PolicyModel(const CellConfig&, const DataPaths&, LanguageModelPool&)> prepare_policy;
 };
 
 struct CellOutcome {

@@ -12,6 +12,7 @@
 #include "mic/base/io.hpp"
 #include "runner/comparison.hpp"
 #include "runner/results_store.hpp"
+#include "runner/run_folder.hpp"
 
 namespace mic::core {
 
@@ -360,7 +361,9 @@ MatrixTable read_matrix_table(const fs::path& out) {
     config["name"] = c.at("name");
     if (c.contains("group")) config["group"] = c.at("group");
     if (c.contains("seeds_not_crossed")) config["seeds_not_crossed"] = c.at("seeds_not_crossed");
-    if (c.contains("stale")) {  // --reuse-stale: results of other code, tabled on purpose
+    // --reuse-stale: results of other code, or run with a model trained by
+    // other code (the folder's model.json), tabled on purpose.
+    if (c.contains("stale") || !stale_model(dir).empty()) {
       const std::string marks = config.value("marks", "");
       config["marks"] = marks.empty() ? "(stale)" : marks + " (stale)";
     }

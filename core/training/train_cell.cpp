@@ -104,6 +104,7 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
       log << "cell " << cell.name << ": --reuse-stale: its model is " << stale.front().first.string()
           << ", trained by other code (" << stale.front().second << ")\n";
       result.dir = stale.front().first;
+      result.stale = stale.front().second;
     } else if (!stale.empty()) {
       log << "cell " << cell.name << ": model folder " << stale.front().first.string() << " was trained by other code ("
           << stale.front().second << "); the model is trained anew into " << result.dir.string()
@@ -177,13 +178,14 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   return result;
 }
 
-std::function<fs::path(const CellConfig&, const DataPaths&, LanguageModelPool&)> model_preparer(
+std::function<PolicyModel(const CellConfig&, const DataPaths&, LanguageModelPool&)> model_preparer(
     PluginRegistry& registry, TrainCellOptions options) {
   options.evaluate = false;  // the run scores it
   auto world = std::make_shared<std::shared_ptr<const World>>();
   return [&registry, options, world](const CellConfig& cell, const DataPaths& data, LanguageModelPool& lms) {
     if (!*world) *world = World::load(data, {"train", "val_seen"}, false, {options.cache_root});
-    return train_cell(cell, data, *world, registry, lms, options).dir;
+    const TrainCellResult trained = train_cell(cell, data, *world, registry, lms, options);
+    return PolicyModel(trained.dir, trained.stale);
   };
 }
 

@@ -20,6 +20,7 @@
 #include "plugins/registry.hpp"
 #include "runner/cell_context.hpp"
 #include "runner/experiment.hpp"
+#include "runner/runner.hpp"
 #include "world/world.hpp"
 
 namespace mic::core {
@@ -52,6 +53,7 @@ std::filesystem::path default_model_dir(const CellConfig& cell, const std::files
 
 struct TrainCellResult {
   std::filesystem::path dir;  // the model folder (the policy's PluginContext::model_dir())
+  std::string stale;          // --reuse-stale: why `dir` holds a model trained by other code ("" when it does not)
   bool evaluated = false;
   mic::NavMetrics val_seen;   // of the selected model, through the episode loop
   double minutes = 0;         // wall time of training (and evaluation)
@@ -75,7 +77,7 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
 // (default_model_dir), trained first when missing or unfinished (unless
 // options.train is false: then an unfinished model is an error). Loads train
 // + val_seen once.
-std::function<std::filesystem::path(const CellConfig&, const DataPaths&, LanguageModelPool&)> model_preparer(
+std::function<PolicyModel(const CellConfig&, const DataPaths&, LanguageModelPool&)> model_preparer(
     PluginRegistry& registry, TrainCellOptions options);
 
 }  // namespace mic::core

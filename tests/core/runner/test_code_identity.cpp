@@ -184,4 +184,59 @@ TEST(CodeIdentity, AnEditedLibraryRerunsItsCellSayingWhyAndKeepsTheOldFolder) {
             std::string::npos);
 }
 
+// A cell run with a stale model (--reuse-stale handed it a model trained by
+// other code) is marked (stale); without --reuse-stale its folder is set
+// aside and the cell runs again with the model trained anew; episodes logged
+// with one model are never continued with another.
+TEST(CodeIdentity, ResultsOfAStaleModelAreMarkedAndRunAgainWithoutReuseStale) {
+  auto dir = mic::testing::scratch("identity_stale_model");
+  for (const char* m : {"old_model", "new_model"}) {
+    fs::create_directories(dir / m);
+    mic::testing::write_file(dir / m / "steps.txt", "0\n");
+  }
+  const std::string body = "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n";
+  mic::testing::write_file(dir / "exp.yaml", mic::testing::fixture_header(dir) + body);
+  auto run_with = [&](const mic::core::PolicyModel& model, bool reuse_stale, std::ostringstream& log) {
+    auto prepare = [model](const mic::core::CellConfig&, const mic::core::DataPaths&, mic::core::LanguageModelPool&) {
+      return model;
+    };
+    mic::core::RunOptions o = mic::testing::fixture_run_options(dir, dir / "exp.yaml", "out", 1, log, prepare);
+    o.reuse_stale = reuse_stale;
+    mic::core::PluginRegistry registry;
+    return mic::core::run_experiment(o, registry);
+  };
+  const mic::core::PolicyModel stale(dir / "old_model", "policy test-walker's library changed");
+  std::ostringstream first_log;
+  const auto first = run_with(stale, true, first_log);
+  ASSERT_EQ(first.exit_code(), 0) << first_log.str();
+  EXPECT_EQ(mic::base::read_json(first.cells[0].dir / "model.json").value("stale", ""),
+            "policy test-walker's library changed");
+  EXPECT_NE(first.table.find("(stale)"), std::string::npos) << first.table;
+
+  std::ostringstream reused_log;  // reused on purpose: still marked
+  const auto reused = run_with(stale, true, reused_log);
+  EXPECT_EQ(reused.cells[0].ran, 0u) << reused_log.str();
+  EXPECT_NE(reused.table.find("(stale)"), std::string::npos) << reused.table;
+
+  std::ostringstream fresh_log;  // without --reuse-stale: set aside, run again
+  const auto fresh = run_with(mic::core::PolicyModel(dir / "new_model"), false, fresh_log);
+  ASSERT_EQ(fresh.exit_code(), 0) << fresh_log.str();
+  EXPECT_EQ(fresh.cells[0].ran, first.cells[0].ran) << fresh_log.str();
+  EXPECT_NE(fresh_log.str().find("ran with a model trained by other code (policy test-walker's library changed)"),
+            std::string::npos) << fresh_log.str();
+  EXPECT_TRUE(fs::exists(first.cells[0].dir.string() + ".superseded-1"));
+  EXPECT_EQ(fresh.table.find("(stale)"), std::string::npos) << fresh.table;
+
+  // Half a log made with one model is not continued with another.
+  const fs::path log_file = fresh.cells[0].dir / "episodes.jsonl";
+  const std::string text = mic::base::read_text(log_file);
+  mic::testing::write_file(log_file, text.substr(0, text.find('\n') + 1));
+  for (const char* f : {"submission.json", "metrics.json", "summary.json"}) fs::remove(fresh.cells[0].dir / f);
+  std::ostringstream mixed_log;
+  const auto mixed = run_with(mic::core::PolicyModel(dir / "old_model"), false, mixed_log);
+  ASSERT_FALSE(mixed.cells[0].finished);
+  EXPECT_NE(mixed.cells[0].error.find("its 1 logged episode(s) ran with the model in"), std::string::npos)
+      << mixed.cells[0].error;
+}
+
 }  // namespace
