@@ -1,4 +1,7 @@
 find_package(GTest REQUIRED)
+if(NOT MIC_WITH_TORCH)  # the suite tests every plugin, the libtorch ones included
+  message(FATAL_ERROR "MIC_BUILD_TESTS=ON needs MIC_WITH_TORCH=ON (scripts/test.sh configures both)")
+endif()
 include(GoogleTest)
 
 # mic_test(<name> <sources...> [LIBS <libs...>]): one GoogleTest executable,

@@ -7,11 +7,13 @@
 #include <algorithm>
 #include <cstdlib>
 #include <exception>
+#include <fstream>
 #include <system_error>
 
 #include <dlfcn.h>
 
 #include <boost/dll/shared_library.hpp>
+#include <nlohmann/json.hpp>
 
 #include "plugins/manifest.hpp"
 
@@ -326,6 +328,26 @@ const PluginInfo* PluginRegistry::try_find(mic::PluginKind kind, const std::stri
   return nullptr;
 }
 
+namespace {
+// A plugin of mic's own the build left out (plugins/CMakeLists.txt writes
+// not-built.json into its plugin folder): why and how to build it, or "".
+std::string not_built_note(const std::vector<fs::path>& folders, const std::string& kind, const std::string& name) {
+  for (const auto& folder : folders) {
+    const fs::path file = folder / "not-built.json";
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) continue;
+    std::ifstream in(file);
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_discarded() || !j.contains("plugins") || !j["plugins"].is_array()) continue;
+    for (const auto& p : j["plugins"]) {
+      if (p.value("kind", "") == kind && p.value("name", "") == name)
+        return p.value("why", "it was left out") + "; " + j.value("how", "") + " (" + file.string() + ")";
+    }
+  }
+  return "";
+}
+}  // namespace
+
 const PluginInfo& PluginRegistry::find(mic::PluginKind kind, const std::string& name) const {
   if (const PluginInfo* info = try_find(kind, name)) return *info;
   const std::string wanted = std::string(mic::to_string(kind));
@@ -344,6 +366,8 @@ const PluginInfo& PluginRegistry::find(mic::PluginKind kind, const std::string& 
   for (const auto& r : refused_) {
     if (file_may_provide(r.file, name)) message += "; refused: " + r.reason;
   }
+  const std::string not_built = not_built_note(searched_, wanted, name);
+  if (!not_built.empty()) throw std::runtime_error("no " + wanted + " plugin '" + name + "' in this build: " + not_built);
   if (!searched_.empty()) {
     message += " (searched:";
     for (const auto& folder : searched_) message += " " + folder.string();
