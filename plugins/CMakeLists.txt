@@ -30,7 +30,7 @@ set_property(GLOBAL PROPERTY MIC_IN_TREE_PLUGINS ${in_tree_targets})
 if(not_built)
   list(JOIN not_built ",\n  " entries)
   file(WRITE ${MIC_PLUGIN_OUTPUT_DIR}/not-built.json
-       "{\"plugins\": [\n  ${entries}\n],\n \"how\": \"scripts/setup.sh --torch (or cmake -DMIC_WITH_TORCH=ON) builds them\"}\n")
+       "{\"plugins\": [\n  ${entries}\n ],\n \"how\": \"scripts/setup.sh --torch (or cmake -DMIC_WITH_TORCH=ON) builds them\"}\n")
 else()
   file(REMOVE ${MIC_PLUGIN_OUTPUT_DIR}/not-built.json)
 endif()

@@ -80,9 +80,16 @@ int run_plugins(const std::vector<std::string>& args) {
     nlohmann::json out = {{"plugins", nlohmann::json::array()}, {"refused", nlohmann::json::array()}};
     for (const auto* info : shown) out["plugins"].push_back(mic::core::plugin_json(*info));
     for (const auto& r : registry.refused()) out["refused"].push_back({{"file", r.file.string()}, {"reason", r.reason}});
+    out["not_built"] = nlohmann::json::array();
+    for (const auto& nb : registry.not_built())
+      out["not_built"].push_back({{"kind", nb.kind}, {"name", nb.name}, {"why", nb.why}, {"how", nb.how}});
     std::cout << out.dump(2) << "\n";
   } else {
     print_human(shown);
+    for (const auto& nb : registry.not_built()) {
+      if (!kind || nb.kind == mic::to_string(*kind))
+        std::cout << "not built: " << nb.kind << " " << nb.name << " (" << nb.why << "; " << nb.how << ")\n";
+    }
   }
   return 0;
 }

@@ -328,25 +328,22 @@ const PluginInfo* PluginRegistry::try_find(mic::PluginKind kind, const std::stri
   return nullptr;
 }
 
-namespace {
-// A plugin of mic's own the build left out (plugins/CMakeLists.txt writes
-// not-built.json into its plugin folder): why and how to build it, or "".
-std::string not_built_note(const std::vector<fs::path>& folders, const std::string& kind, const std::string& name) {
-  for (const auto& folder : folders) {
+std::vector<PluginRegistry::NotBuilt> PluginRegistry::not_built() const {
+  std::vector<NotBuilt> out;
+  for (const auto& folder : searched_) {
     const fs::path file = folder / "not-built.json";
     std::error_code ec;
     if (!fs::is_regular_file(file, ec)) continue;
     std::ifstream in(file);
     const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-    if (j.is_discarded() || !j.contains("plugins") || !j["plugins"].is_array()) continue;
+    if (j.is_discarded() || !j.is_object() || !j.contains("plugins") || !j["plugins"].is_array()) continue;
     for (const auto& p : j["plugins"]) {
-      if (p.value("kind", "") == kind && p.value("name", "") == name)
-        return p.value("why", "it was left out") + "; " + j.value("how", "") + " (" + file.string() + ")";
+      if (!p.is_object()) continue;
+      out.push_back({p.value("kind", ""), p.value("name", ""), p.value("why", ""), j.value("how", ""), file});
     }
   }
-  return "";
+  return out;
 }
-}  // namespace
 
 const PluginInfo& PluginRegistry::find(mic::PluginKind kind, const std::string& name) const {
   if (const PluginInfo* info = try_find(kind, name)) return *info;
@@ -366,8 +363,11 @@ const PluginInfo& PluginRegistry::find(mic::PluginKind kind, const std::string& 
   for (const auto& r : refused_) {
     if (file_may_provide(r.file, name)) message += "; refused: " + r.reason;
   }
-  const std::string not_built = not_built_note(searched_, wanted, name);
-  if (!not_built.empty()) throw std::runtime_error("no " + wanted + " plugin '" + name + "' in this build: " + not_built);
+  for (const auto& nb : not_built()) {
+    if (nb.kind == wanted && nb.name == name)
+      throw std::runtime_error("no " + wanted + " plugin '" + name + "' in this build: " + nb.why + "; " + nb.how + " (" +
+                               nb.file.string() + ")");
+  }
   if (!searched_.empty()) {
     message += " (searched:";
     for (const auto& folder : searched_) message += " " + folder.string();

@@ -110,6 +110,15 @@ class PluginRegistry {
   // The folders discover() was given, for error messages.
   const std::vector<std::filesystem::path>& searched() const { return searched_; }
 
+  // Plugins of mic's own that this build left out (the not-built.json that
+  // plugins/CMakeLists.txt writes into a searched folder, e.g. the libtorch
+  // plugins when configured without MIC_WITH_TORCH): why, and how to build them.
+  struct NotBuilt {
+    std::string kind, name, why, how;
+    std::filesystem::path file;
+  };
+  std::vector<NotBuilt> not_built() const;
+
   // The plugin, or nullptr when no accepted library provides it.
   const PluginInfo* try_find(mic::PluginKind kind, const std::string& name) const;
   // Throws std::runtime_error listing the known names of that kind; says so

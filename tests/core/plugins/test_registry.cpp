@@ -180,6 +180,25 @@ TEST(PluginRegistry, FindUnknownListsKnownNamesAndRelatedRefusals) {
               HasSubstr("no lm plugins were found"));
 }
 
+// A plugin the build left out (scripts/setup.sh without --torch) is named
+// with why and how to build it, not as an unknown name.
+TEST(PluginRegistry, APluginTheBuildLeftOutSaysHowToBuildIt) {
+  const fs::path folder = fs::temp_directory_path() / ("mic_not_built_" + std::to_string(::getpid()));
+  fs::create_directories(folder);
+  std::ofstream(folder / "not-built.json")
+      << "{\"plugins\": [{\"kind\": \"policy\", \"name\": \"duet\", \"why\": \"it links libtorch\"}],\n"
+         " \"how\": \"scripts/setup.sh --torch builds them\"}\n";
+  PluginRegistry registry;
+  registry.discover({kFixtures / "good", folder});
+  ASSERT_EQ(registry.not_built().size(), 1u);
+  EXPECT_EQ(error_of([&] { registry.find(mic::PluginKind::Policy, "duet"); }),
+            "no policy plugin 'duet' in this build: it links libtorch; scripts/setup.sh --torch builds them (" +
+                (folder / "not-built.json").string() + ")");
+  EXPECT_THAT(error_of([&] { registry.find(mic::PluginKind::Planner, "duet"); }), HasSubstr("known planner plugins"))
+      << "only the kind it was left out of";
+  fs::remove_all(folder);
+}
+
 TEST(PluginRegistry, ParsesKindNames) {
   EXPECT_EQ(mic::core::parse_plugin_kind("planner"), mic::PluginKind::Planner);
   EXPECT_EQ(mic::core::parse_plugin_kind("demo_selector"), mic::PluginKind::DemoSelector);
