@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "bindings.hpp"
+#include "mic/defaults.hpp"
 #include "world/environment.hpp"
 #include "world/evaluation.hpp"
 #include "world/world.hpp"
@@ -129,7 +130,7 @@ void bind_world_class(py::module_& m) {
 void bind_environment(py::module_& m) {
   py::class_<PyEnvironment>(m, "Environment",
       "the core's environment (MatterSim conventions, DUET's global moves): reset(episode), observe(), step(action)")
-      .def(py::init<std::shared_ptr<PyWorld>, int, const std::string&>(), py::arg("world"), py::arg("max_actions") = 15,
+      .def(py::init<std::shared_ptr<PyWorld>, int, const std::string&>(), py::arg("world"), py::arg("max_actions") = mic::defaults::kMaxActions,
            py::arg("moves") = "shortest_path",
            "moves: how a global move walks: 'shortest_path' (in the house) or 'seen_graph' (over the edges at "
            "viewpoints stood on, as DUET's agent walks its map)")

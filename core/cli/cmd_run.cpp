@@ -14,6 +14,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "cli/command.hpp"
+#include "mic/defaults.hpp"
 #include "runner/runner.hpp"
 #include "training/train_cell.hpp"
 
@@ -128,7 +129,7 @@ int run_run(const std::vector<std::string>& args) {
   std::string experiment, out, shard, lm;
   std::vector<std::string> overrides;
   mic::cli::CellLocations where;
-  int jobs = 0, heldout = 6, lm_batch = 1;
+  int jobs = 0, heldout = mic::defaults::kHeldoutScans, lm_batch = 1;
   std::size_t max_cells = 10000;
   double lm_window_ms = 5.0;
   mic::core::RunOptions o;

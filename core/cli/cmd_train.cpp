@@ -9,6 +9,7 @@
 #include <boost/program_options.hpp>
 
 #include "cli/command.hpp"
+#include "mic/defaults.hpp"
 #include "runner/experiment.hpp"
 #include "training/train_cell.hpp"
 
@@ -20,7 +21,7 @@ int run_train(const std::vector<std::string>& args) {
   std::string experiment, out, device, only_cell;
   std::vector<std::string> overrides;
   mic::cli::CellLocations where;
-  int threads = 2, heldout = 6;
+  int threads = 2, heldout = mic::defaults::kHeldoutScans;
   po::options_description opts(
       "mic train EXPERIMENT.yaml [KEY=VALUE ...] [options]\n\n"
       "Trains the policy of each cell whose policy is trainable (e.g. `learned`) by imitation on\n"

@@ -41,7 +41,7 @@ struct CellLocations {
 void add_cell_location_options(boost::program_options::options_description& opts, CellLocations& where);
 
 // Training options shared by `mic train` and `mic run` (which trains a
-// missing model): --heldout-scans, stored into `heldout_scans` (default 6).
+// missing model): --heldout-scans, stored into `heldout_scans` (default mic::defaults::kHeldoutScans).
 void add_training_options(boost::program_options::options_description& opts, int& heldout_scans);
 // Training runs many small tensor ops: OpenMP workers that spin between them
 // burn the shared cores (measured 8x slower on 2 loaded cores). Sets

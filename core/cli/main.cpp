@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli/command.hpp"
+#include "mic/defaults.hpp"
 
 namespace mic::cli {
 std::vector<Command>& commands() {
@@ -38,7 +39,7 @@ void add_cell_location_options(po::options_description& opts, CellLocations& whe
 }
 
 void add_training_options(po::options_description& opts, int& heldout_scans) {
-  opts.add_options()("heldout-scans", po::value(&heldout_scans)->default_value(6),
+  opts.add_options()("heldout-scans", po::value(&heldout_scans)->default_value(mic::defaults::kHeldoutScans),
                      "train scans held out from training, for validation");
 }
 

@@ -35,6 +35,7 @@
 #include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "mic/defaults.hpp"
 #include "plugins/registry.hpp"
 #include "runner/table.hpp"
 #include "world/data_root.hpp"
@@ -88,7 +89,7 @@ struct CellConfig {
   std::string name;   // readable: the labels of the values that vary, e.g. "hli+gosp-prior_seed1"
   std::string group;  // the name without the seed part (cells averaged over seeds share it)
   std::string split;
-  int max_actions = 15;
+  int max_actions = mic::defaults::kMaxActions;
   // Synthetic REVERIE-style episodes per training path that `mic train`
   // adds to a trainable policy's data (training/synthetic_episodes.hpp).
   int train_synthetic = 0;

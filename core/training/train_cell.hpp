@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mic/defaults.hpp"
 #include "mic/training.hpp"
 #include "plugins/registry.hpp"
 #include "runner/cell_context.hpp"
@@ -29,7 +30,7 @@ struct TrainCellOptions {
   std::filesystem::path cache_root;  // plugins' caches; default: default_cache_root()
   std::string device = "auto";       // cpu, cuda, auto
   int threads = 2;
-  int heldout_scans = 6;
+  int heldout_scans = mic::defaults::kHeldoutScans;
   bool evaluate = true;  // score the selected model on val_seen through the episode loop
   bool train = true;     // false (`mic run --no-train`): an unfinished model is an error, not trained
   // A model folder of the same cell trained by other code (same training

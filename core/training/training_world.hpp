@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "mic/defaults.hpp"
 #include "mic/perceiver.hpp"
 #include "mic/planner.hpp"
 #include "mic/training.hpp"
@@ -30,8 +31,8 @@ struct TrainingOptions {
   std::uint64_t seed = 0;
   std::string device = "auto";
   int threads = 2;
-  int max_actions = 15;
-  int heldout_scans = 6;  // size of the scan-disjoint validation slice of train
+  int max_actions = mic::defaults::kMaxActions;
+  int heldout_scans = mic::defaults::kHeldoutScans;  // size of the scan-disjoint validation slice of train
   // Synthetic episodes per training path, the split "train_synthetic"
   // (training/synthetic_episodes.hpp); 0: that split is empty.
   int synthetic_per_path = 0;

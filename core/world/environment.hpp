@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "mic/defaults.hpp"
 #include "mic/types.hpp"
 #include "world/world.hpp"
 
@@ -43,7 +44,7 @@ enum class GlobalMoves { kShortestPath, kSeenGraph };
 
 class Environment {
  public:
-  explicit Environment(const World& world, int max_actions = 15, GlobalMoves moves = GlobalMoves::kShortestPath);
+  explicit Environment(const World& world, int max_actions = mic::defaults::kMaxActions, GlobalMoves moves = GlobalMoves::kShortestPath);
 
   // Throws std::runtime_error when the episode's scan or start is not loaded.
   void reset(const Episode& episode);

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "mic/defaults.hpp"
 #include "mic/mic.hpp"
 #include "runner/episode_loop.hpp"
 
@@ -54,7 +55,7 @@ struct EpisodeRun {
 // core::run_episode. Every action must be valid and no plugin may throw (the
 // test fails otherwise).
 inline EpisodeRun run_episode(const mic::core::World& world, const mic::core::Episode& episode, mic::Policy& policy,
-                              const mic::Instruction& w, const mic::Perceiver& perceiver, int max_actions = 15,
+                              const mic::Instruction& w, const mic::Perceiver& perceiver, int max_actions = mic::defaults::kMaxActions,
                               mic::core::GlobalMoves moves = mic::core::GlobalMoves::kShortestPath) {
   mic::core::Agent agent;
   agent.moves = moves;
@@ -75,7 +76,7 @@ inline EpisodeRun run_episode(const mic::core::World& world, const mic::core::Ep
 }
 
 inline EpisodeRun run_episode(const mic::core::World& world, const mic::core::Episode& episode, mic::Policy& policy,
-                              const mic::Instruction& w, const PerceiveFn& perceive, int max_actions = 15) {
+                              const mic::Instruction& w, const PerceiveFn& perceive, int max_actions = mic::defaults::kMaxActions) {
   return run_episode(world, episode, policy, w, FunctionPerceiver(perceive), max_actions);
 }
 

@@ -23,6 +23,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "mic/defaults.hpp"
 #include "mic/mic.hpp"
 #include "scratch.hpp"
 
@@ -89,7 +90,7 @@ class TestContext : public mic::PluginContext {
   std::filesystem::path data_root_;
   std::filesystem::path cache_;
   std::uint64_t seed_ = 0;
-  int max_actions_ = 15;  // REVERIE's limit, as the experiments use it
+  int max_actions_ = mic::defaults::kMaxActions;
   std::string model_dir_;
   unsigned granted_ = kAllCapabilities;
   std::shared_ptr<mic::LanguageModel> lm_;

@@ -18,6 +18,7 @@
 
 #include "mic/learned_inputs/decider.hpp"
 #include "mic/learned_inputs/features.hpp"
+#include "mic/defaults.hpp"
 #include "mic/params.hpp"
 #include "mic/training.hpp"
 #include "model.hpp"
@@ -71,7 +72,7 @@ struct TrainingParams {
   int val_episodes = 0;          // per validation split, evenly spaced; 0: all
   std::string select_on = "val_seen";  // the split whose SPL picks best.pt
   int min_count = 2;
-  int max_actions = 15;          // the cell's action limit (PluginContext::max_actions())
+  int max_actions = mic::defaults::kMaxActions;  // the cell's action limit (PluginContext::max_actions())
   std::string glove_npy, glove_vocab;  // resolved paths; empty: no GloVe initialisation
 
   static TrainingParams from(const mic::Params& p);

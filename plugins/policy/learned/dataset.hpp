@@ -28,7 +28,7 @@ enum class RolloutMode { Teacher, Policy, Replay };
 struct RolloutSpec {
   RolloutMode mode = RolloutMode::Teacher;
   double sample_prob = 1.0;
-  int max_actions = 15;
+  int max_actions = mic::defaults::kMaxActions;
   bool stop_where_visible = false;  // TrainingParams::teacher_stop == "visible"
   FeatureSources sources;
 };
