@@ -2,140 +2,20 @@
 #include "runner/experiment.hpp"
 
 #include <algorithm>
-#include <cctype>
 #include <map>
 #include <set>
-#include <variant>
 
 #include "mic/base/io.hpp"
-#include "mic/base/sha256.hpp"
 #include "runner/code_identity.hpp"
+#include "runner/experiment_axes.hpp"
 #include "runner/experiment_parser.hpp"
 #include "runner/yaml_json.hpp"
 
 namespace mic::core {
 
 using base::read_text;
-using base::sha256_hex;
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::string yaml_location(const std::string& file, const YAML::Mark& mark) {
-  if (mark.is_null() || mark.line < 0) return file;
-  return file + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
-}
-
-ConfigError::ConfigError(const std::string& file, const YAML::Mark& mark, const std::string& message)
-    : std::runtime_error(yaml_location(file, mark) + ": " + message) {}
-
-std::string config_hash(const json& resolved) { return sha256_hex(resolved.dump()).substr(0, 16); }
-
-std::string folder_safe(const std::string& name) {
-  std::string out;
-  for (char c : name) {
-    const bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '+' || c == '=' ||
-                    c == '-';
-    out += ok ? c : '-';
-  }
-  if (out.empty() || out[0] == '.') out = "cell" + out;
-  constexpr std::size_t kMax = 100, kKept = 91;
-  if (out.size() > kMax) out = out.substr(0, kKept) + "~" + sha256_hex(name).substr(0, 8);
-  return out;
-}
-
-json PluginChoice::to_json() const {
-  json given = params_json(params);
-  for (const auto& [key, value] : as_written) given[key] = param_value_json(value);
-  // Where a plugin computes (cpu or cuda) is not what it computes: a model
-  // trained or a cell run on one device is found again from the other.
-  given.erase("device");
-  return {{"name", name}, {"version", info ? info->descriptor.version : ""}, {"params", given}};
-}
-
-std::string PluginChoice::label() const {
-  std::string out = name;
-  std::string given;
-  for (const auto& key : given_params) {
-    if (!params.has(key)) continue;
-    if (!given.empty()) given += ",";
-    const auto written = as_written.find(key);
-    const mic::ParamValue& v = written != as_written.end() ? written->second : params.values().at(key);
-    given += key + "=" + (std::holds_alternative<std::string>(v) ? std::get<std::string>(v) : format_param_value(v));
-  }
-  if (!given.empty()) out += "(" + given + ")";
-  return out;
-}
-
-namespace {
-// A parameter value in a cell name: strings bare, lists as [a,b].
-std::string name_value(const mic::ParamValue& v) {
-  if (const auto* s = std::get_if<std::string>(&v)) return *s;
-  if (const auto* l = std::get_if<std::vector<std::string>>(&v)) {
-    std::string out;
-    for (const auto& item : *l) out += (out.empty() ? "" : ",") + item;
-    return "[" + out + "]";
-  }
-  return format_param_value(v);
-}
-}  // namespace
-
-std::string PluginChoice::name_label(const std::set<std::string>& shown) const {
-  if (!explicit_label.empty()) return explicit_label;
-  std::string given;
-  for (const auto& key : given_params) {
-    if (!shown.count(key) || !params.has(key)) continue;
-    const auto written = as_written.find(key);
-    const mic::ParamValue& v = written != as_written.end() ? written->second : params.values().at(key);
-    bool is_default = false;
-    for (const auto& spec : info ? info->descriptor.params : std::vector<mic::ParamSpec>{})
-      is_default = is_default || (spec.name == key && spec.fallback && *spec.fallback == v);
-    if (is_default) continue;
-    given += (given.empty() ? "" : ",") + key + "=" + name_value(v);
-  }
-  return given.empty() ? name : name + "(" + given + ")";
-}
-
-json EpisodeSelection::to_json() const {
-  switch (kind) {
-    case Kind::All: return "all";
-    case Kind::Spread: return {{"spread", count}};
-    case Kind::Ids: return ids;
-  }
-  return "all";
-}
-
-unsigned PluginChoice::capabilities() const { return info ? info->descriptor.capabilities_for(params) : 0u; }
-
-std::string CellConfig::folder() const { return folder_safe(name) + "-" + hash; }
-
-bool CellConfig::calls_language_model() const {
-  bool any = perceiver.has(mic::kNeedsLanguageModel) || policy.has(mic::kNeedsLanguageModel) ||
-             (demo_selector && demo_selector->has(mic::kNeedsLanguageModel));
-  for (const auto& p : planners) any = any || p.has(mic::kNeedsLanguageModel);
-  return any;
-}
-
-bool CellConfig::any_has(mic::Capability c) const {
-  bool any = perceiver.has(c) || policy.has(c) || (demo_selector && demo_selector->has(c)) || (lm && lm->has(c));
-  for (const auto& p : planners) any = any || p.has(c);
-  return any;
-}
-
-std::string CellConfig::marks() const {
-  std::vector<std::string> m;
-  if (reads_oracle()) m.push_back("oracle");
-  if (reads_annotations()) m.push_back("annotations");
-  if (m.empty()) return "";
-  return "(" + m[0] + (m.size() > 1 ? ", " + m[1] : "") + ")";
-}
-
-std::vector<std::string> Experiment::splits() const {
-  std::vector<std::string> out;
-  for (const auto& c : cells) {
-    if (std::find(out.begin(), out.end(), c.split) == out.end()) out.push_back(c.split);
-  }
-  return out;
-}
 
 namespace {
 
@@ -230,7 +110,26 @@ EpisodeSelection read_episodes(const Parser& p, const YAML::Node& root) {
   return selection;
 }
 
-// The `defaults:` map, --lm in place of its lm, plus the top-level split and max_actions.
+// `training: {KEY: V, ...}`: the axes training.KEY for every cell (as
+// defaults), with the marks of the file's lines.
+void read_training_block(const Parser& p, const YAML::Node& root, Assignment& defaults) {
+  YAML::Node block = root[kTrainingBlock];
+  if (!block || block.IsNull()) return;
+  std::string known;
+  for (const auto& a : experiment_axes())
+    if (a.name.rfind(kTrainingBlock + ".", 0) == 0) known += (known.empty() ? "" : ", ") + a.name.substr(kTrainingBlock.size() + 1);
+  if (!block.IsMap()) p.fail(block, kTrainingBlock + ": expected a map of " + known);
+  for (auto it = block.begin(); it != block.end(); ++it) {
+    const std::string key = p.scalar(it->first, kTrainingBlock + " key");
+    const std::string axis = kTrainingBlock + "." + key;
+    if (!find_axis(axis)) p.fail(it->first, kTrainingBlock + ": unknown key '" + key + "' (known: " + known + ")");
+    if (find_entry(defaults, axis)) p.fail(it->first, axis + " is given both here and in defaults");
+    defaults.push_back({axis, it->second, it->first.Mark(), ""});
+  }
+}
+
+// The `defaults:` map, --lm in place of its lm, plus the top-level split,
+// max_actions and training block.
 Assignment read_defaults(const Parser& p, const YAML::Node& root, const ExperimentOptions& options) {
   Assignment defaults;
   if (YAML::Node d = root["defaults"]) defaults = p.assignment(d, "defaults", false);
@@ -254,6 +153,7 @@ Assignment read_defaults(const Parser& p, const YAML::Node& root, const Experime
       defaults.push_back({key, n, n.Mark(), ""});
     }
   }
+  read_training_block(p, root, defaults);
   return defaults;
 }
 
@@ -410,12 +310,14 @@ CellConfig choose_cell(const Parser& p, const YAML::Node& root, CellValues& valu
     p.fail(split->value, "split '" + cell.split + "': no episode file " + ex.data.episodes(cell.split).string() +
                              " (data root " + ex.data.root.string() + "; set --data, $MIC_DATA or data.root)");
   }
-  if (const Entry* s = values.value("seed")) cell.seed = static_cast<std::uint64_t>(p.integer(s->value, "seed", 0));
-  cell.max_actions = 15;
-  if (const Entry* m = values.value("max_actions")) cell.max_actions = static_cast<int>(p.integer(m->value, "max_actions", 1, INT32_MAX));
-  if (const Entry* t = values.value("train_synthetic"))
-    cell.train_synthetic = static_cast<int>(p.integer(t->value, "train_synthetic", 0, INT32_MAX));
-  if (const Entry* r = values.value("train_r2r")) cell.train_r2r = static_cast<int>(p.integer(r->value, "train_r2r", 0, INT32_MAX));
+  const ExperimentAxis& seed = *find_axis("seed");
+  if (const Entry* s = values.value(seed.name))
+    cell.seed = static_cast<std::uint64_t>(p.integer(s->value, seed.name, seed.min, seed.max));
+  for (const ExperimentAxis& axis : experiment_axes()) {
+    if (!axis.field) continue;
+    if (const Entry* e = values.value(axis.name))
+      cell.*axis.field = static_cast<int>(p.integer(e->value, axis.name, axis.min, axis.max));
+  }
 
   if (const Entry* pl = values.value("planner")) {
     if (pl->value.IsSequence()) {
@@ -468,9 +370,11 @@ json resolved_config(const CellConfig& cell, const Experiment& ex) {
             {"policy", plugin_json(cell.policy, ex)},
             {"lm", cell.lm && cell.calls_language_model() ? plugin_json(*cell.lm, ex) : json(nullptr)},
             {"data", ex.data_overrides}};
-  // Only when set, so that cells without them keep their hash (and model folder).
-  if (cell.policy.has(mic::kTrainable) && cell.train_synthetic > 0) j["train_synthetic"] = cell.train_synthetic;
-  if (cell.policy.has(mic::kTrainable) && cell.train_r2r > 0) j["train_r2r"] = cell.train_r2r;
+  // Training keys only when set, so that cells without them keep their hash (and model folder).
+  for (const ExperimentAxis& axis : experiment_axes()) {
+    if (axis.hash != AxisHash::kTrainableWhenSet || !cell.policy.has(mic::kTrainable)) continue;
+    if (cell.*axis.field != std::stoi(axis.default_value)) j[axis.hash_key] = cell.*axis.field;
+  }
   return j;
 }
 
@@ -532,11 +436,10 @@ std::string axis_label(const std::string& axis, const CellConfig& cell, const Ce
   if (axis == "policy") return label(cell.policy);
   if (axis == "demo_selector") return cell.demo_selector ? label(*cell.demo_selector) : "no-demo_selector";
   if (axis == "lm") return cell.lm ? label(*cell.lm) : "no-lm";
-  if (axis == "seed") return "seed" + std::to_string(cell.seed);
-  if (axis == "split") return cell.split;
-  if (axis == "max_actions") return "max" + std::to_string(cell.max_actions);
-  if (axis == "train_synthetic") return "syn" + std::to_string(cell.train_synthetic);
-  if (axis == "train_r2r") return "r2r" + std::to_string(cell.train_r2r);
+  if (const ExperimentAxis* a = find_axis(axis)) {
+    const std::string value = a->field ? std::to_string(cell.*a->field) : axis == "seed" ? std::to_string(cell.seed) : cell.split;
+    return axis_value_label(*a, value);
+  }
   const Entry* e = values.value(axis);
   return param_axis(axis)->second + "=" + (e && e->value.IsScalar() ? e->value.Scalar() : "?");
 }
@@ -615,7 +518,9 @@ Experiment parse_experiment(const std::string& yaml_text, const std::string& fil
   refuse_duplicate_keys(p, root);
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string key = p.scalar(it->first, "top-level key");
-    if (!contains(kTopKeys, key)) p.fail(it->first, "unknown key '" + key + "' (known: " + joined(kTopKeys) + ")");
+    if (contains(kTopKeys, key)) continue;
+    if (std::string now = renamed_axis(key); !now.empty()) p.fail(it->first, now);
+    p.fail(it->first, "unknown key '" + key + "' (known: " + joined(kTopKeys) + ")");
   }
 
   Experiment ex;

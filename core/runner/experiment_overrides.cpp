@@ -29,10 +29,6 @@ std::string joined_from(const std::vector<std::string>& parts, std::size_t first
   return out;
 }
 
-bool is_axis(const std::string& name) {
-  return contains(kPluginAxes, name) || contains(kValueAxes, name) || param_axis(name).has_value();
-}
-
 // One override: its nodes are parsed at line `line` (past the file and the
 // overrides before it), so every node it adds carries a mark of its own.
 class Override {
@@ -55,8 +51,11 @@ class Override {
       // keys inside that axis's value.
       std::size_t end = parts.size();
       while (end > 1 && !is_axis(joined_from(parts, 1, end))) --end;
-      if (end == 1) fail("'" + joined_from(parts, 1, parts.size()) + "' is no axis of " + parts[0] + " (known: " +
-                         joined(kPluginAxes) + ", " + joined(kValueAxes) + ", or KIND.params.NAME)");
+      if (end == 1) {
+        const std::string rest = joined_from(parts, 1, parts.size());
+        if (std::string now = renamed_axis(parts[1]); !now.empty()) fail(now);
+        fail("'" + rest + "' is no axis of " + parts[0] + " (known: " + axis_names() + ", or KIND.params.NAME)");
+      }
       std::vector<std::string> path = {parts[0], joined_from(parts, 1, end)};
       path.insert(path.end(), parts.begin() + static_cast<long>(end), parts.end());
       set(root, path, value);

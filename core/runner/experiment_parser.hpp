@@ -18,14 +18,15 @@
 #include "runner/yaml_json.hpp"
 
 #include "runner/experiment.hpp"
+#include "runner/experiment_axes.hpp"
 
 namespace mic::core::experiment_file {
 
-inline const std::vector<std::string> kTopKeys = {"name",        "description", "data",     "split",    "splits",
-                                                  "episodes",    "max_actions", "plugin_path", "lm_cache", "defaults",
-                                                  "matrix",      "exclude",     "include",     "baseline", "intervals"};
-inline const std::vector<std::string> kPluginAxes = {"planner", "perceiver", "demo_selector", "policy", "lm"};
-inline const std::vector<std::string> kValueAxes = {"split", "seed", "max_actions", "train_synthetic", "train_r2r"};
+inline const std::vector<std::string> kTopKeys = {"name",        "description", "data",        "split",    "splits",
+                                                  "episodes",    "max_actions", "training",    "plugin_path", "lm_cache",
+                                                  "defaults",    "matrix",      "exclude",     "include",  "baseline",
+                                                  "intervals"};
+// The axes themselves are declared in runner/experiment_axes.hpp.
 
 inline bool contains(const std::vector<std::string>& v, const std::string& s) {
   return std::find(v.begin(), v.end(), s) != v.end();
@@ -44,8 +45,17 @@ inline std::optional<std::pair<std::string, std::string>> param_axis(const std::
   auto pos = axis.find(mid);
   if (pos == std::string::npos) return std::nullopt;
   std::string kind = axis.substr(0, pos), key = axis.substr(pos + mid.size());
-  if (!contains(kPluginAxes, kind) || key.empty()) return std::nullopt;
+  if (!contains(plugin_axis_names(), kind) || key.empty()) return std::nullopt;
   return std::make_pair(kind, key);
+}
+
+// An axis of the table, or KIND.params.NAME.
+inline bool is_axis(const std::string& name) { return find_axis(name) || param_axis(name).has_value(); }
+
+// "unknown axis 'X' (known: ...)", or what an axis of an earlier mic is called now.
+inline std::string unknown_axis(const std::string& axis) {
+  if (std::string now = renamed_axis(axis); !now.empty()) return now;
+  return "unknown axis '" + axis + "' (known: " + axis_names() + ", or KIND.params.NAME such as policy.params.max_steps)";
 }
 
 // One axis value of a cell, with where it was written.
@@ -130,9 +140,8 @@ class Parser {
   }
 
   void check_axis(const std::string& axis, const YAML::Mark& mark, const std::string& where) const {
-    if (contains(kPluginAxes, axis) || contains(kValueAxes, axis) || param_axis(axis)) return;
-    fail(mark, where + ": unknown axis '" + axis + "' (known: " + joined(kPluginAxes) + ", " + joined(kValueAxes) +
-                   ", or KIND.params.NAME such as policy.params.max_steps)");
+    if (is_axis(axis)) return;
+    fail(mark, where + ": " + unknown_axis(axis));
   }
 
   // An axis value as written: V, or {label: L, value: V} (V named L in cell names).
@@ -350,7 +359,7 @@ inline nlohmann::json normalized(const Parser& p, const std::string& axis, const
     }
     return chain;
   }
-  if (contains(kPluginAxes, axis)) return spec(node);
+  if (contains(plugin_axis_names(), axis)) return spec(node);
   return yaml_to_json(node);
 }
 
