@@ -20,6 +20,7 @@ void bind_types(py::module_& m);    // the contract's value types, plugin interf
 void bind_world(py::module_& m);    // data, world, environment, evaluation (world.cpp)
 void bind_running(py::module_& m);  // experiments, runs, results, agents of C++ plugins (running.cpp)
 void bind_stats(py::module_& m);    // mic.stats: bootstrap, McNemar, Holm (stats.cpp)
+void bind_axes(py::module_& m);     // mic.experiment_axes(): the declared axes (axes.cpp)
 
 // JSON <-> Python (dict, list, str, int, float, bool, None), through Python's json module.
 py::object to_python(const nlohmann::json& j);

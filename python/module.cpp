@@ -10,4 +10,5 @@ PYBIND11_MODULE(_mic, m) {
   mic::python::bind_world(m);
   mic::python::bind_running(m);
   mic::python::bind_stats(m);
+  mic::python::bind_axes(m);
 }

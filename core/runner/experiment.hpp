@@ -7,6 +7,7 @@
 //   split: val_seen                 # or splits: [val_seen, train] (an axis)
 //   episodes: 200                   # all when absent; N = N evenly spaced; or [instr_id, ...]
 //   max_actions: 15
+//   training: {r2r_per_path: 1}    # a trainable policy's extra data (runner/experiment_axes.hpp)
 //   defaults: {planner: [hli], perceiver: roasp-clip-labels, policy: explorer, seed: 0}
 //   matrix:
 //     planner: [[hli], [hli, gosp-prior]]

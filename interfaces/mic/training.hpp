@@ -57,9 +57,9 @@ class TrainingWorld {
   virtual ~TrainingWorld() = default;
   // Instruction ids of a split, in file order: "train" (REVERIE train minus
   // the held-out scans), "train_synthetic" (REVERIE-style episodes made from
-  // the "train" paths when the cell sets `train_synthetic: N`, else empty;
+  // the "train" paths when the cell sets `training.synthetic_per_path`, else empty;
   // supervised like "train"), "train_r2r" (R2R train in the houses of
-  // "train" when the cell sets `train_r2r: N`, else empty; supervised, with
+  // "train" when the cell sets `training.r2r_per_path`, else empty; supervised, with
   // no target object: target_obj_id() is -1), "train_heldout" (a scan-disjoint slice of
   // train, for validation) and "val_seen".
   virtual std::vector<std::string> episodes(const std::string& split) const = 0;

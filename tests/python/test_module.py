@@ -241,3 +241,19 @@ def test_a_language_model_from_python(tmp_path, world):
     assert answer.text == " living room"
     with pytest.raises(RuntimeError, match="replay"):  # not recorded: an error, never a guess
         lm.complete([mic.LmRequest("Where is the bed?")])
+
+
+def test_the_experiment_axes_are_the_parsers(tmp_path):
+    axes = {a["name"]: a for a in mic.experiment_axes()}
+    assert list(axes)[:5] == ["planner", "perceiver", "demo_selector", "policy", "lm"]
+    assert axes["max_actions"]["default"] == "15" and axes["max_actions"]["label"] == "max{}"
+    assert axes["policy"]["default"] is None and axes["lm"]["hash"] == "cells that call a language model"
+    # The training keys: config.json keeps the names results and models were keyed by.
+    assert axes["training.r2r_per_path"]["config_key"] == "train_r2r"
+    assert axes["training.synthetic_per_path"]["config_key"] == "train_synthetic"
+    assert axes["training.r2r_per_path"]["hash"].startswith("cells with a trainable policy")
+    # The parser refuses an unknown axis listing exactly these names.
+    yaml = write(tmp_path, "bad.yaml", "split: val_seen\ndefaults: {policy: explorer}\nmatrix: {bogus: [1]}\n")
+    with pytest.raises(Exception) as error:
+        mic.run(yaml, out=str(tmp_path / "out"), data=DATA, dry_run=True)
+    assert "unknown axis 'bogus' (known: " + ", ".join(axes) + ", or KIND.params.NAME" in str(error.value)

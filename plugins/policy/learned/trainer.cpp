@@ -201,7 +201,7 @@ void Trainer::rebuild(const std::vector<std::string>& train_ids, int rounds) {
   RolloutSpec teacher = spec_;
   teacher.mode = RolloutMode::Teacher;
   collect(world_, a_, "train", train_ids, teacher, 64, unused, none, data_);
-  // The cell's extra episodes (`train_synthetic: N`, `train_r2r: N`; none by
+  // The cell's extra episodes (`training: {synthetic_per_path, r2r_per_path}`; none by
   // default) are teacher-forced data only: DAgger rolls out REVERIE's own.
   std::string extra;
   for (const char* split : kExtraSplits) {

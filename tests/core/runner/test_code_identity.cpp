@@ -54,13 +54,13 @@ TEST(CodeIdentity, TrainingKeysEnterOnlyTrainableCells) {
   auto dir = mic::testing::scratch("identity_train");
   mic::core::PluginRegistry r1, r2;
   const auto plain = parse(dir, "defaults: {perceiver: test-rooms, policy: test-walker}\n", r1);
-  const auto with = parse(dir, "defaults: {train_synthetic: 3, perceiver: test-rooms, policy: test-walker}\n", r2);
+  const auto with = parse(dir, "defaults: {training.synthetic_per_path: 3, perceiver: test-rooms, policy: test-walker}\n", r2);
   ASSERT_EQ(plain.cells.size(), 1u);
-  EXPECT_EQ(plain.cells[0].hash, with.cells[0].hash) << "test-walker, not trainable, does not read train_synthetic";
+  EXPECT_EQ(plain.cells[0].hash, with.cells[0].hash) << "test-walker, not trainable, does not read training.synthetic_per_path";
   mic::core::PluginRegistry r3, r4;
   const std::string trainable = "perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n";
   EXPECT_NE(parse(dir, "defaults: {" + trainable, r3).cells[0].hash,
-            parse(dir, "defaults: {train_synthetic: 3, " + trainable, r4).cells[0].hash);
+            parse(dir, "defaults: {training.synthetic_per_path: 3, " + trainable, r4).cells[0].hash);
 }
 
 TEST(CodeIdentity, AModelFileAParameterNamesIsHashed) {

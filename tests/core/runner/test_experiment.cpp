@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include "error_of.hpp"
+#include "mic/base/io.hpp"
 #include "runner/experiment.hpp"
+#include "runner/experiment_axes.hpp"
 #include "runner_test_support.hpp"
 
 namespace {
@@ -79,29 +81,110 @@ TEST(Experiment, HashDependsOnTheResolvedConfigOnly) {
   EXPECT_FALSE(b->ex.warnings.empty());
 }
 
-TEST(Experiment, TrainSyntheticAndR2rAreAxesAndEnterTheHashOnlyWhenSet) {
+TEST(Experiment, TrainingKnobsAreAxesAndEnterTheHashOnlyWhenSet) {
   // (of a trainable policy: the training keys enter no other cell, test_code_identity.cpp)
   auto dir = mic::testing::scratch("synthetic");
-  auto plain = parse(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n");
-  auto zero = parse(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}, train_synthetic: 0}\n");
-  auto axis = parse(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n"
-                         "matrix: {train_synthetic: [0, 2]}\n");
+  const std::string trainable = "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n";
+  auto plain = parse(dir, trainable);
+  auto zero = parse(dir, "training: {synthetic_per_path: 0}\n" + trainable);
+  auto axis = parse(dir, trainable + "matrix: {training.synthetic_per_path: [0, 2]}\n");
   ASSERT_EQ(axis->ex.cells.size(), 2u);
   // Unset and 0 are the same cell: models trained before the key existed keep their folders.
   EXPECT_EQ(plain->ex.cells[0].hash, zero->ex.cells[0].hash);
   EXPECT_EQ(plain->ex.cells[0].hash, axis->ex.cells[0].hash);
   EXPECT_FALSE(plain->ex.cells[0].resolved.contains("train_synthetic"));
   EXPECT_NE(axis->ex.cells[1].hash, axis->ex.cells[0].hash);
+  // config.json keeps the key it had before the training block.
   EXPECT_EQ(axis->ex.cells[1].resolved["train_synthetic"], 2);
   EXPECT_EQ(axis->ex.cells[1].train_synthetic, 2);
   EXPECT_EQ(axis->ex.cells[0].name, "syn0");
   EXPECT_EQ(axis->ex.cells[1].name, "syn2");
-  auto r2r = parse(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\nmatrix: {train_r2r: [0, 1]}\n");
+  auto r2r = parse(dir, trainable + "matrix: {training.r2r_per_path: [0, 1]}\n");
   EXPECT_EQ(r2r->ex.cells[0].hash, plain->ex.cells[0].hash);
   EXPECT_EQ(r2r->ex.cells[1].resolved["train_r2r"], 1);
   EXPECT_EQ(r2r->ex.cells[1].name, "r2r1");
-  const std::string negative = error_of(dir, "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}, train_synthetic: -1}\n");
-  EXPECT_NE(negative.find("train_synthetic"), std::string::npos) << negative;
+  const std::string negative = error_of(dir, "training: {synthetic_per_path: -1}\n" + trainable);
+  EXPECT_NE(negative.find("exp.yaml:6:32: training.synthetic_per_path: expected at least 0"), std::string::npos) << negative;
+}
+
+TEST(Experiment, TheTrainingBlockKeepsTheKeyTheOldSpellingHad) {
+  // The key (hash without code identity) of this cell as mic 9a8f1fb computed it
+  // from `defaults: {..., train_r2r: 1, train_synthetic: 2}` (`mic run --no-train`
+  // wrote it to config.json): the new spelling must not re-key results or models.
+  auto dir = mic::testing::scratch("training_key");
+  const std::string trainable = "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}";
+  auto block = parse(dir, "training: {r2r_per_path: 1, synthetic_per_path: 2}\n" + trainable + "}\n");
+  auto dotted = parse(dir, trainable + ", training.synthetic_per_path: 2, training.r2r_per_path: 1}\n");
+  ASSERT_EQ(block->ex.cells.size(), 1u);
+  EXPECT_EQ(block->ex.cells[0].key, "43e01247bb0b16c1");
+  EXPECT_EQ(block->ex.cells[0].resolved["train_r2r"], 1);
+  EXPECT_EQ(block->ex.cells[0].resolved["train_synthetic"], 2);
+  EXPECT_EQ(dotted->ex.cells[0].hash, block->ex.cells[0].hash);
+  EXPECT_NE(error_of(dir, "training: {r2r_per_path: 1}\n" + trainable + ", training.r2r_per_path: 2}\n")
+                .find("exp.yaml:6:12: training.r2r_per_path is given both here and in defaults"),
+            std::string::npos);
+  const std::string unknown = error_of(dir, "training: {r2r: 1}\n" + trainable + "}\n");
+  EXPECT_NE(unknown.find("exp.yaml:6:12: training: unknown key 'r2r' (known: synthetic_per_path, r2r_per_path)"),
+            std::string::npos)
+      << unknown;
+}
+
+TEST(Experiment, TheOldTrainingSpellingIsRefusedNamingTheNewOne) {
+  auto dir = mic::testing::scratch("training_renamed");
+  const std::string policy = "perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}";
+  const std::string in_defaults = error_of(dir, "defaults: {" + policy + ", train_r2r: 1}\n");
+  EXPECT_NE(in_defaults.find("exp.yaml:6:"), std::string::npos) << in_defaults;
+  EXPECT_NE(in_defaults.find("'train_r2r' is now 'training.r2r_per_path' (at the top level: `training: {r2r_per_path: N}`"),
+            std::string::npos)
+      << in_defaults;
+  const std::string in_matrix = error_of(dir, "defaults: {" + policy + "}\nmatrix:\n  train_synthetic: [0, 2]\n");
+  EXPECT_NE(in_matrix.find("exp.yaml:8:3: matrix: 'train_synthetic' is now 'training.synthetic_per_path'"),
+            std::string::npos)
+      << in_matrix;
+  const std::string top = error_of(dir, "train_r2r: 1\ndefaults: {" + policy + "}\n");
+  EXPECT_NE(top.find("exp.yaml:6:1: 'train_r2r' is now 'training.r2r_per_path'"), std::string::npos) << top;
+  mic::core::PluginRegistry registry;
+  mic::core::ExperimentOptions o;
+  o.plugin_search_path = std::vector<std::filesystem::path>{MIC_TEST_PLUGIN_DIR};
+  o.overrides = {"defaults.train_r2r=1"};
+  const std::string override = mic::testing::error_of([&] {
+    mic::core::parse_experiment(mic::testing::fixture_header(dir) + "defaults: {" + policy + "}\n", "exp.yaml", dir,
+                                registry, o);
+  });
+  EXPECT_NE(override.find("override 'defaults.train_r2r=1': 'train_r2r' is now 'training.r2r_per_path'"),
+            std::string::npos)
+      << override;
+}
+
+TEST(Experiment, AnUnknownAxisListsTheDeclaredAxes) {
+  auto dir = mic::testing::scratch("unknown_axis");
+  const std::string e = error_of(dir, "defaults: {perceiver: test-rooms, policy: test-walker}\nmatrix: {steps: [1, 2]}\n");
+  EXPECT_NE(e.find("exp.yaml:7:10: matrix: unknown axis 'steps' (known: " + mic::core::axis_names() +
+                   ", or KIND.params.NAME"),
+            std::string::npos)
+      << e;
+  for (const char* name : {"planner", "lm", "split", "seed", "max_actions", "training.r2r_per_path"})
+    EXPECT_NE(mic::core::axis_names().find(name), std::string::npos) << name;
+}
+
+TEST(Experiment, TheDocsListEveryDeclaredAxis) {
+  // docs/experiments.md's list of axes is written by hand: this keeps it in step with the table.
+  const std::string doc = mic::base::read_text(std::filesystem::path(MIC_TEST_SOURCE_DIR) / "docs" / "experiments.md");
+  const auto list = doc.find("- **Axes**");
+  ASSERT_NE(list, std::string::npos) << "docs/experiments.md has no '- **Axes**' item";
+  const std::string item = doc.substr(list, doc.find("\n- ", list + 1) - list);
+  for (const auto& axis : mic::core::experiment_axes()) {
+    EXPECT_NE(item.find("`" + axis.name + "`,"), std::string::npos) << "the Axes item's list lacks `" << axis.name << "`";
+    // Its row of the item's table: | `NAME` | value | default | ...
+    const auto row = item.find("| `" + axis.name + "` |");
+    ASSERT_NE(row, std::string::npos) << "the Axes table has no row for `" << axis.name << "`";
+    const std::string line = item.substr(row, item.find('\n', row) - row);
+    const std::string shown = axis.default_value.empty() ? "(required)"
+                              : axis.default_value == "null" || axis.default_value.find_first_not_of("0123456789") == std::string::npos
+                                  ? axis.default_value
+                                  : "`" + axis.default_value + "`";
+    EXPECT_NE(line.find("| " + shown + " |"), std::string::npos) << line << ": the default is " << axis.default_value;
+  }
 }
 
 TEST(Experiment, ThePluginDeviceIsNotPartOfTheHash) {
