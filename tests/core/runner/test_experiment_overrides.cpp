@@ -47,6 +47,25 @@ TEST(Overrides, SetTopLevelKeysAxesAndPluginParameters) {
                                                        "defaults.policy.params.steps=7", "intervals.resamples=300"}));
 }
 
+TEST(Overrides, SetTheTrainingBlockAndItsAxes) {
+  auto dir = mic::testing::scratch("overrides_training");
+  const std::string body = "training: {r2r_per_path: 2}\n"
+                           "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n";
+  // The block's key is edited in place; a matrix axis over a training key makes cells of its own.
+  auto p = parse(dir, {"training.r2r_per_path=1", "training.synthetic_per_path=3"}, body);
+  ASSERT_EQ(p->ex.cells.size(), 1u);
+  EXPECT_EQ(p->ex.cells[0].train_r2r, 1);
+  EXPECT_EQ(p->ex.cells[0].train_synthetic, 3);
+  auto m = parse(dir, {"matrix.training.synthetic_per_path=[0,2]"}, body);
+  ASSERT_EQ(m->ex.cells.size(), 2u);
+  EXPECT_EQ(m->ex.cells[1].name, "syn2");
+  EXPECT_EQ(m->ex.cells[1].resolved["train_synthetic"], 2);
+  const std::string e = mic::testing::error_of([&] { parse(dir, {"training.r2r=1"}, body); });
+  EXPECT_NE(e.find("override 'training.r2r=1': training: unknown key 'r2r' (known: synthetic_per_path, r2r_per_path)"),
+            std::string::npos)
+      << e;
+}
+
 TEST(Overrides, ReplaceAValueInPlaceAndWriteIntoABarePluginName) {
   auto dir = mic::testing::scratch("overrides_in_place");
   // The planner axis is replaced where it stands (before perceiver); the
