@@ -115,9 +115,7 @@ EpisodeSelection read_episodes(const Parser& p, const YAML::Node& root) {
 void read_training_block(const Parser& p, const YAML::Node& root, Assignment& defaults) {
   YAML::Node block = root[kTrainingBlock];
   if (!block || block.IsNull()) return;
-  std::string known;
-  for (const auto& a : experiment_axes())
-    if (a.name.rfind(kTrainingBlock + ".", 0) == 0) known += (known.empty() ? "" : ", ") + a.name.substr(kTrainingBlock.size() + 1);
+  const std::string known = training_block_keys();
   if (!block.IsMap()) p.fail(block, kTrainingBlock + ": expected a map of " + known);
   for (auto it = block.begin(); it != block.end(); ++it) {
     const std::string key = p.scalar(it->first, kTrainingBlock + " key");
@@ -437,8 +435,8 @@ std::string axis_label(const std::string& axis, const CellConfig& cell, const Ce
   if (axis == "demo_selector") return cell.demo_selector ? label(*cell.demo_selector) : "no-demo_selector";
   if (axis == "lm") return cell.lm ? label(*cell.lm) : "no-lm";
   if (const ExperimentAxis* a = find_axis(axis)) {
-    const std::string value = a->field ? std::to_string(cell.*a->field) : axis == "seed" ? std::to_string(cell.seed) : cell.split;
-    return axis_value_label(*a, value);
+    if (a->field) return axis_value_label(*a, std::to_string(cell.*a->field));
+    return axis_value_label(*a, axis == "seed" ? std::to_string(cell.seed) : cell.split);
   }
   const Entry* e = values.value(axis);
   return param_axis(axis)->second + "=" + (e && e->value.IsScalar() ? e->value.Scalar() : "?");

@@ -91,11 +91,11 @@ struct CellConfig {
   std::string group;  // the name without the seed part (cells averaged over seeds share it)
   std::string split;
   int max_actions = mic::defaults::kMaxActions;
-  // Synthetic REVERIE-style episodes per training path that `mic train`
-  // adds to a trainable policy's data (training/synthetic_episodes.hpp).
+  // training.synthetic_per_path: synthetic REVERIE-style episodes per path
+  // added to a trainable policy's data (training/synthetic_episodes.hpp).
   int train_synthetic = 0;
-  // R2R train instructions per path (the first N, in the training houses)
-  // that `mic train` adds likewise.
+  // training.r2r_per_path: R2R train instructions per path (the first N, in
+  // the training houses) added likewise. Axes: runner/experiment_axes.hpp.
   int train_r2r = 0;
   std::uint64_t seed = 0;
   EpisodeSelection episodes;

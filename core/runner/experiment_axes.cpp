@@ -59,6 +59,13 @@ const std::vector<std::string>& plugin_axis_names() {
   return names;
 }
 
+std::string training_block_keys() {
+  std::string out;
+  for (const auto& a : experiment_axes())
+    if (a.name.rfind(kTrainingBlock + ".", 0) == 0) out += (out.empty() ? "" : ", ") + a.name.substr(kTrainingBlock.size() + 1);
+  return out;
+}
+
 std::string to_string(AxisHash hash) {
   switch (hash) {
     case AxisHash::kAlways: return "always";

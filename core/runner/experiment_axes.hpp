@@ -55,5 +55,7 @@ std::string renamed_axis(const std::string& old_name);
 
 // The top-level `training:` block: its keys are the axes training.KEY.
 inline const std::string kTrainingBlock = "training";
+// Its keys: "synthetic_per_path, r2r_per_path".
+std::string training_block_keys();
 
 }  // namespace mic::core

@@ -55,7 +55,8 @@ inline bool is_axis(const std::string& name) { return find_axis(name) || param_a
 // "unknown axis 'X' (known: ...)", or what an axis of an earlier mic is called now.
 inline std::string unknown_axis(const std::string& axis) {
   if (std::string now = renamed_axis(axis); !now.empty()) return now;
-  return "unknown axis '" + axis + "' (known: " + axis_names() + ", or KIND.params.NAME such as policy.params.max_steps)";
+  return "unknown axis '" + axis + "' (known: " + axis_names() +
+         ", or KIND.params.NAME such as policy.params.max_steps)";
 }
 
 // One axis value of a cell, with where it was written.
