@@ -7,6 +7,7 @@
 //   split: val_seen                 # or splits: [val_seen, train] (an axis)
 //   episodes: 200                   # all when absent; N = N evenly spaced; or [instr_id, ...]
 //   max_actions: 15
+//   training: {r2r_per_path: 1}    # a trainable policy's extra data (runner/experiment_axes.hpp)
 //   defaults: {planner: [hli], perceiver: roasp-clip-labels, policy: explorer, seed: 0}
 //   matrix:
 //     planner: [[hli], [hli, gosp-prior]]
@@ -35,6 +36,7 @@
 #include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "mic/defaults.hpp"
 #include "plugins/registry.hpp"
 #include "runner/table.hpp"
 #include "world/data_root.hpp"
@@ -88,12 +90,12 @@ struct CellConfig {
   std::string name;   // readable: the labels of the values that vary, e.g. "hli+gosp-prior_seed1"
   std::string group;  // the name without the seed part (cells averaged over seeds share it)
   std::string split;
-  int max_actions = 15;
-  // Synthetic REVERIE-style episodes per training path that `mic train`
-  // adds to a trainable policy's data (training/synthetic_episodes.hpp).
+  int max_actions = mic::defaults::kMaxActions;
+  // training.synthetic_per_path: synthetic REVERIE-style episodes per path
+  // added to a trainable policy's data (training/synthetic_episodes.hpp).
   int train_synthetic = 0;
-  // R2R train instructions per path (the first N, in the training houses)
-  // that `mic train` adds likewise.
+  // training.r2r_per_path: R2R train instructions per path (the first N, in
+  // the training houses) added likewise. Axes: runner/experiment_axes.hpp.
   int train_r2r = 0;
   std::uint64_t seed = 0;
   EpisodeSelection episodes;
