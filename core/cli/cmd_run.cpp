@@ -14,7 +14,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include "cli/command.hpp"
-#include "mic/defaults.hpp"
 #include "runner/runner.hpp"
 #include "training/train_cell.hpp"
 
@@ -123,13 +122,13 @@ int supervise(const std::function<int(int, const std::string&)>& child) {
 }
 
 int run_in_process(mic::core::RunOptions& o, const po::variables_map& vm, const mic::cli::CellLocations& where,
-                   int jobs, int heldout);
+                   int jobs);
 
 int run_run(const std::vector<std::string>& args) {
   std::string experiment, out, shard, lm;
   std::vector<std::string> overrides;
   mic::cli::CellLocations where;
-  int jobs = 0, heldout = mic::defaults::kHeldoutScans, lm_batch = 1;
+  int jobs = 0, lm_batch = 1;
   std::size_t max_cells = 10000;
   double lm_window_ms = 5.0;
   mic::core::RunOptions o;
@@ -165,11 +164,11 @@ int run_run(const std::vector<std::string>& args) {
       ("max-cells", po::value(&max_cells)->default_value(10000),
        "refuse a matrix of more cells than this (before expanding it; about 10 KB a cell)")
       ("no-train", "do not train a missing model of a trainable policy (e.g. `learned`): its cell is not run (a finished model loads)");
-  mic::cli::add_training_options(opts, heldout);
   mic::cli::add_cell_location_options(opts, where);
   po::positional_options_description positional;
   positional.add("experiment", 1).add("override", -1);
   po::variables_map vm;
+  mic::cli::refuse_heldout_scans_option("run", args);
   if (!mic::cli::parse_options(args, opts, positional, vm)) return 0;  // --help was printed
   if (experiment.empty()) {
     std::cerr << "mic run: an experiment file is required (see mic run --help; ready ones are in configs/)\n";
@@ -221,13 +220,13 @@ int run_run(const std::vector<std::string>& args) {
   auto run = [&](int crash_notify_fd, const std::string& previous_end) {
     o.crash_notify_fd = crash_notify_fd;
     o.previous_end = previous_end;
-    return run_in_process(o, vm, where, jobs, heldout);
+    return run_in_process(o, vm, where, jobs);
   };
   return o.dry_run ? run(-1, "") : supervise(run);
 }
 
 int run_in_process(mic::core::RunOptions& o, const po::variables_map& vm, const mic::cli::CellLocations& where,
-                   int jobs, int heldout) {
+                   int jobs) {
   mic::core::PluginRegistry registry;
   if (!o.dry_run) {
     // A trainable policy runs with its cell's model from the model cache,
@@ -239,7 +238,6 @@ int run_in_process(mic::core::RunOptions& o, const po::variables_map& vm, const 
     t.reuse_stale = o.reuse_stale;
     t.cache_root = where.cache_dir;  // empty: the default
     t.threads = jobs > 0 ? jobs : 2;
-    t.heldout_scans = heldout;
     o.prepare_policy = mic::core::model_preparer(registry, t);
   }
   const mic::core::RunResult result = mic::core::run_experiment(o, registry);

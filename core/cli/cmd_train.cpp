@@ -9,7 +9,6 @@
 #include <boost/program_options.hpp>
 
 #include "cli/command.hpp"
-#include "mic/defaults.hpp"
 #include "runner/experiment.hpp"
 #include "training/train_cell.hpp"
 
@@ -21,14 +20,15 @@ int run_train(const std::vector<std::string>& args) {
   std::string experiment, out, device, only_cell;
   std::vector<std::string> overrides;
   mic::cli::CellLocations where;
-  int threads = 2, heldout = mic::defaults::kHeldoutScans;
+  int threads = 2;
   po::options_description opts(
       "mic train EXPERIMENT.yaml [KEY=VALUE ...] [options]\n\n"
       "Trains the policy of each cell whose policy is trainable (e.g. `learned`) by imitation on\n"
       "REVERIE train with the cell's own planner chain and perceiver, validating each epoch on\n"
       "val_seen and on a scan-disjoint slice of train. Checkpoints go to a folder named by the hash\n"
       "of what shapes the model; running the command again resumes an interrupted training and\n"
-      "skips finished ones. `mic run` finds each cell's model there by itself.\n"
+      "skips finished ones. `mic run` finds each cell's model there by itself. The file's\n"
+      "training.heldout_scans says how many train scans that slice holds (an axis, as in `mic run`).\n"
       "KEY=VALUE overrides a key of the file as in `mic run` (e.g. defaults.policy.params.rounds=2).\n\n"
       "options");
   opts.add_options()("help,h", "this text")
@@ -39,11 +39,11 @@ int run_train(const std::vector<std::string>& args) {
       ("device", po::value(&device)->default_value("auto"), "cpu, cuda, or auto (CUDA when libtorch sees one)")
       ("threads", po::value(&threads)->default_value(2), "CPU threads for libtorch")
       ("no-eval", "skip scoring the selected model on val_seen through the episode loop");
-  mic::cli::add_training_options(opts, heldout);
   mic::cli::add_cell_location_options(opts, where);
   po::positional_options_description positional;
   positional.add("experiment", 1).add("override", -1);
   po::variables_map vm;
+  mic::cli::refuse_heldout_scans_option("train", args);
   if (!mic::cli::parse_options(args, opts, positional, vm)) return 0;  // --help was printed
   if (experiment.empty()) {
     std::cerr << "mic train: an experiment file is required (see mic train --help; ready ones are configs/train_*.yaml)\n";
@@ -75,7 +75,6 @@ int run_train(const std::vector<std::string>& args) {
   o.cache_root = where.cache_dir.empty() ? mic::core::default_cache_root() : std::filesystem::path(where.cache_dir);
   o.device = device;
   o.threads = threads;
-  o.heldout_scans = heldout;
   o.evaluate = vm.count("no-eval") == 0;
   const auto world = mic::core::World::load(ex.data, {"train", "val_seen"}, false, {o.cache_root});
   mic::core::LanguageModelPool lms(registry, ex.data, o.cache_root, !where.lm_cache.empty() ? std::filesystem::path(where.lm_cache) : ex.lm_cache);
@@ -83,7 +82,7 @@ int run_train(const std::vector<std::string>& args) {
   std::set<std::string> trained;  // cells differing only in their evaluation split share a model
   std::vector<std::pair<std::string, mic::core::TrainCellResult>> results;
   for (const auto* cell : cells) {
-    if (!trained.insert(mic::core::training_hash(*cell, heldout)).second) continue;
+    if (!trained.insert(mic::core::training_hash(*cell)).second) continue;
     try {
       // Rows carry what the cell reads, as `mic run`'s tables do.
       const std::string label = cell->marks().empty() ? cell->name : cell->name + " " + cell->marks();

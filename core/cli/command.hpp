@@ -40,9 +40,10 @@ struct CellLocations {
 // Adds --data, --cache-dir and --lm-cache to `opts`, stored into `where`.
 void add_cell_location_options(boost::program_options::options_description& opts, CellLocations& where);
 
-// Training options shared by `mic train` and `mic run` (which trains a
-// missing model): --heldout-scans, stored into `heldout_scans` (default mic::defaults::kHeldoutScans).
-void add_training_options(boost::program_options::options_description& opts, int& heldout_scans);
+// `--heldout-scans N` of an earlier `mic run` / `mic train`: the count is now
+// the experiment axis training.heldout_scans, so that it keys the cell as it
+// keys the model. Throws a command-line error (exit 2) saying what to write.
+void refuse_heldout_scans_option(const std::string& command, const std::vector<std::string>& args);
 // Training runs many small tensor ops: OpenMP workers that spin between them
 // burn the shared cores (measured 8x slower on 2 loaded cores). Sets
 // OMP_WAIT_POLICY=passive unless the user set it; call before any plugin

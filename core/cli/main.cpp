@@ -38,9 +38,13 @@ void add_cell_location_options(po::options_description& opts, CellLocations& whe
        "the SQLite LM response cache (default: the file's lm_cache, else <cache-dir>/lm_cache.sqlite)");
 }
 
-void add_training_options(po::options_description& opts, int& heldout_scans) {
-  opts.add_options()("heldout-scans", po::value(&heldout_scans)->default_value(mic::defaults::kHeldoutScans),
-                     "train scans held out from training, for validation");
+void refuse_heldout_scans_option(const std::string& command, const std::vector<std::string>& args) {
+  for (const auto& a : args) {
+    if (a.rfind("--heldout", 0) != 0) continue;  // also what Program_options would take for a prefix
+    throw po::error("--heldout-scans is gone: the held-out scan count is the experiment key training.heldout_scans "
+                    "(default " + std::to_string(mic::defaults::kHeldoutScans) + "), part of the cell's hash; write "
+                    "`mic " + command + " FILE training.heldout_scans=N`, or `training: {heldout_scans: N}` in the file");
+  }
 }
 
 bool check_overrides(const std::string& command, const std::vector<std::string>& overrides) {

@@ -97,6 +97,9 @@ struct CellConfig {
   // training.r2r_per_path: R2R train instructions per path (the first N, in
   // the training houses) added likewise. Axes: runner/experiment_axes.hpp.
   int train_r2r = 0;
+  // training.heldout_scans: train scans held out of a trainable policy's
+  // training (its validation split train_heldout).
+  int heldout_scans = mic::defaults::kHeldoutScans;
   std::uint64_t seed = 0;
   EpisodeSelection episodes;
   std::vector<PluginChoice> planners;  // the chain, in order

@@ -33,6 +33,12 @@ const std::vector<ExperimentAxis>& experiment_axes() {
        INT32_MAX, &CellConfig::train_synthetic},
       {"training.r2r_per_path", K::kInteger, "an integer >= 0", "0", H::kTrainableWhenSet, "train_r2r", "r2r{}",
        "R2R train instructions per path added to a trainable policy's data", 0, INT32_MAX, &CellConfig::train_r2r},
+      // 0 holds out nothing (a world of one scan); REVERIE train has 60
+      // scans, and the training world refuses a count that leaves none.
+      {"training.heldout_scans", K::kInteger, "an integer from 0 to 100", std::to_string(mic::defaults::kHeldoutScans),
+       H::kTrainableWhenSet, "training.heldout_scans", "heldout{}",
+       "train scans held out of a trainable policy's training, its scan-disjoint validation split train_heldout", 0,
+       100, &CellConfig::heldout_scans},
   };
   return axes;
 }

@@ -10,6 +10,7 @@
 #include "mic/base/metrics_json.hpp"
 #include "mic/base/sha256.hpp"
 #include "runner/code_identity.hpp"
+#include "runner/experiment_axes.hpp"
 #include "runner/output_lock.hpp"
 #include "training/training_world.hpp"
 
@@ -20,30 +21,29 @@ using base::sha256_hex;
 
 namespace fs = std::filesystem;
 
-nlohmann::json training_config(const CellConfig& cell, int heldout_scans) {
+nlohmann::json training_config(const CellConfig& cell) {
   nlohmann::json j = cell.resolved;
   j.erase("split");  // the model is trained on train whatever split the cell is evaluated on
   j.erase("episodes");
-  j["training"] = {{"split", "train"}, {"heldout_scans", heldout_scans}, {"validation", {"train_heldout", "val_seen"}}};
+  j.erase(find_axis("training.heldout_scans")->hash_key);  // in "training" below, whatever its value
+  j["training"] = {{"split", "train"}, {"heldout_scans", cell.heldout_scans}, {"validation", {"train_heldout", "val_seen"}}};
   return j;
 }
 
-std::string training_hash(const CellConfig& cell, int heldout_scans) {
-  return sha256_hex(training_config(cell, heldout_scans).dump());
-}
+std::string training_hash(const CellConfig& cell) { return sha256_hex(training_config(cell).dump()); }
 
-fs::path default_model_dir(const CellConfig& cell, const fs::path& cache_root, int heldout_scans) {
-  return cache_root / "models" / (folder_safe(cell.policy.name) + "-" + training_hash(cell, heldout_scans).substr(0, 16));
+fs::path default_model_dir(const CellConfig& cell, const fs::path& cache_root) {
+  return cache_root / "models" / (folder_safe(cell.policy.name) + "-" + training_hash(cell).substr(0, 16));
 }
 
 namespace {
 // Model folders of the cell's policy under <cache root>/models trained with
 // the same config but by other code, newest first, each with what changed.
 std::vector<std::pair<fs::path, std::string>> stale_models(const CellConfig& cell, const fs::path& models,
-                                                           const fs::path& current, int heldout_scans) {
+                                                           const fs::path& current) {
   std::vector<std::pair<fs::path, std::string>> out;
   if (!fs::is_directory(models)) return out;
-  const nlohmann::json now = training_config(cell, heldout_scans);
+  const nlohmann::json now = training_config(cell);
   const std::string key = config_hash(without_code_identity(now));
   const std::string prefix = folder_safe(cell.policy.name) + "-";
   std::vector<fs::path> dirs;
@@ -96,10 +96,10 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
   const auto started = std::chrono::steady_clock::now();
   const fs::path cache_root = options.cache_root.empty() ? default_cache_root() : options.cache_root;
   TrainCellResult result;
-  result.dir = options.out.empty() ? default_model_dir(cell, cache_root, options.heldout_scans) : options.out;
+  result.dir = options.out.empty() ? default_model_dir(cell, cache_root) : options.out;
   std::ostream& log = options.log ? *options.log : std::cerr;
   if (options.out.empty() && !holds_a_training(result.dir)) {
-    const auto stale = stale_models(cell, cache_root / "models", result.dir, options.heldout_scans);
+    const auto stale = stale_models(cell, cache_root / "models", result.dir);
     if (!stale.empty() && options.reuse_stale) {
       log << "cell " << cell.name << ": --reuse-stale: its model is " << stale.front().first.string()
           << ", trained by other code (" << stale.front().second << ")\n";
@@ -135,12 +135,12 @@ TrainCellResult train_cell(const CellConfig& cell, const DataPaths& data, std::s
 
   TrainingOptions o;
   o.checkpoint_dir = result.dir;
-  o.config_json = training_config(cell, options.heldout_scans).dump();
+  o.config_json = training_config(cell).dump();
   o.seed = cell.seed;
   o.device = options.device;
   o.threads = options.threads;
   o.max_actions = cell.max_actions;
-  o.heldout_scans = options.heldout_scans;
+  o.heldout_scans = cell.heldout_scans;
   o.synthetic_per_path = cell.train_synthetic;
   if (cell.train_r2r > 0) o.r2r = load_r2r_episodes(data.get("r2r_train"), cell.train_r2r);
   for (const auto& p : cell.planners) o.planner_names.push_back(p.label());

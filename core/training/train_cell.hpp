@@ -16,7 +16,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mic/defaults.hpp"
 #include "mic/training.hpp"
 #include "plugins/registry.hpp"
 #include "runner/cell_context.hpp"
@@ -31,7 +30,6 @@ struct TrainCellOptions {
   std::filesystem::path cache_root;  // plugins' caches; default: default_cache_root()
   std::string device = "auto";       // cpu, cuda, auto
   int threads = 2;
-  int heldout_scans = mic::defaults::kHeldoutScans;
   bool evaluate = true;  // score the selected model on val_seen through the episode loop
   bool train = true;     // false (`mic run --no-train`): an unfinished model is an error, not trained
   // A model folder of the same cell trained by other code (same training
@@ -43,14 +41,15 @@ struct TrainCellOptions {
 };
 
 // What a cell's trained model depends on: the cell's resolved config without
-// its evaluation split and episode selection, plus the training data (train, held-out scans).
-nlohmann::json training_config(const CellConfig& cell, int heldout_scans);
+// its evaluation split and episode selection, plus the training data (train
+// and the cell's held-out scan count, given here even at its default, so that
+// model folders keep the key they had when it was `--heldout-scans N`).
+nlohmann::json training_config(const CellConfig& cell);
 // SHA-256 hex of training_config(...).dump().
-std::string training_hash(const CellConfig& cell, int heldout_scans);
+std::string training_hash(const CellConfig& cell);
 // <cache root>/models/<policy>-<first 16 hex digits of the training hash>
 // (the hash covers the code identity of the cell's plugins).
-std::filesystem::path default_model_dir(const CellConfig& cell, const std::filesystem::path& cache_root,
-                                        int heldout_scans);
+std::filesystem::path default_model_dir(const CellConfig& cell, const std::filesystem::path& cache_root);
 
 struct TrainCellResult {
   std::filesystem::path dir;  // the model folder (the policy's PluginContext::model_dir())

@@ -11,7 +11,7 @@ namespace mic::defaults {
 inline constexpr int kMaxActions = 15;
 
 // Scans of REVERIE train held out as the scan-disjoint validation split
-// "train_heldout" of mic::TrainingWorld (`mic train --heldout-scans`).
+// "train_heldout" of mic::TrainingWorld (the experiment axis training.heldout_scans).
 inline constexpr int kHeldoutScans = 6;
 
 }  // namespace mic::defaults

@@ -27,9 +27,10 @@ const std::string kTrainable = "{name: test-walker, params: {trainable: true, st
 
 std::string text(const fs::path& f) { return fs::exists(f) ? mic::base::read_text(f) : "(no file " + f.string() + ")"; }
 
+// The fixture world has one scan: its files hold out none (training.heldout_scans: 0).
 fs::path write_experiment(const fs::path& dir, const std::string& body, const std::string& name = "exp.yaml") {
   const fs::path file = dir / name;
-  write_file(file, mic::testing::fixture_header(dir) + body);
+  write_file(file, mic::testing::fixture_header(dir) + "training: {heldout_scans: 0}\n" + body);
   return file;
 }
 
@@ -38,10 +39,9 @@ mic::core::Experiment load(const fs::path& file) {
   return mic::core::load_experiment(file, registry, {});
 }
 
-// `mic train FILE --cache-dir DIR/cache --heldout-scans 0 ARGS...` (the
-// fixture world has one scan: nothing to hold out).
+// `mic train FILE --cache-dir DIR/cache ARGS...`
 int train(const fs::path& dir, const fs::path& file, std::vector<std::string> args, const std::string& log) {
-  std::vector<std::string> all = {"train", file.string(), "--cache-dir", (dir / "cache").string(), "--heldout-scans", "0"};
+  std::vector<std::string> all = {"train", file.string(), "--cache-dir", (dir / "cache").string()};
   all.insert(all.end(), args.begin(), args.end());
   return mic(all, dir / log);
 }
@@ -49,13 +49,13 @@ int train(const fs::path& dir, const fs::path& file, std::vector<std::string> ar
 int run(const fs::path& dir, const fs::path& file, const std::string& out, std::vector<std::string> args,
         const std::string& log) {
   std::vector<std::string> all = {"run", file.string(), "--out", (dir / out).string(), "--cache-dir",
-                                  (dir / "cache").string(), "--heldout-scans", "0", "--jobs", "1"};
+                                  (dir / "cache").string(), "--jobs", "1"};
   all.insert(all.end(), args.begin(), args.end());
   return mic(all, dir / log);
 }
 
 fs::path model_dir(const fs::path& dir, const mic::core::CellConfig& cell) {
-  return mic::core::default_model_dir(cell, dir / "cache", 0);
+  return mic::core::default_model_dir(cell, dir / "cache");
 }
 
 // The cell folder of `name` in a run's output.
@@ -87,34 +87,47 @@ TEST(TrainingHash, LeavesOutTheEvaluationSplitAndEpisodesAndKeepsEverythingElse)
                            "  - {name: other_split, split: train}\n"
                            "  - {name: seed1, seed: 1}\n"
                            "  - {name: trained_2, policy: {name: test-walker, params: {trainable: true, steps: 3, trained_steps: 2}}}\n"
-                           "  - {name: actions_9, max_actions: 9}\n";
+                           "  - {name: actions_9, max_actions: 9}\n"
+                           "  - {name: heldout_5, training.heldout_scans: 5}\n"
+                           "  - {name: heldout_default, training.heldout_scans: 6}\n";
   const auto ex = load(write_experiment(dir, body));
-  ASSERT_EQ(ex.cells.size(), 5u);
+  ASSERT_EQ(ex.cells.size(), 7u);
   const auto few = load(write_experiment(dir, "episodes: 4\ndefaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n", "few.yaml"));
   const auto& base = ex.cells[0];
-  const json config = mic::core::training_config(base, 6);
+  const json config = mic::core::training_config(base);
   EXPECT_FALSE(config.contains("split")) << config.dump();
   EXPECT_FALSE(config.contains("episodes")) << config.dump();
-  EXPECT_EQ(config["training"], json({{"split", "train"}, {"heldout_scans", 6}, {"validation", {"train_heldout", "val_seen"}}}));
+  EXPECT_EQ(config["training"], json({{"split", "train"}, {"heldout_scans", 0}, {"validation", {"train_heldout", "val_seen"}}}));
   EXPECT_EQ(config["policy"], base.resolved["policy"]);
 
   // The hash is SHA-256 of the config's JSON text, as sha256sum computes it.
   write_file(dir / "config.json", config.dump());
   const auto sum = mic::testing::run_command("sha256sum " + mic::testing::shell_quote((dir / "config.json").string()));
   ASSERT_EQ(sum.status, 0) << sum.err;
-  const std::string hash = mic::core::training_hash(base, 6);
+  const std::string hash = mic::core::training_hash(base);
   EXPECT_EQ(sum.out.substr(0, 64), hash);
-  EXPECT_EQ(mic::core::default_model_dir(base, dir / "cache", 6), dir / "cache" / "models" / ("test-walker-" + hash.substr(0, 16)));
+  EXPECT_EQ(mic::core::default_model_dir(base, dir / "cache"), dir / "cache" / "models" / ("test-walker-" + hash.substr(0, 16)));
 
   // Where a cell is evaluated does not change its model; what shapes the
   // model does (seed, policy parameters, action budget, held-out scans).
-  EXPECT_EQ(mic::core::training_hash(ex.cells[1], 6), hash) << "split";
-  EXPECT_EQ(mic::core::training_hash(few.cells.at(0), 6), hash) << "episodes";
+  EXPECT_EQ(mic::core::training_hash(ex.cells[1]), hash) << "split";
+  EXPECT_EQ(mic::core::training_hash(few.cells.at(0)), hash) << "episodes";
   EXPECT_NE(base.hash, ex.cells[1].hash) << "the cells themselves differ";
   EXPECT_NE(base.hash, few.cells.at(0).hash);
-  std::set<std::string> distinct = {hash, mic::core::training_hash(base, 5)};
-  for (size_t i = 2; i < ex.cells.size(); ++i) distinct.insert(mic::core::training_hash(ex.cells[i], 6));
-  EXPECT_EQ(distinct.size(), 5u) << "seed, trained_steps, max_actions and heldout_scans each change the model";
+  std::set<std::string> distinct = {hash};
+  for (size_t i = 2; i < ex.cells.size(); ++i) distinct.insert(mic::core::training_hash(ex.cells[i]));
+  EXPECT_EQ(distinct.size(), 6u) << "seed, trained_steps, max_actions and heldout_scans each change the model";
+
+  // The held-out count is the config's "training" entry only, at its default
+  // too: model folders keep the key they had when it was `--heldout-scans N`.
+  for (const auto* cell : {&ex.cells[5], &ex.cells[6]}) {
+    json expected = config;
+    expected["training"]["heldout_scans"] = cell->heldout_scans;
+    EXPECT_EQ(mic::core::training_config(*cell), expected) << cell->name;
+  }
+  EXPECT_EQ(ex.cells[6].heldout_scans, 6);
+  EXPECT_FALSE(ex.cells[6].resolved.contains("training.heldout_scans")) << "the default is not in the cell's hash";
+  EXPECT_EQ(ex.cells[5].resolved["training.heldout_scans"], 5) << ex.cells[5].resolved.dump();
 }
 
 TEST(MicTrain, TrainsIntoTheDefaultFolderScoresOnValSeenAndSkipsAFinishedModel) {
@@ -223,7 +236,7 @@ TEST(ModelPreparer, AModelTrainedByOtherCodeIsSaidAndUsedOnlyWithReuseStale) {
   const auto ex = load(file);
   const std::string cell = ex.cells[0].name;
   // A finished model of this cell's training config, but trained by another build of the policy.
-  json old = mic::core::training_config(ex.cells[0], 0);  // the runs hold out no scans
+  json old = mic::core::training_config(ex.cells[0]);
   old["policy"]["code"]["library"] = std::string(64, 'a');
   const fs::path stale = dir / "cache" / "models" / "test-walker-00000000000000aa";
   fs::create_directories(stale);
@@ -239,6 +252,37 @@ TEST(ModelPreparer, AModelTrainedByOtherCodeIsSaidAndUsedOnlyWithReuseStale) {
   EXPECT_EQ(actions_of(cell_dir(dir / "out2", cell)), std::set<int>{2}) << "the stale model acted";
 }
 
+// The held-out scan count shapes the model, so it keys the cell too: a cell
+// finished with one count is not tabled as the result of another (it was,
+// when the count was `mic run --heldout-scans N`).
+TEST(ModelPreparer, AnotherHeldoutCountIsAnotherCell) {
+  auto dir = mic::testing::scratch("heldout_cell", true);
+  const fs::path file = write_experiment(dir, "defaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n");
+  ASSERT_EQ(run(dir, file, "out", {}, "first.log"), 0) << text(dir / "first.log");
+  // A new cell, whose model is trained anew: 1 held-out scan of the fixture's 1 leaves nothing to train on.
+  EXPECT_EQ(run(dir, file, "out", {"training.heldout_scans=1"}, "again.log"), 1) << text(dir / "again.log");
+  EXPECT_NE(text(dir / "again.log").find("heldout_scans: 1 held-out scans of 1 train scans leaves nothing to train on"),
+            std::string::npos) << text(dir / "again.log");
+  EXPECT_NE(text(dir / "again.log").find("fixture: 1 cell(s), 12 episode(s) to run"), std::string::npos)
+      << "the finished cell of 0 held-out scans was taken for it:\n" << text(dir / "again.log");
+}
+
+// The old flag is a bad command line (exit 2) saying what to write instead.
+TEST(MicTrain, TheHeldoutScansFlagIsRefusedNamingTheAxis) {
+  auto dir = mic::testing::scratch("heldout_flag", true);
+  const fs::path file = write_experiment(dir, "defaults: {perceiver: test-rooms, policy: " + kTrainable + "}\n");
+  EXPECT_EQ(train(dir, file, {"--heldout-scans", "3"}, "train.log"), 2);
+  EXPECT_NE(text(dir / "train.log").find("mic train: --heldout-scans is gone: the held-out scan count is the experiment "
+                                         "key training.heldout_scans (default 6), part of the cell's hash; write `mic "
+                                         "train FILE training.heldout_scans=N`, or `training: {heldout_scans: N}` in the file"),
+            std::string::npos) << text(dir / "train.log");
+  EXPECT_EQ(run(dir, file, "out", {"--heldout-scans=3"}, "run.log"), 2);
+  EXPECT_NE(text(dir / "run.log").find("mic run: --heldout-scans is gone"), std::string::npos) << text(dir / "run.log");
+  EXPECT_EQ(run(dir, file, "out", {"--heldout", "3"}, "prefix.log"), 2) << "a prefix Program_options would take";
+  EXPECT_FALSE(fs::exists(dir / "out")) << "nothing runs";
+  EXPECT_FALSE(fs::exists(dir / "cache" / "models"));
+}
+
 namespace {
 // Two shards of one run (same cache) need the same model at once: one trains
 // it, the other waits for the folder's lock, then loads the finished model
@@ -252,7 +296,7 @@ TEST(ModelPreparer, TwoShardsNeedingOneModelTrainItOnce) {
   std::vector<pid_t> shards;
   for (const std::string k : {"1", "2"}) {
     shards.push_back(mic::testing::spawn({"run", file.string(), "--out", (dir / ("out" + k)).string(), "--cache-dir",
-                                          (dir / "cache").string(), "--heldout-scans", "0", "--jobs", "1",
+                                          (dir / "cache").string(), "--jobs", "1",
                                           "--shard", k + "/2"},
                                          dir / ("shard" + k + ".log")));
   }
