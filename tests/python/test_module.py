@@ -252,6 +252,7 @@ def test_the_experiment_axes_are_the_parsers(tmp_path):
     assert axes["training.r2r_per_path"]["config_key"] == "train_r2r"
     assert axes["training.synthetic_per_path"]["config_key"] == "train_synthetic"
     assert axes["training.r2r_per_path"]["hash"].startswith("cells with a trainable policy")
+    assert axes["training.heldout_scans"]["default"] == "6" and axes["training.heldout_scans"]["label"] == "heldout{}"
     # The parser refuses an unknown axis listing exactly these names.
     yaml = write(tmp_path, "bad.yaml", "split: val_seen\ndefaults: {policy: explorer}\nmatrix: {bogus: [1]}\n")
     with pytest.raises(Exception) as error:

@@ -61,6 +61,10 @@ TEST(CodeIdentity, TrainingKeysEnterOnlyTrainableCells) {
   const std::string trainable = "perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n";
   EXPECT_NE(parse(dir, "defaults: {" + trainable, r3).cells[0].hash,
             parse(dir, "defaults: {training.synthetic_per_path: 3, " + trainable, r4).cells[0].hash);
+  mic::core::PluginRegistry r5;
+  EXPECT_EQ(plain.cells[0].hash,
+            parse(dir, "defaults: {training.heldout_scans: 3, perceiver: test-rooms, policy: test-walker}\n", r5).cells[0].hash)
+      << "nor training.heldout_scans";
 }
 
 TEST(CodeIdentity, AModelFileAParameterNamesIsHashed) {

@@ -124,9 +124,31 @@ TEST(Experiment, TheTrainingBlockKeepsTheKeyTheOldSpellingHad) {
                 .find("exp.yaml:6:12: training.r2r_per_path is given both here and in defaults"),
             std::string::npos);
   const std::string unknown = error_of(dir, "training: {r2r: 1}\n" + trainable + "}\n");
-  EXPECT_NE(unknown.find("exp.yaml:6:12: training: unknown key 'r2r' (known: synthetic_per_path, r2r_per_path)"),
+  EXPECT_NE(unknown.find("exp.yaml:6:12: training: unknown key 'r2r' (known: synthetic_per_path, r2r_per_path, heldout_scans)"),
             std::string::npos)
       << unknown;
+}
+
+TEST(Experiment, TheHeldoutScanCountKeysATrainableCellOnlyWhenNotTheDefault) {
+  // The cell of the test above, its key pinned by mic 9a8f1fb: at its
+  // default (6) the count leaves it as it was; another count is another cell.
+  auto dir = mic::testing::scratch("heldout_key");
+  const std::string trainable = "defaults: {perceiver: test-rooms, policy: {name: test-walker, params: {trainable: true}}}\n";
+  auto six = parse(dir, "training: {r2r_per_path: 1, synthetic_per_path: 2, heldout_scans: 6}\n" + trainable);
+  EXPECT_EQ(six->ex.cells[0].key, "43e01247bb0b16c1");
+  EXPECT_FALSE(six->ex.cells[0].resolved.contains("training.heldout_scans")) << six->ex.cells[0].resolved.dump();
+  auto three = parse(dir, "training: {r2r_per_path: 1, synthetic_per_path: 2, heldout_scans: 3}\n" + trainable);
+  EXPECT_NE(three->ex.cells[0].key, six->ex.cells[0].key);
+  EXPECT_EQ(three->ex.cells[0].resolved["training.heldout_scans"], 3);
+  EXPECT_EQ(three->ex.cells[0].heldout_scans, 3);
+  // An axis like the others: named when it varies, its range checked.
+  auto axis = parse(dir, trainable + "matrix: {training.heldout_scans: [6, 3]}\n");
+  ASSERT_EQ(axis->ex.cells.size(), 2u);
+  EXPECT_EQ(axis->ex.cells[0].name, "heldout6");
+  EXPECT_EQ(axis->ex.cells[1].name, "heldout3");
+  EXPECT_EQ(axis->ex.cells[1].hash, parse(dir, "training: {heldout_scans: 3}\n" + trainable)->ex.cells[0].hash);
+  const std::string many = error_of(dir, "training: {heldout_scans: 101}\n" + trainable);
+  EXPECT_NE(many.find("exp.yaml:6:27: training.heldout_scans: expected at most 100"), std::string::npos) << many;
 }
 
 TEST(Experiment, TheOldTrainingSpellingIsRefusedNamingTheNewOne) {

@@ -61,7 +61,7 @@ TEST(Overrides, SetTheTrainingBlockAndItsAxes) {
   EXPECT_EQ(m->ex.cells[1].name, "syn2");
   EXPECT_EQ(m->ex.cells[1].resolved["train_synthetic"], 2);
   const std::string e = mic::testing::error_of([&] { parse(dir, {"training.r2r=1"}, body); });
-  EXPECT_NE(e.find("override 'training.r2r=1': training: unknown key 'r2r' (known: synthetic_per_path, r2r_per_path)"),
+  EXPECT_NE(e.find("override 'training.r2r=1': training: unknown key 'r2r' (known: synthetic_per_path, r2r_per_path, heldout_scans)"),
             std::string::npos)
       << e;
 }
