@@ -15,6 +15,8 @@
 namespace mic::python {
 namespace {
 using namespace mic::core;
+using mic::base::kMetricCount;
+using mic::base::kMetrics;
 using namespace pybind11::literals;
 namespace fs = std::filesystem;
 
@@ -74,8 +76,8 @@ py::dict table_row(const TableRow& r) {
              "errors"_a = r.failed, "lm_answers"_a = r.lm_answers, "lm_prompt_tokens"_a = r.lm_prompt_tokens,
              "lm_completion_tokens"_a = r.lm_completion_tokens,
              "lm_cost"_a = r.lm_cost >= 0 ? py::object(py::float_(r.lm_cost)) : py::none());
-  for (std::size_t k = 0; k < 6; ++k) {
-    const std::string key = kMetricKeys[k];
+  for (std::size_t k = 0; k < kMetricCount; ++k) {
+    const std::string key = kMetrics[k].key;
     d[key.c_str()] = r.mean[k];
     if (r.aggregate) d[(key + "_std").c_str()] = r.std[k];
     d[(key + "_interval").c_str()] = r.has_interval ? py::object(py::make_tuple(r.ci[k].lo, r.ci[k].hi)) : py::none();
@@ -93,7 +95,7 @@ py::dict read_table(const fs::path& out) {
 
 py::list read_episodes(const fs::path& cell_dir) {
   py::list out;
-  for (const auto& record : read_episode_log(cell_dir / "episodes.jsonl")) out.append(to_python(record));
+  for (const auto& record : read_episode_log(cell_dir / "episodes.jsonl")) out.append(to_python(record.to_json()));
   return out;
 }
 
@@ -186,7 +188,7 @@ void bind_agent(py::module_& m) {
            "the cell's language model, behind the shared response cache")
       .def("run_episode", [](PyAgent& a, const std::string& id) {
         const Episode& e = a.world->episode(id);
-        EpisodeResult r;
+        EpisodeRecord r;
         {
           py::gil_scoped_release unlocked;
           r = run_episode(*a.world->world, e, a.cell->max_actions, a.agent);

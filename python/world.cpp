@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "bindings.hpp"
+#include "mic/base/metrics_json.hpp"
 #include "world/environment.hpp"
 #include "world/evaluation.hpp"
 #include "world/world.hpp"
@@ -61,7 +62,7 @@ Evaluation evaluate_entries(const PyWorld& w, const std::string& split, const st
     py::gil_scoped_release unlocked;
     report = evaluate(*w.world, split, entries, subset);
   }
-  return {to_python(report.metrics.to_json()), to_python(per_episode_to_json(report.per_episode)), report.warnings,
+  return {to_python(mic::base::percent_metrics_json(report.metrics)), to_python(per_episode_to_json(report.per_episode)), report.warnings,
           report.metrics.episodes, report.split_episodes};
 }
 

@@ -7,6 +7,7 @@
 
 #include "cli/command.hpp"
 #include "mic/base/io.hpp"
+#include "mic/base/metrics_json.hpp"
 #include "world/duet_format.hpp"
 #include "world/evaluation.hpp"
 
@@ -67,14 +68,15 @@ int run_eval(const std::vector<std::string>& args) {
   for (const auto& w : report.warnings) std::cerr << "mic eval: warning: " << w << "\n";
   if (!per_episode.empty()) mic::base::write_atomic(per_episode, per_episode_to_json(report.per_episode).dump(1) + "\n");
 
-  const Metrics& m = report.metrics;
+  const mic::NavMetrics& m = report.metrics;
   if (report.subset)
     std::cerr << "mic eval: subset: " << m.episodes << " of the " << report.split_episodes << " instructions of " << split
               << " scored\n";
   const bool duet = vm.count("duet-metrics") != 0;
   const nlohmann::json duet_scores = duet ? duet_metrics(*world, split, report) : nlohmann::json();
   if (vm.count("json")) {
-    std::cout << (duet ? nlohmann::json{{"official", m.to_json()}, {"duet", duet_scores}} : m.to_json()).dump() << "\n";
+    const nlohmann::json official = mic::base::percent_metrics_json(m);
+    std::cout << (duet ? nlohmann::json{{"official", official}, {"duet", duet_scores}} : official).dump() << "\n";
     return 0;
   }
   std::printf("%s: %zu episodes%s\nTL %.2f  OSR %.2f  SR %.2f  SPL %.2f  RGS %.2f  RGSPL %.2f\n", split.c_str(), m.episodes,

@@ -11,6 +11,9 @@
 
 namespace mic::core::report {
 
+using base::kMetricCount;
+using base::kMetrics;
+
 namespace {
 // SR of a set of episodes: successes and count.
 struct Rate {
@@ -188,7 +191,7 @@ std::string cell_page(const CellAnalysis& c, bool episode_links) {
       << (episode_links ? "<a href='" + file_safe(f.instr_id) + ".html'>" + id + "</a>" : id) << "</td><td>" << esc(f.scan)
       << "</td><td>" << outcome_label(f.outcome) << "</td><td>" << f.success << "</td><td>" << f.oracle_success << "</td><td>"
       << f.rgs << "</td><td class='n'>" << num(f.trajectory_length) << "</td><td class='n'>" << num(f.goal_distance)
-      << "</td><td class='n'>" << c.cell->episodes[i].result.actions << "</td></tr>\n";
+      << "</td><td class='n'>" << c.cell->episodes[i].record.actions << "</td></tr>\n";
   }
   s << "</table>" << page_foot();
   return s.str();
@@ -202,12 +205,12 @@ std::string paired_html(const PairedComparison& c) {
     << ". OSR, SR, RGS: exact McNemar on the discordant episodes; TL, SPL, RGSPL: paired bootstrap.</p>"
     << "<table><thead><tr><th>metric</th><th>A</th><th>B</th><th>B - A</th><th>95% interval</th><th>p</th>"
        "<th>test</th></tr></thead><tbody>";
-  for (std::size_t k = 0; k < 6; ++k) {
+  for (std::size_t k = 0; k < kMetricCount; ++k) {
     const MetricDifference& m = c.metrics[k];
-    s << "<tr><td>" << kMetricKeys[k] << "</td><td>" << num(m.a) << "</td><td>" << num(m.b) << "</td><td>"
+    s << "<tr><td>" << kMetrics[k].key << "</td><td>" << num(m.a) << "</td><td>" << num(m.b) << "</td><td>"
       << (m.diff >= 0 ? "+" : "") << num(m.diff) << "</td><td>[" << num(m.ci.lo) << ", " << num(m.ci.hi) << "]</td><td>"
       << num(m.p, 4) << "</td><td>" << test_name(k);
-    if (kBinaryMetric[k]) s << " (A only " << m.a_only << ", B only " << m.b_only << ")";
+    if (kMetrics[k].binary) s << " (A only " << m.a_only << ", B only " << m.b_only << ")";
     s << "</td></tr>";
   }
   s << "</tbody></table>";

@@ -50,7 +50,7 @@ namespace {
 // Where each step decided: its viewpoint, searched forward on the trajectory
 // (a global move appends every viewpoint of the walked path, ending at the
 // next step's viewpoint, and a shortest path visits no viewpoint twice).
-std::vector<int> decision_indices(const EpisodeResult& r) {
+std::vector<int> decision_indices(const EpisodeRecord& r) {
   std::vector<int> out;
   size_t from = 0;
   for (const auto& s : r.steps) {
@@ -66,7 +66,7 @@ std::vector<int> decision_indices(const EpisodeResult& r) {
   return out;
 }
 
-bool next_to_goal(const NavGraph& g, const EpisodeResult& r, const std::set<std::string>& goals) {
+bool next_to_goal(const NavGraph& g, const EpisodeRecord& r, const std::set<std::string>& goals) {
   for (const auto& p : r.trajectory) {
     const int i = g.index(p.viewpoint);
     for (const auto& e : g.neighbors(i)) {
@@ -76,7 +76,7 @@ bool next_to_goal(const NavGraph& g, const EpisodeResult& r, const std::set<std:
   return false;
 }
 
-Outcome classify(const EpisodeFacts& f, const EpisodeResult& r, const NavGraph& g) {
+Outcome classify(const EpisodeFacts& f, const EpisodeRecord& r, const NavGraph& g) {
   if (r.failed()) return Outcome::PluginError;
   if (f.success && r.end_reason == "stop") return f.rgs ? Outcome::Solved : Outcome::WrongObject;
   if (f.oracle_success && !f.success) return Outcome::WalkedOn;
@@ -86,7 +86,7 @@ Outcome classify(const EpisodeFacts& f, const EpisodeResult& r, const NavGraph& 
 
 }  // namespace
 
-EpisodeFacts episode_facts(const World& world, const Episode& episode, const EpisodeResult& result) {
+EpisodeFacts episode_facts(const World& world, const Episode& episode, const EpisodeRecord& result) {
   EpisodeFacts f;
   f.instr_id = result.instr_id;
   f.scan = episode.scan;

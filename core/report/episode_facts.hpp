@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "runner/episode_loop.hpp"
+#include "records/episode_record.hpp"
 #include "world/world.hpp"
 
 namespace mic::core::report {
@@ -43,6 +43,6 @@ struct EpisodeFacts {
 
 // Throws std::runtime_error when the record's viewpoints are not in the
 // episode's scan (a record of another data root).
-EpisodeFacts episode_facts(const World& world, const Episode& episode, const EpisodeResult& result);
+EpisodeFacts episode_facts(const World& world, const Episode& episode, const EpisodeRecord& result);
 
 }  // namespace mic::core::report

@@ -29,7 +29,7 @@ std::string action_text(const mic::Action& a) {
   return a.obj_id >= 0 ? "stop, ground object " + std::to_string(a.obj_id) : "stop, no object";
 }
 
-std::string scores_line(const EpisodeFacts& f, const EpisodeResult& r) {
+std::string scores_line(const EpisodeFacts& f, const EpisodeRecord& r) {
   std::ostringstream s;
   s << "SR " << f.success << " · OSR " << f.oracle_success << " · RGS " << f.rgs << " · SPL " << num(f.spl) << " · TL "
     << num(f.trajectory_length) << " m · " << r.actions << " action(s), ended: " << r.end_reason;
@@ -51,7 +51,7 @@ std::string w_block(const mic::Instruction& w) {
   return s.str();
 }
 
-std::string w_history_html(const EpisodeResult& r, const std::string& id) {
+std::string w_history_html(const EpisodeRecord& r, const std::string& id) {
   std::ostringstream s;
   s << "<h3>W as it stood</h3><table><tr><th>from</th><th>W = [W<sub>I</sub>, W<sub>G</sub>, W<sub>S</sub>]</th></tr>";
   for (const auto& h : r.w_history) {
@@ -78,7 +78,7 @@ std::string toward_html(const StepRecord& st) {
   return s.str();
 }
 
-std::string steps_html(const EpisodeResult& r, const EpisodeFacts& f, const std::string& id) {
+std::string steps_html(const EpisodeRecord& r, const EpisodeFacts& f, const std::string& id) {
   std::map<int, std::vector<size_t>> prompts_at;
   for (size_t k = 0; k < r.prompt_steps.size(); ++k) prompts_at[r.prompt_steps[k]].push_back(k);
   std::set<int> replanned;
@@ -105,8 +105,8 @@ std::string steps_html(const EpisodeResult& r, const EpisodeFacts& f, const std:
 }
 
 // Who answered prompt k, in the words of lm/lm_usage.hpp's one definition.
-std::string answered_by(const EpisodeRecord& rec, size_t k) {
-  const EpisodeResult& r = rec.result;
+std::string answered_by(const EpisodeEntry& rec, size_t k) {
+  const EpisodeRecord& r = rec.record;
   if (!rec.has_timings) return "cache use not recorded";
   if (k < r.prompt_answers.size()) {
     const std::string& a = r.prompt_answers[k];
@@ -119,8 +119,8 @@ std::string answered_by(const EpisodeRecord& rec, size_t k) {
                              : "not answered by the cache (a model call, or no language model: this record does not say)";
 }
 
-std::string prompts_html(const EpisodeRecord& rec, const std::string& id) {
-  const EpisodeResult& r = rec.result;
+std::string prompts_html(const EpisodeEntry& rec, const std::string& id) {
+  const EpisodeRecord& r = rec.record;
   std::ostringstream s;
   s << "<h3>Prompts (" << r.prompts.size() << ")</h3>";
   for (size_t k = 0; k < r.prompts.size(); ++k) {
@@ -137,9 +137,9 @@ std::string prompts_html(const EpisodeRecord& rec, const std::string& id) {
   return s.str();
 }
 
-std::string timings_html(const EpisodeRecord& rec) {
+std::string timings_html(const EpisodeEntry& rec) {
   if (!rec.has_timings) return "<p class='meta'>No timings in this record.</p>";
-  const EpisodeTimings& t = rec.result.timings;
+  const EpisodeTimings& t = rec.record.timings;
   std::ostringstream s;
   s << "<h3>Timings</h3><table><tr><th>total</th><th>planners</th><th>perceiver</th><th>policy</th><th>environment</th></tr><tr>";
   for (double v : {t.total_s, t.planner_s, t.perceiver_s, t.policy_s, t.environment_s}) s << "<td class='n'>" << num(v * 1000, 1) << " ms</td>";
@@ -147,7 +147,7 @@ std::string timings_html(const EpisodeRecord& rec) {
   return s.str();
 }
 
-std::string grounding_caption(const EpisodeFacts& f, const EpisodeResult& r) {
+std::string grounding_caption(const EpisodeFacts& f, const EpisodeRecord& r) {
   std::string s = "grounded: " + (r.pred_obj_id >= 0 ? "object " + std::to_string(r.pred_obj_id) +
                                                            (f.grounded_name.empty() ? "" : " (" + f.grounded_name + ")")
                                                      : std::string("none"));
@@ -156,7 +156,7 @@ std::string grounding_caption(const EpisodeFacts& f, const EpisodeResult& r) {
 }
 
 std::string panel_html(const World& world, const Episode& ep, const Floors& floors, const EpisodePanel& p, size_t n) {
-  const EpisodeResult& r = p.record->result;
+  const EpisodeRecord& r = p.entry->record;
   const EpisodeFacts& f = p.facts;
   const std::string id = "c" + std::to_string(n) + "-";
   MapOverlay o;
@@ -175,7 +175,7 @@ std::string panel_html(const World& world, const Episode& ep, const Floors& floo
     << "'>" << outcome_label(f.outcome) << "</span> <span class='meta'>" << esc(scores_line(f, r)) << "</span></p>";
   if (!r.error.empty()) s << "<p class='badge error'>" << esc(r.error) << "</p>";
   s << map_svg(world.scan(ep.scan).graph, floors, o) << w_history_html(r, id) << steps_html(r, f, id)
-    << prompts_html(*p.record, id) << timings_html(*p.record) << "</section>";
+    << prompts_html(*p.entry, id) << timings_html(*p.entry) << "</section>";
   return s.str();
 }
 
@@ -199,7 +199,7 @@ std::string episode_page(const World& world, const Episode& episode, const Floor
 }
 
 std::string episode_summary(const Episode& episode, const EpisodePanel& p) {
-  const EpisodeResult& r = p.record->result;
+  const EpisodeRecord& r = p.entry->record;
   std::ostringstream s;
   s << episode.instr_id << " in " << p.cell->name << ": " << outcome_label(p.facts.outcome) << "\n  "
     << scores_line(p.facts, r) << "\n  instruction: " << episode.instruction << "\n  walk:";

@@ -17,7 +17,7 @@ namespace mic::core::report {
 
 struct EpisodePanel {
   const CellRun* cell = nullptr;
-  const EpisodeRecord* record = nullptr;
+  const EpisodeEntry* entry = nullptr;
   EpisodeFacts facts;
 };
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "mic/base/io.hpp"
-#include "runner/results_store.hpp"
+#include "records/episode_log.hpp"
 #include "world/parallel.hpp"
 
 namespace mic::core::report {
@@ -11,24 +11,28 @@ namespace mic::core::report {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const EpisodeRecord* CellRun::find(const std::string& instr_id) const {
+const EpisodeEntry* CellRun::find(const std::string& instr_id) const {
   auto it = by_id.find(instr_id);
   return it == by_id.end() ? nullptr : &episodes[it->second];
 }
 
 namespace {
-EpisodeRecord to_record(const json& j) {
-  EpisodeRecord r;
-  r.result = EpisodeResult::from_json(j);
-  r.has_timings = j.contains("timings");
-  for (const auto& p : j.at("prompts")) {
-    json extra = json::object();
-    for (const auto& [k, v] : p.items()) {
-      if (k != "source" && k != "prompt" && k != "completion" && k != "cached" && k != "step" && k != "answered_by") extra[k] = v;
+// What the episode page shows of each prompt beside its text, in the
+// record's words: its token counts and, where the record kept timings, its
+// cost and seconds.
+EpisodeEntry entry_of(EpisodeRecord record) {
+  EpisodeEntry e;
+  e.has_timings = record.has_timings;
+  for (const auto& p : record.prompts) {
+    json extra = {{"prompt_tokens", p.prompt_tokens}, {"completion_tokens", p.completion_tokens}};
+    if (e.has_timings) {
+      extra["cost"] = p.cost;
+      extra["seconds"] = p.seconds;
     }
-    r.prompt_extras.push_back(std::move(extra));
+    e.prompt_extras.push_back(std::move(extra));
   }
-  return r;
+  e.record = std::move(record);
+  return e;
 }
 }  // namespace
 
@@ -40,9 +44,10 @@ CellRun load_cell(const fs::path& cell_dir) {
   c.group = c.config.value("group", c.name);
   c.marks = c.config.value("marks", "");
   c.split = c.config.at("config").at("split").get<std::string>();
-  std::map<std::string, EpisodeRecord> by_id;
-  for (const auto& j : read_episode_log(cell_dir / "episodes.jsonl")) {
-    by_id.emplace(j.at("instr_id").get<std::string>(), to_record(j));
+  std::map<std::string, EpisodeEntry> by_id;
+  for (auto& r : read_episode_log(cell_dir / "episodes.jsonl")) {
+    std::string id = r.instr_id;
+    by_id.emplace(std::move(id), entry_of(std::move(r)));
   }
   for (const auto& id : c.config.at("episode_ids")) {
     auto it = by_id.find(id.get<std::string>());

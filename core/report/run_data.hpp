@@ -10,25 +10,26 @@
 
 #include <nlohmann/json.hpp>
 
-#include "runner/episode_loop.hpp"
+#include "records/episode_record.hpp"
 #include "world/world.hpp"
 
 namespace mic::core::report {
 
-struct EpisodeRecord {
-  EpisodeResult result;
-  // Per prompt, the fields of its record beyond source, prompt, completion,
-  // cached and step (e.g. token counts, when the run recorded them).
+// An episode as its pages show it: the record, and per prompt what the page
+// lists beside its text (token counts; cost and seconds where the record
+// kept timings), in the order of the keys.
+struct EpisodeEntry {
+  EpisodeRecord record;
   std::vector<nlohmann::json> prompt_extras;
-  bool has_timings = false;
+  bool has_timings = false;  // the record's (tests set it)
 };
 
 struct CellRun {
   std::string name, folder, group, split, marks;
   nlohmann::json config;  // config.json
-  std::vector<EpisodeRecord> episodes;  // in the config's episode order (those finished)
+  std::vector<EpisodeEntry> episodes;  // in the config's episode order (those finished)
   std::map<std::string, size_t> by_id;  // instr_id -> index into episodes
-  const EpisodeRecord* find(const std::string& instr_id) const;
+  const EpisodeEntry* find(const std::string& instr_id) const;
 };
 
 struct RunData {

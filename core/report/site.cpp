@@ -67,7 +67,7 @@ CellAnalysis analyse(const World& world, const CellRun& cell) {
   a.cell = &cell;
   a.facts.resize(cell.episodes.size());
   parallel_for(cell.episodes.size(), [&](size_t i) {
-    const EpisodeResult& r = cell.episodes[i].result;
+    const EpisodeRecord& r = cell.episodes[i].record;
     a.facts[i] = episode_facts(world, episode_of(world, cell, r.instr_id), r);
   });
   return a;
@@ -173,13 +173,13 @@ SiteStats write_report_site(const fs::path& run_dir, const fs::path& out, const 
   // The index's sample episodes (the first cell's first ids), from the records in memory.
   std::vector<std::string> sample_ids;
   for (size_t k = 0; !run.cells.empty() && k < run.cells[0].episodes.size() && k < opt.samples; ++k)
-    sample_ids.push_back(run.cells[0].episodes[k].result.instr_id);
+    sample_ids.push_back(run.cells[0].episodes[k].record.instr_id);
   ro.read_log = [&](const fs::path& log) {
-    std::vector<nlohmann::json> out;
+    std::vector<EpisodeRecord> out;
     for (const auto& c : run.cells) {
       if (c.folder != log.parent_path().filename().string()) continue;
       for (const auto& id : sample_ids) {
-        if (const EpisodeRecord* r = c.find(id)) out.push_back(r->result.to_json(r->has_timings));
+        if (const EpisodeEntry* e = c.find(id)) out.push_back(e->record);
       }
     }
     return out;
@@ -226,9 +226,9 @@ ShownEpisode show_episode(const fs::path& cell_dir, const std::string& instr_id,
   const auto world = load_world(run, data_root, cache_dir);
   std::vector<EpisodePanel> panels;
   for (const auto& c : run.cells) {
-    const EpisodeRecord* rec = c.find(instr_id);
+    const EpisodeEntry* rec = c.find(instr_id);
     if (!rec) throw std::runtime_error(c.folder + "/episodes.jsonl: no episode " + instr_id + " (not finished, or not in this cell)");
-    panels.push_back({&c, rec, episode_facts(*world, episode_of(*world, c, instr_id), rec->result)});
+    panels.push_back({&c, rec, episode_facts(*world, episode_of(*world, c, instr_id), rec->record)});
   }
   const Episode& ep = episode_of(*world, run.cells.front(), instr_id);
   const std::string rel = panels.size() == 1 ? episode_href(*panels[0].cell, instr_id)

@@ -14,15 +14,17 @@ namespace mic::core {
 using nlohmann::json;
 
 namespace {
-// summary.json's per-episode keys, in kMetricKeys order.
-const char* const kEpisodeKeys[6] = {"trajectory_length", "oracle_success", "success", "spl", "rgs", "rgspl"};
+using base::kMetricCount;
+using base::kMetrics;
 
+// Episode e's score of metric k (summary.json's per-episode key), as shown.
 double episode_value(const json& e, std::size_t k, const std::string& where) {
-  const auto it = e.find(kEpisodeKeys[k]);
+  const char* key = kMetrics[k].episode_key;
+  const auto it = e.find(key);
   if (it == e.end() || !(it->is_number() || it->is_boolean()))
-    throw base::InputError(where, std::string("per_episode[].") + kEpisodeKeys[k], "expected a number or a boolean");
+    throw base::InputError(where, std::string("per_episode[].") + key, "expected a number or a boolean");
   const double v = it->is_boolean() ? (it->get<bool>() ? 1.0 : 0.0) : it->get<double>();
-  return k == 0 ? v : 100 * v;
+  return kMetrics[k].scale * v;
 }
 
 using base::fixed;
@@ -38,7 +40,7 @@ EpisodeScores EpisodeScores::of_summary(const json& summary, const std::string& 
     const auto scan = e.find("scan");
     s.has_scans = s.has_scans && scan != e.end();
     s.scans.push_back(scan != e.end() ? scan->get<std::string>() : "");
-    for (std::size_t k = 0; k < 6; ++k) s.values[k].push_back(episode_value(e, k, where));
+    for (std::size_t k = 0; k < kMetricCount; ++k) s.values[k].push_back(episode_value(e, k, where));
   }
   return s;
 }
@@ -58,7 +60,7 @@ EpisodeScores average_by_episode(const std::vector<const EpisodeScores*>& cells)
         for (auto& v : out.values) v.push_back(0);
       }
       count[it->second] += 1;
-      for (std::size_t k = 0; k < 6; ++k) out.values[k][it->second] += c->values[k][i];
+      for (std::size_t k = 0; k < kMetricCount; ++k) out.values[k][it->second] += c->values[k][i];
     }
   }
   for (auto& v : out.values)
@@ -66,17 +68,17 @@ EpisodeScores average_by_episode(const std::vector<const EpisodeScores*>& cells)
   return out;
 }
 
-std::array<stats::Interval, 6> metric_intervals(const EpisodeScores& scores, const stats::BootstrapOptions& options) {
+PerMetric<stats::Interval> metric_intervals(const EpisodeScores& scores, const stats::BootstrapOptions& options) {
   if (options.by_scan && !scores.has_scans)
     throw std::runtime_error("the per-episode scores name no scans (summary.json written before mic kept them)");
   const std::vector<std::vector<double>> columns(scores.values.begin(), scores.values.end());
   const auto ci = stats::bootstrap_means(columns, stats::cluster_index(scores.scans), options);
-  std::array<stats::Interval, 6> out;
-  for (std::size_t k = 0; k < 6; ++k) out[k] = ci[k];
+  PerMetric<stats::Interval> out;
+  for (std::size_t k = 0; k < kMetricCount; ++k) out[k] = ci[k];
   return out;
 }
 
-const char* test_name(std::size_t metric) { return kBinaryMetric[metric] ? "exact McNemar" : "paired bootstrap"; }
+const char* test_name(std::size_t metric) { return kMetrics[metric].binary ? "exact McNemar" : "paired bootstrap"; }
 
 PairedComparison compare_scores(const std::string& a_name, const EpisodeScores& a, const std::string& b_name,
                                 const EpisodeScores& b, const stats::BootstrapOptions& options) {
@@ -98,38 +100,38 @@ PairedComparison compare_scores(const std::string& a_name, const EpisodeScores& 
   std::vector<std::string> scans;
   for (const auto& [i, j] : pairs) scans.push_back(a.scans[i]);
   out.scans = std::set<std::string>(scans.begin(), scans.end()).size();
-  for (std::size_t k = 0; k < 6; ++k) {
+  for (std::size_t k = 0; k < kMetricCount; ++k) {
     MetricDifference& m = out.metrics[k];
     for (std::size_t n = 0; n < pairs.size(); ++n) {
       const double va = a.values[k][pairs[n].first], vb = b.values[k][pairs[n].second];
       m.a += va / static_cast<double>(pairs.size());
       m.b += vb / static_cast<double>(pairs.size());
       diffs[k][n] = vb - va;
-      m.a_only += kBinaryMetric[k] && va > vb;
-      m.b_only += kBinaryMetric[k] && vb > va;
+      m.a_only += kMetrics[k].binary && va > vb;
+      m.b_only += kMetrics[k].binary && vb > va;
     }
     m.diff = m.b - m.a;
   }
   const auto dist = stats::bootstrap_distribution(diffs, stats::cluster_index(scans), options);
   const double tail = (1 - options.level) / 2;
-  for (std::size_t k = 0; k < 6; ++k) {
+  for (std::size_t k = 0; k < kMetricCount; ++k) {
     std::vector<double> d(dist.size());
     for (std::size_t r = 0; r < dist.size(); ++r) d[r] = dist[r][k];
     MetricDifference& m = out.metrics[k];
     m.ci = {stats::quantile(d, tail), stats::quantile(d, 1 - tail)};
-    m.p = kBinaryMetric[k] ? stats::mcnemar_exact_p(m.a_only, m.b_only) : stats::bootstrap_p(d);
+    m.p = kMetrics[k].binary ? stats::mcnemar_exact_p(m.a_only, m.b_only) : stats::bootstrap_p(d);
   }
   return out;
 }
 
 json PairedComparison::to_json() const {
   json metrics = json::object();
-  for (std::size_t k = 0; k < 6; ++k) {
+  for (std::size_t k = 0; k < kMetricCount; ++k) {
     const MetricDifference& m = this->metrics[k];
     json j = {{"a", m.a}, {"b", m.b}, {"difference", m.diff}, {"interval", {m.ci.lo, m.ci.hi}}, {"p", m.p},
               {"test", test_name(k)}};
-    if (kBinaryMetric[k]) j["discordant"] = {{"a_only", m.a_only}, {"b_only", m.b_only}};
-    metrics[kMetricKeys[k]] = std::move(j);
+    if (kMetrics[k].binary) j["discordant"] = {{"a_only", m.a_only}, {"b_only", m.b_only}};
+    metrics[kMetrics[k].key] = std::move(j);
   }
   return {{"a", a}, {"b", b}, {"episodes", episodes}, {"scans", scans}, {"unpaired", unpaired},
           {"difference", "b - a"}, {"level", options.level}, {"interval_method", options.describe()},
@@ -145,12 +147,12 @@ std::string PairedComparison::text() const {
   std::snprintf(line, sizeof line, "%-6s %8s %8s %8s  %-18s %7s  %s\n", "metric", "A", "B", "B - A", "interval", "p",
                 "test");
   out += line;
-  for (std::size_t k = 0; k < 6; ++k) {
+  for (std::size_t k = 0; k < kMetricCount; ++k) {
     const MetricDifference& m = metrics[k];
     const std::string ci = "[" + fixed(m.ci.lo, 2) + ", " + fixed(m.ci.hi, 2) + "]";
     std::string test = test_name(k);
-    if (kBinaryMetric[k]) test += " (A only " + std::to_string(m.a_only) + ", B only " + std::to_string(m.b_only) + ")";
-    std::snprintf(line, sizeof line, "%-6s %8.2f %8.2f %+8.2f  %-18s %7.4f  %s\n", kMetricKeys[k], m.a, m.b, m.diff,
+    if (kMetrics[k].binary) test += " (A only " + std::to_string(m.a_only) + ", B only " + std::to_string(m.b_only) + ")";
+    std::snprintf(line, sizeof line, "%-6s %8.2f %8.2f %+8.2f  %-18s %7.4f  %s\n", kMetrics[k].key, m.a, m.b, m.diff,
                   ci.c_str(), m.p, test.c_str());
     out += line;
   }

@@ -15,17 +15,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mic/base/metrics_json.hpp"
 #include "stats/stats.hpp"
 
 namespace mic::core {
 
-// Per metric of kMetricKeys (TL, OSR, SR, SPL, RGS, RGSPL): one score per
-// episode, yes/no for OSR, SR and RGS.
-inline constexpr bool kBinaryMetric[6] = {false, true, true, false, true, false};
+// Per metric of mic/base/metrics_json.hpp's kMetrics (TL, OSR, SR, SPL,
+// RGS, RGSPL): one score per episode, yes/no for OSR, SR and RGS (binary).
+using base::PerMetric;
 
 struct EpisodeScores {
   std::vector<std::string> ids, scans;
-  std::array<std::vector<double>, 6> values;  // TL in metres, rates in percent (0 or 100 for binary ones)
+  PerMetric<std::vector<double>> values;  // TL in metres, rates in percent (0 or 100 for binary ones)
   bool has_scans = true;  // false: a summary.json written before mic kept each episode's scan
 
   std::size_t size() const { return ids.size(); }
@@ -38,7 +39,7 @@ struct EpisodeScores {
 EpisodeScores average_by_episode(const std::vector<const EpisodeScores*>& cells);
 
 // The 95% (options.level) interval of each metric's mean.
-std::array<stats::Interval, 6> metric_intervals(const EpisodeScores& scores, const stats::BootstrapOptions& options);
+PerMetric<stats::Interval> metric_intervals(const EpisodeScores& scores, const stats::BootstrapOptions& options);
 
 struct MetricDifference {
   double a = 0, b = 0, diff = 0;  // means over the paired episodes; diff = b - a
@@ -52,7 +53,7 @@ struct PairedComparison {
   std::size_t episodes = 0, scans = 0;  // paired episodes and their scans
   std::size_t unpaired = 0;             // episodes of one cell only (left out)
   stats::BootstrapOptions options;
-  std::array<MetricDifference, 6> metrics;
+  PerMetric<MetricDifference> metrics;
 
   nlohmann::json to_json() const;
   std::string text() const;  // the table `mic compare` prints

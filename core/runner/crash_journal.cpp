@@ -152,14 +152,14 @@ CellJournal take_crash_journal(const fs::path& cell_dir, const std::string& prev
   return out;
 }
 
-nlohmann::json crash_record(const Episode& episode, const std::string& error) {
-  EpisodeResult r;
+EpisodeRecord crash_record(const Episode& episode, const std::string& error) {
+  EpisodeRecord r;
   r.instr_id = episode.instr_id;
   r.trajectory = {{episode.path.front(), episode.heading, 0.0}};
   r.end_reason = "error";
   r.error = error;
   r.w.high_level = episode.instruction;
-  return r.to_json();
+  return r;
 }
 
 }  // namespace mic::core

@@ -32,6 +32,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "records/episode_record.hpp"
 #include "world/episodes.hpp"
 
 namespace mic::core {
@@ -94,6 +95,6 @@ struct CellJournal {
 CellJournal take_crash_journal(const std::filesystem::path& cell_dir, const std::string& previous_end = "");
 
 // An episode record for a crashed episode: the start viewpoint, no object.
-nlohmann::json crash_record(const Episode& episode, const std::string& error);
+EpisodeRecord crash_record(const Episode& episode, const std::string& error);
 
 }  // namespace mic::core

@@ -23,10 +23,9 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "lm/lm_usage.hpp"
 #include "mic/mic.hpp"
+#include "records/episode_record.hpp"
 #include "world/environment.hpp"
 #include "world/world.hpp"
 
@@ -46,55 +45,6 @@ struct Agent {
   GlobalMoves moves = GlobalMoves::kShortestPath;
   // The cell's seed: the plugins' episode keys are made for it (mic::episode_key).
   std::uint64_t seed = 0;
-};
-
-struct StepRecord {
-  int step = 0;
-  std::string viewpoint;
-  std::vector<std::string> candidates;  // the observation's, parallel to perception.toward_candidates
-  mic::Perception perception;
-  mic::Action action;
-};
-
-// W as it stood from a step on (recorded whenever a planner changed it).
-struct InstructionSnapshot {
-  int step = 0;  // -1: after begin_episode
-  mic::Instruction w;
-};
-
-struct EpisodeTimings {
-  double total_s = 0, planner_s = 0, perceiver_s = 0, policy_s = 0, environment_s = 0;
-};
-
-struct EpisodeResult {
-  std::string instr_id;
-  std::vector<TrajectoryPoint> trajectory;
-  int pred_obj_id = -1;
-  int actions = 0;
-  std::string end_reason;  // "stop", "max_actions", or the failure
-  std::string error;       // empty unless the episode failed
-  std::string infrastructure_error;  // set with error: not a result, the episode is to be rerun
-  mic::Instruction w;      // the final W
-  std::vector<InstructionSnapshot> w_history;
-  std::vector<StepRecord> steps;
-  std::vector<mic::PromptRecord> prompts;
-  // The step each prompt was made at (-1: begin_episode), parallel to
-  // prompts; empty in records written before it was kept.
-  std::vector<int> prompt_steps;
-  // Who answered each prompt record, parallel to prompts: "model", "cache",
-  // or "none" (no language model: e.g. a retrieved demonstration); empty in
-  // records written before it was kept (lm/lm_usage.hpp's LmAnswerLog).
-  std::vector<std::string> prompt_answers;
-  EpisodeTimings timings;
-  LmUsage lm;  // every LM call its plugins made (counted by the core's cache wrapper)
-
-  bool failed() const { return !error.empty(); }
-  bool unfinished() const { return !infrastructure_error.empty(); }
-  // One line of episodes.jsonl. `with_timings` false leaves out what differs
-  // between identical runs (timings, cache hits, costs, the "lm" totals),
-  // for comparisons; prompts keep their token counts, which do not differ.
-  nlohmann::json to_json(bool with_timings = true) const;
-  static EpisodeResult from_json(const nlohmann::json& j);  // throws nlohmann::json::exception on bad input
 };
 
 // Steps one episode with the agent's planners and perceiver; the caller's
@@ -128,7 +78,7 @@ class EpisodeStepper {
   const std::vector<mic::PromptRecord>& prompts() const { return result_.prompts; }
 
   // The result so far (final once done()).
-  EpisodeResult result() const;
+  EpisodeRecord result() const;
 
  private:
   template <class Fn>
@@ -138,7 +88,7 @@ class EpisodeStepper {
   Agent& agent_;
   Environment env_;
   mic::EpisodeView view_;
-  EpisodeResult result_;
+  EpisodeRecord result_;
   mic::Observation observation_;
   StepRecord current_;
   bool sensed_ = false;
@@ -148,7 +98,7 @@ class EpisodeStepper {
 
 // Runs one episode: the stepper with the agent's policy. Throws only when the
 // episode cannot be set up (scan not loaded).
-EpisodeResult run_episode(const World& world, const Episode& episode, int max_actions, Agent& agent);
+EpisodeRecord run_episode(const World& world, const Episode& episode, int max_actions, Agent& agent);
 
 // Adds the time spent in `fn` to `total`.
 template <class Fn>
@@ -177,7 +127,7 @@ bool EpisodeStepper::guarded(const std::string& label, double& seconds, Fn&& fn)
   LmUsageScope lm_scope(result_.lm);
   LmAnswerLog answers;
   struct Label {  // on every way out, the call's new prompt records
-    EpisodeResult& r;
+    EpisodeRecord& r;
     LmAnswerLog& log;
     std::size_t from;
     ~Label() {

@@ -9,6 +9,7 @@
 
 #include "mic/base/io.hpp"
 #include "mic/base/sha256.hpp"
+#include "records/episode_record.hpp"
 #include "runner/code_identity.hpp"
 #include "runner/experiment_parser.hpp"
 #include "runner/yaml_json.hpp"
@@ -454,9 +455,9 @@ json plugin_json(const PluginChoice& pc, const Experiment& ex) {
 json resolved_config(const CellConfig& cell, const Experiment& ex) {
   json planners = json::array();
   for (const auto& pc : cell.planners) planners.push_back(plugin_json(pc, ex));
-  // "format": the plugin ABI, so results of another contract (another W
-  // and record layout) never share a folder with these.
-  json j = {{"format", MIC_PLUGIN_ABI_VERSION},
+  // "format": the record format (records/episode_record.hpp), so records of
+  // another layout never share a folder with these.
+  json j = {{"format", kRecordFormat},
             {"mic", MIC_VERSION},
             {"split", cell.split},
             {"episodes", cell.episodes.to_json()},

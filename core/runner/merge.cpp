@@ -75,7 +75,7 @@ std::vector<json> read_shard_manifests(const MergeOptions& opt, std::map<int, fs
 struct MergedCell {
   json config;
   std::string folder;
-  std::vector<json> records;
+  std::vector<EpisodeRecord> records;
 };
 
 // Cell `c`'s episodes from every shard: each inside its shard's slice, none
@@ -92,7 +92,7 @@ MergedCell gather_cell(const MergeOptions& opt, const std::vector<json>& manifes
     const std::set<std::string> slice(mc["shard_episodes"].begin(), mc["shard_episodes"].end());
     std::vector<std::string> foreign, dupes;
     for (auto& r : read_episode_log(dir / "episodes.jsonl")) {
-      const std::string id = r["instr_id"].get<std::string>();
+      const std::string id = r.instr_id;
       if (!slice.count(id)) foreign.push_back(id);
       auto [it, fresh] = seen.emplace(id, dir);
       if (!fresh) dupes.push_back(id + " (also in " + it->second.string() + ")");
@@ -191,7 +191,7 @@ MatrixTable merge_shards(const MergeOptions& opt) {
     fs::create_directories(dir);
     write_atomic(dir / "config.json", cell.config.dump(2) + "\n");
     std::string log;
-    for (const auto& r : cell.records) log += r.dump() + "\n";
+    for (const auto& r : cell.records) log += r.to_json().dump() + "\n";
     write_atomic(dir / "episodes.jsonl", log);
     finalize_cell(*world, cell.config, cell.records, dir);
   }

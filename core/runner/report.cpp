@@ -15,6 +15,8 @@
 
 namespace mic::core {
 
+using base::kMetricCount;
+using base::kMetrics;
 using base::read_json;
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -44,9 +46,9 @@ std::string bar_chart(const MatrixTable& t, size_t metric) {
   if (max <= 0) max = 1;
   const int h = static_cast<int>(t.rows.size()) * row_h + 2 * pad;
   std::ostringstream s;
-  s << "<figure><figcaption>" << kMetricKeys[metric] << (metric == 0 ? " (m)" : " (%)") << "</figcaption>"
+  s << "<figure><figcaption>" << kMetrics[metric].key << " (" << kMetrics[metric].unit << ")</figcaption>"
     << "<svg xmlns='http://www.w3.org/2000/svg' width='" << label_w + bar_w + 70 << "' height='" << h
-    << "' role='img' aria-label='" << kMetricKeys[metric] << "'>";
+    << "' role='img' aria-label='" << kMetrics[metric].key << "'>";
   for (size_t i = 0; i < t.rows.size(); ++i) {
     const TableRow& r = t.rows[i];
     const int y = pad + static_cast<int>(i) * row_h;
@@ -69,7 +71,7 @@ std::string bar_chart(const MatrixTable& t, size_t metric) {
 std::string table_html(const MatrixTable& t, const std::map<std::string, std::string>& links) {
   std::ostringstream s;
   s << "<table><thead><tr><th>Cell</th>";
-  for (const char* k : kMetricKeys) s << "<th>" << k << "</th>";
+  for (const auto& m : kMetrics) s << "<th>" << m.key << "</th>";
   s << "<th>Episodes</th><th>Errors</th></tr></thead><tbody>\n";
   for (const auto& r : t.rows) {
     s << "<tr" << (r.aggregate ? " class='agg'" : "") << "><td>" << esc(r.cell)
@@ -77,7 +79,7 @@ std::string table_html(const MatrixTable& t, const std::map<std::string, std::st
       << (r.marks.empty() ? "" : " <span class='mark'>" + esc(r.marks) + "</span>");
     if (auto l = links.find(r.folder); !r.folder.empty() && l != links.end()) s << " <a href='" << esc(l->second) << "'>episodes</a>";
     s << "</td>";
-    for (size_t k = 0; k < 6; ++k) {
+    for (size_t k = 0; k < kMetricCount; ++k) {
       s << "<td>" << (!r.scored ? std::string("n/a") : num(r.mean[k]) + (r.aggregate ? " ± " + num(r.std[k]) : ""));
       if (r.has_interval) s << " <small>[" << num(r.ci[k].lo, 1) << ", " << num(r.ci[k].hi, 1) << "]</small>";
       s << "</td>";
@@ -89,12 +91,12 @@ std::string table_html(const MatrixTable& t, const std::map<std::string, std::st
     s << "<h3>Difference to the baseline " << esc(t.options.baseline) << "</h3><p class='meta'>Row - baseline, paired by "
          "episode, [95% interval]; * p &lt; 0.05 after Holm's correction over the " << t.comparisons
       << " comparisons (exact McNemar for OSR, SR, RGS; paired bootstrap for TL, SPL, RGSPL).</p><table><thead><tr><th>Cell</th>";
-    for (const char* k : kMetricKeys) s << "<th>Δ" << k << "</th>";
+    for (const auto& m : kMetrics) s << "<th>Δ" << m.key << "</th>";
     s << "</tr></thead><tbody>\n";
     for (const auto& r : t.rows) {
       if (!r.has_baseline_difference) continue;
       s << "<tr><td>" << esc(r.cell) << (r.marks.empty() ? "" : " <span class='mark'>" + esc(r.marks) + "</span>") << "</td>";
-      for (size_t k = 0; k < 6; ++k) {
+      for (size_t k = 0; k < kMetricCount; ++k) {
         const BaselineDifference& d = r.vs_baseline;
         s << "<td>" << (d.diff[k] >= 0 ? "+" : "") << num(d.diff[k]) << " <small>[" << num(d.ci[k].lo, 1) << ", "
           << num(d.ci[k].hi, 1) << "] p " << num(d.p_holm[k], 3) << "</small>" << (d.significant(k) ? " *" : "") << "</td>";
@@ -111,18 +113,17 @@ std::string table_html(const MatrixTable& t, const std::map<std::string, std::st
   return s.str();
 }
 
-// W as results store it (episode_loop.cpp): fields plus their one rendering.
-std::string w_html(const json& w) {
+// W in its one rendering (mic::render_goal, mic::rendered_steps).
+std::string w_html(const mic::Instruction& w) {
   std::ostringstream s;
-  s << "<div class='w'><div><b>W<sub>I</sub></b> " << esc(w.value("high_level", "")) << "</div>";
-  const json& rendered = w.at("rendered");
-  const std::string goal = rendered.value("goal", "");
-  if (!goal.empty()) s << "<div><b>W<sub>G</sub></b> " << esc(goal) << " <small>(" << esc(w["goal"].value("source", "")) << ")</small></div>";
-  if (!w["steps"].empty()) {
+  s << "<div class='w'><div><b>W<sub>I</sub></b> " << esc(w.high_level) << "</div>";
+  const std::string goal = mic::render_goal(w.goal);
+  if (!goal.empty()) s << "<div><b>W<sub>G</sub></b> " << esc(goal) << " <small>(" << esc(w.goal.source) << ")</small></div>";
+  if (!w.steps.empty()) {
     s << "<div><b>W<sub>S</sub></b><ol>";
-    for (std::size_t k = 0; k < w["steps"].size(); ++k)
-      s << "<li>" << esc(rendered["steps"][k].get<std::string>()) << " <small>(" << esc(w["steps"][k].value("origin", ""))
-        << ")</small></li>";
+    const std::vector<std::string> steps = mic::rendered_steps(w);
+    for (std::size_t k = 0; k < w.steps.size(); ++k)
+      s << "<li>" << esc(steps[k]) << " <small>(" << esc(w.steps[k].origin) << ")</small></li>";
     s << "</ol></div>";
   }
   return s.str() + "</div>";
@@ -199,18 +200,18 @@ std::string render_report(const fs::path& out, const ReportOptions& options) {
   for (const auto& n : table.notes) s << "<p class='meta'>" << esc(n) << "</p>\n";
   s << "<h2>Metrics</h2>\n";
   if (!table.rows.empty()) {
-    for (size_t k = 0; k < 6; ++k) s << bar_chart(table, k);
+    for (size_t k = 0; k < kMetricCount; ++k) s << bar_chart(table, k);
   }
   s << lm_usage_html(out, manifest);
 
   // Sample episodes: the first ids of the first cell, shown for every cell.
-  std::vector<std::pair<std::string, std::map<std::string, json>>> cells;  // name -> id -> record
+  std::vector<std::pair<std::string, std::map<std::string, EpisodeRecord>>> cells;  // name -> id -> record
   std::vector<std::string> sample_ids;
   for (const auto& c : manifest.at("cells")) {
     const fs::path dir = out / c.at("folder").get<std::string>();
-    std::map<std::string, json> by_id;
+    std::map<std::string, EpisodeRecord> by_id;
     for (auto& r : options.read_log ? options.read_log(dir / "episodes.jsonl") : read_episode_log(dir / "episodes.jsonl")) {
-      std::string id = r["instr_id"].get<std::string>();
+      std::string id = r.instr_id;
       by_id.emplace(std::move(id), std::move(r));
     }
     if (sample_ids.empty() && fs::exists(dir / "config.json")) {
@@ -228,14 +229,11 @@ std::string render_report(const fs::path& out, const ReportOptions& options) {
     for (const auto& [name, by_id] : cells) {
       auto it = by_id.find(id);
       if (it == by_id.end()) continue;
-      const json& r = it->second;
-      s << "<div class='cell'>" << esc(name) << "</div><div class='meta'>" << r["actions"].get<int>()
-        << " action(s), ended: " << esc(r["end_reason"].get<std::string>()) << ", predicted object "
-        << r["pred_obj_id"].get<int>() << ", " << r["prompts"].size() << " prompt(s)</div>";
-      if (!r["error"].get<std::string>().empty()) {
-        s << "<div class='err-text'>" << esc(r["error"].get<std::string>()) << "</div>";
-      }
-      s << w_html(r["w"]);
+      const EpisodeRecord& r = it->second;
+      s << "<div class='cell'>" << esc(name) << "</div><div class='meta'>" << r.actions << " action(s), ended: "
+        << esc(r.end_reason) << ", predicted object " << r.pred_obj_id << ", " << r.prompts.size() << " prompt(s)</div>";
+      if (r.failed()) s << "<div class='err-text'>" << esc(r.error) << "</div>";
+      s << w_html(r.w);
     }
     s << "</div>\n";
   }

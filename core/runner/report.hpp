@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
+#include "records/episode_record.hpp"
 
 namespace mic::core {
 
@@ -20,7 +20,7 @@ struct ReportOptions {
   std::string extra_html;  // inserted after the table (links to the other pages)
   // Reads a cell's episodes.jsonl (default: read_episode_log); a caller that
   // holds the records already may return them (the sample ids' suffice).
-  std::function<std::vector<nlohmann::json>(const std::filesystem::path& log)> read_log;
+  std::function<std::vector<EpisodeRecord>(const std::filesystem::path& log)> read_log;
 };
 
 std::string render_report(const std::filesystem::path& out, const ReportOptions& options = {});

@@ -238,11 +238,12 @@ void write_manifest(const Experiment& ex, const RunOptions& opt, const fs::path&
                  << " belong to no cell of this experiment (an earlier version of it?); they are kept, not used\n";
 }
 
-// Episodes of a plan's share that its log lacks (invalid records count as missing).
+// Episodes of a plan's share that its log lacks (lines that name no episode count as missing;
+// a record the run would reject counts as logged: the dry run does not decode records).
 size_t pending_episodes(const CellPlan& p) {
   std::vector<std::string> rejected;
   std::set<std::string> ids;
-  for (const auto& r : read_episode_log(p.dir / "episodes.jsonl", false, &rejected)) ids.insert(r["instr_id"].get<std::string>());
+  for (auto& id : read_episode_ids(p.dir / "episodes.jsonl", false, &rejected)) ids.insert(std::move(id));
   size_t n = 0;
   for (const Episode* e : p.share) n += ids.count(e->instr_id) ? 0 : 1;
   return n;
@@ -254,7 +255,7 @@ void repair_finished_log(const fs::path& log_file) {
   if (!fs::exists(log_file) || fs::file_size(log_file) == 0) return;
   std::ifstream in(log_file, std::ios::binary);
   in.seekg(-1, std::ios::end);
-  if (in.get() != '\n') read_episode_log(log_file, true);
+  if (in.get() != '\n') read_episode_ids(log_file, true);
 }
 
 void dry_run_report(const std::vector<CellPlan>& plans, const RunOptions& opt, std::ostream& log) {

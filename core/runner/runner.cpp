@@ -164,12 +164,12 @@ std::vector<std::string> record_journaled_crashes(const CellPlan& plan, EpisodeL
 RecordCheck viewpoints_known(const CellPlan& plan, const World& world) {
   auto scans = std::make_shared<std::map<std::string, std::string>>();
   for (const Episode* e : plan.episodes) (*scans)[e->instr_id] = e->scan;
-  return [scans, &world](const json& record) -> std::string {
-    const auto it = scans->find(record["instr_id"].get<std::string>());
+  return [scans, &world](const EpisodeRecord& record) -> std::string {
+    const auto it = scans->find(record.instr_id);
     if (it == scans->end() || !world.has_scan(it->second)) return "";
     const NavGraph& graph = world.scan(it->second).graph;
-    for (const auto& step : record["trajectory"]) {
-      const std::string vp = step.at(0).get<std::string>();
+    for (const auto& step : record.trajectory) {
+      const std::string& vp = step.viewpoint;
       if (!graph.contains(vp)) return "its trajectory's viewpoint '" + vp + "' is not in scan " + it->second;
     }
     return "";
@@ -196,7 +196,7 @@ void work_episodes(CellRun& run, Agent& agent, CrashSlot& slot, EpisodeLog& epis
     if (i >= end) return;
     try {
       slot.begin(run.pending[i]->instr_id);
-      EpisodeResult r = run_episode(world, *run.pending[i], max_actions, agent);
+      EpisodeRecord r = run_episode(world, *run.pending[i], max_actions, agent);
       if (r.unfinished()) {
         // Not a result: a later run retries it. Stop the cell rather than
         // send every other episode to a dead server.
@@ -205,7 +205,7 @@ void work_episodes(CellRun& run, Agent& agent, CrashSlot& slot, EpisodeLog& epis
         std::lock_guard<std::mutex> lock(run.mutex);
         if (run.infrastructure.empty()) run.infrastructure = "episode " + r.instr_id + ": " + r.infrastructure_error;
       } else {
-        episode_log.append(r.to_json());
+        episode_log.append(r);
         {
           std::lock_guard<std::mutex> lock(run.mutex);
           run.lm += r.lm;

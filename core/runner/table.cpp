@@ -15,6 +15,8 @@
 
 namespace mic::core {
 
+using base::kMetricCount;
+using base::kMetrics;
 using base::read_json;
 using base::write_atomic;
 namespace fs = std::filesystem;
@@ -52,7 +54,7 @@ TableRow cell_row(const json& config, const json& summary, std::optional<Episode
   r.episodes = summary.value("episodes", size_t{0});
   r.failed = summary.value("failed_episodes", size_t{0});
   r.scored = !summary.at("metrics").is_null();
-  for (size_t k = 0; k < 6 && r.scored; ++k) r.mean[k] = summary.at("metrics").at(kMetricKeys[k]).get<double>();
+  for (size_t k = 0; k < kMetricCount && r.scored; ++k) r.mean[k] = summary.at("metrics").at(kMetrics[k].key).get<double>();
   if (config.contains("seeds_not_crossed")) r.seeds_not_crossed = config["seeds_not_crossed"].get<std::vector<std::uint64_t>>();
   const LmUsage lm = LmUsage::of_record(summary);
   r.lm_answers = lm.model.answers + lm.cache.answers;
@@ -103,10 +105,10 @@ TableRow group_row(const std::vector<TableRow>& rows, const std::vector<size_t>&
     g.lm_prompt_tokens += r.lm_prompt_tokens;
     g.lm_completion_tokens += r.lm_completion_tokens;
     if (r.lm_cost >= 0) g.lm_cost = std::max(g.lm_cost, 0.0) + r.lm_cost;
-    for (size_t k = 0; k < 6; ++k) g.mean[k] += r.mean[k] / static_cast<double>(g.seeds);
+    for (size_t k = 0; k < kMetricCount; ++k) g.mean[k] += r.mean[k] / static_cast<double>(g.seeds);
   }
   g.episodes = ids.size() + unlisted;
-  for (size_t k = 0; k < 6; ++k) {
+  for (size_t k = 0; k < kMetricCount; ++k) {
     double ss = 0;
     for (size_t idx : members) ss += std::pow(rows[idx].mean[k] - g.mean[k], 2);
     g.std[k] = std::sqrt(ss / static_cast<double>(g.seeds - 1));
@@ -131,7 +133,7 @@ void add_baseline_differences(MatrixTable& t, const std::vector<std::optional<Ep
     const PairedComparison c = compare_scores(name, *scores[base], r.cell, *scores[i], t.options.intervals);
     r.has_baseline_difference = true;
     r.vs_baseline.episodes = c.episodes;
-    for (size_t k = 0; k < 6; ++k) {
+    for (size_t k = 0; k < kMetricCount; ++k) {
       r.vs_baseline.diff[k] = c.metrics[k].diff;
       r.vs_baseline.ci[k] = c.metrics[k].ci;
       r.vs_baseline.p[k] = c.metrics[k].p;
@@ -143,7 +145,7 @@ void add_baseline_differences(MatrixTable& t, const std::vector<std::optional<Ep
   size_t n = 0;
   for (auto& r : t.rows)
     if (r.has_baseline_difference)
-      for (size_t k = 0; k < 6; ++k) r.vs_baseline.p_holm[k] = adjusted[n++];
+      for (size_t k = 0; k < kMetricCount; ++k) r.vs_baseline.p_holm[k] = adjusted[n++];
 }
 
 }  // namespace
@@ -220,7 +222,7 @@ std::string baseline_markdown(const MatrixTable& t) {
   for (const auto& r : t.rows) {
     if (!r.has_baseline_difference) continue;
     s << "| " << r.cell << (r.marks.empty() ? "" : " " + r.marks);
-    for (size_t k = 0; k < 6; ++k) {
+    for (size_t k = 0; k < kMetricCount; ++k) {
       const BaselineDifference& d = r.vs_baseline;
       s << " | " << (d.diff[k] >= 0 ? "+" : "") << fixed(d.diff[k]) << " [" << fixed(d.ci[k].lo, 1) << ", "
         << fixed(d.ci[k].hi, 1) << "]" << (d.significant(k) ? " *" : "");
@@ -243,7 +245,7 @@ std::string MatrixTable::markdown() const {
     any_interval = any_interval || r.has_interval;
     any_unseeded = any_unseeded || !r.seeds_not_crossed.empty();
     s << "| " << label;
-    for (size_t k = 0; k < 6; ++k) s << " | " << value_text(r, k);
+    for (size_t k = 0; k < kMetricCount; ++k) s << " | " << value_text(r, k);
     s << " | " << r.episodes << " | " << r.failed << " |\n";
   }
   if (!unfinished.empty()) {
@@ -273,22 +275,22 @@ std::string MatrixTable::markdown() const {
 std::string MatrixTable::csv() const {
   std::ostringstream s;
   s << "cell,marks,split,aggregate,seeds,episodes,failed";
-  for (const char* k : kMetricKeys) s << "," << k;
-  for (const char* k : kMetricKeys) s << "," << k << "_std";
+  for (const auto& m : kMetrics) s << "," << m.key;
+  for (const auto& m : kMetrics) s << "," << m.key << "_std";
   s << ",lm_answers,lm_prompt_tokens,lm_completion_tokens,lm_cost";
-  for (const char* k : kMetricKeys) s << "," << k << "_lo," << k << "_hi";
-  for (const char* k : kMetricKeys) s << ",d" << k << ",d" << k << "_lo,d" << k << "_hi,d" << k << "_p,d" << k << "_p_holm";
+  for (const auto& m : kMetrics) s << "," << m.key << "_lo," << m.key << "_hi";
+  for (const auto& m : kMetrics) s << ",d" << m.key << ",d" << m.key << "_lo,d" << m.key << "_hi,d" << m.key << "_p,d" << m.key << "_p_holm";
   s << "\n";
   for (const auto& r : rows) {
     s << csv_field(r.cell) << "," << csv_field(r.marks) << "," << csv_field(r.split) << ","
       << (r.aggregate ? "mean" : "") << "," << r.seeds << "," << r.episodes << "," << r.failed;
-    for (size_t k = 0; k < 6; ++k) s << "," << (r.scored ? fixed(r.mean[k], 4) : "");
-    for (size_t k = 0; k < 6; ++k) s << "," << (r.aggregate ? fixed(r.std[k], 4) : "");
+    for (size_t k = 0; k < kMetricCount; ++k) s << "," << (r.scored ? fixed(r.mean[k], 4) : "");
+    for (size_t k = 0; k < kMetricCount; ++k) s << "," << (r.aggregate ? fixed(r.std[k], 4) : "");
     s << "," << r.lm_answers << "," << r.lm_prompt_tokens << "," << r.lm_completion_tokens << ","
       << (r.lm_cost >= 0 ? fixed(r.lm_cost, 6) : "");
-    for (size_t k = 0; k < 6; ++k)
+    for (size_t k = 0; k < kMetricCount; ++k)
       s << "," << (r.has_interval ? fixed(r.ci[k].lo, 4) : "") << "," << (r.has_interval ? fixed(r.ci[k].hi, 4) : "");
-    for (size_t k = 0; k < 6; ++k) {
+    for (size_t k = 0; k < kMetricCount; ++k) {
       const BaselineDifference& d = r.vs_baseline;
       if (!r.has_baseline_difference) {
         s << ",,,,,";
@@ -312,7 +314,7 @@ json MatrixTable::to_json() const {
                 {"lm", {{"answers", r.lm_answers}, {"prompt_tokens", r.lm_prompt_tokens},
                         {"completion_tokens", r.lm_completion_tokens},
                         {"cost", r.lm_cost >= 0 ? json(r.lm_cost) : json(nullptr)}}}};
-    for (size_t k = 0; k < 6; ++k) {
+    for (size_t k = 0; k < kMetricCount; ++k) {
       json m = {{"mean", r.scored ? json(r.mean[k]) : json(nullptr)}};
       if (r.aggregate) m["std"] = r.std[k];
       m["interval"] = r.has_interval ? json::array({r.ci[k].lo, r.ci[k].hi}) : json(nullptr);
@@ -321,7 +323,7 @@ json MatrixTable::to_json() const {
         m["vs_baseline"] = {{"difference", d.diff[k]}, {"interval", {d.ci[k].lo, d.ci[k].hi}}, {"p", d.p[k]},
                             {"p_holm", d.p_holm[k]}, {"test", test_name(k)}, {"significant", d.significant(k)}};
       }
-      row[kMetricKeys[k]] = std::move(m);
+      row[kMetrics[k].key] = std::move(m);
     }
     out["rows"].push_back(std::move(row));
   }

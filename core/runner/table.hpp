@@ -16,16 +16,20 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mic/base/metrics_json.hpp"
 #include "stats/stats.hpp"
 
 namespace mic::core {
 
-inline constexpr const char* kMetricKeys[] = {"TL", "OSR", "SR", "SPL", "RGS", "RGSPL"};
+// Per metric of mic/base/metrics_json.hpp's kMetrics (TL, OSR, SR, SPL,
+// RGS, RGSPL), as shown: TL in metres, the rates in percent (metrics.json's
+// numbers, kept exactly; a mic::NavMetrics holds rates in [0, 1]).
+using base::PerMetric;
 
 // A row's difference to the baseline (B = the row, A = the baseline).
 struct BaselineDifference {
-  std::array<double, 6> diff{}, p{}, p_holm{};
-  std::array<stats::Interval, 6> ci{};
+  PerMetric<double> diff{}, p{}, p_holm{};
+  PerMetric<stats::Interval> ci{};
   std::size_t episodes = 0;  // paired
   bool significant(std::size_t k, double alpha = 0.05) const { return p_holm[k] < alpha; }
 };
@@ -39,12 +43,12 @@ struct TableRow {
   bool scored = true;  // false: a split without ground truth (test); only its submission exists
   std::size_t seeds = 1;  // cells averaged (aggregate rows)
   std::size_t episodes = 0, failed = 0;  // aggregate rows: distinct episodes, failures summed
-  std::array<double, 6> mean{};  // TL in metres, the rest in percent (as metrics.json)
-  std::array<double, 6> std{};   // sample standard deviation over seeds (aggregate rows)
+  PerMetric<double> mean{};  // as metrics.json
+  PerMetric<double> std{};   // sample standard deviation over seeds (aggregate rows)
   // The 95% interval of each mean (aggregate rows: of the seed-averaged
   // episodes); absent when the summary holds no per-episode scans.
   bool has_interval = false;
-  std::array<stats::Interval, 6> ci{};
+  PerMetric<stats::Interval> ci{};
   // No plugin of the cell uses the seed: these seeds of the file's seed axis
   // were not run (this one run stands for them).
   std::vector<std::uint64_t> seeds_not_crossed;

@@ -222,22 +222,6 @@ std::unique_ptr<mic::TrainingEpisode> CellTrainingWorld::start(const std::string
   return ep;
 }
 
-namespace {
-// The official means (core/world summarize()), in the training interface's type.
-mic::NavMetrics nav_metrics(const std::vector<EpisodeScore>& scores) {
-  const Metrics m = summarize(scores);
-  mic::NavMetrics out;
-  out.tl = m.tl;
-  out.osr = m.osr;
-  out.sr = m.sr;
-  out.spl = m.spl;
-  out.rgs = m.rgs;
-  out.rgspl = m.rgspl;
-  out.episodes = m.episodes;
-  return out;
-}
-}  // namespace
-
 mic::NavMetrics CellTrainingWorld::score(const std::string& split,
                                          const std::vector<const mic::TrainingEpisode*>& finished) const {
   std::vector<EpisodeScore> scores;
@@ -248,7 +232,7 @@ mic::NavMetrics CellTrainingWorld::score(const std::string& split,
     find(split, ep->episode().instr_id);  // it belongs to the split
     scores.push_back(score_episode(*world_, ep->episode(), ep->submission()));
   }
-  return nav_metrics(scores);
+  return summarize(scores);
 }
 
 mic::NavMetrics CellTrainingWorld::evaluate(std::shared_ptr<mic::Policy> policy, const std::string& split,
@@ -260,7 +244,7 @@ mic::NavMetrics CellTrainingWorld::evaluate(std::shared_ptr<mic::Policy> policy,
   std::string first_error;
   for (const auto& id : ids) {
     const Episode& e = find(split, id);
-    const EpisodeResult r = run_episode(*world_, e, options_.max_actions, a);
+    const EpisodeRecord r = run_episode(*world_, e, options_.max_actions, a);
     if (r.failed() && failed++ == 0) first_error = id + ": " + r.error;
     scores.push_back(score_episode(*world_, e, {e.instr_id, r.trajectory, r.pred_obj_id}));
   }
@@ -268,7 +252,7 @@ mic::NavMetrics CellTrainingWorld::evaluate(std::shared_ptr<mic::Policy> policy,
   if (failed > 0)
     log(std::to_string(failed) + " of " + std::to_string(ids.size()) + " " + split +
         " episodes failed (scored as they ended); first: " + first_error);
-  return nav_metrics(scores);
+  return summarize(scores);
 }
 
 PlannerChain CellTrainingWorld::borrow_planners() {

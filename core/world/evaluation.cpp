@@ -10,7 +10,6 @@
 #include <unordered_map>
 
 #include "mic/base/io.hpp"
-#include "mic/base/metrics_json.hpp"
 
 namespace mic::core {
 
@@ -62,10 +61,6 @@ double ratio_or_one(double d, double length) {
   return denom > 0 ? d / denom : 1.0;
 }
 }  // namespace
-
-json Metrics::to_json() const {
-  return base::percent_metrics_json(mic::NavMetrics{tl, osr, sr, spl, rgs, rgspl, episodes});
-}
 
 std::vector<std::pair<std::string, const json*>> submission_items(const json& doc, const std::string& file) {
   // The official script takes a list, or a dict whose values are entries.
@@ -188,8 +183,8 @@ EpisodeScore score_episode(const World& world, const Episode& episode, const Sub
   return s;
 }
 
-Metrics summarize(const std::vector<EpisodeScore>& scores) {
-  Metrics m;
+mic::NavMetrics summarize(const std::vector<EpisodeScore>& scores) {
+  mic::NavMetrics m;
   m.episodes = scores.size();
   for (const auto& s : scores) {
     m.tl += s.trajectory_length;

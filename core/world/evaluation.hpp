@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mic/training.hpp"
 #include "world/environment.hpp"
 #include "world/world.hpp"
 
@@ -27,13 +28,6 @@ struct SubmissionEntry {
   std::string instr_id;
   std::vector<TrajectoryPoint> trajectory;
   int pred_obj_id = -1;
-};
-
-struct Metrics {
-  double tl = 0, osr = 0, sr = 0, spl = 0, rgs = 0, rgspl = 0;  // TL in metres, rates in [0, 1]
-  size_t episodes = 0;
-  // {"TL", "OSR", "SR", "SPL", "RGS", "RGSPL"}: exactly these keys, full precision, rates in percent.
-  nlohmann::json to_json() const;
 };
 
 struct EpisodeScore {
@@ -67,10 +61,12 @@ nlohmann::json per_episode_to_json(const std::vector<EpisodeScore>& scores);
 EpisodeScore score_episode(const World& world, const Episode& episode, const SubmissionEntry& entry);
 
 // Means over episodes, as the official script reports them.
-Metrics summarize(const std::vector<EpisodeScore>& scores);
+// (mic::NavMetrics: the one metrics type, from here to plugins and the
+// table; mic/base/metrics_json.hpp declares its keys, units and scale.)
+mic::NavMetrics summarize(const std::vector<EpisodeScore>& scores);
 
 struct EvaluationReport {
-  Metrics metrics;
+  mic::NavMetrics metrics;
   std::vector<EpisodeScore> per_episode;
   std::vector<std::string> warnings;  // e.g. ids not in the split (ignored, as the official script does)
   std::size_t split_episodes = 0;     // instructions in the split (metrics.episodes of them were scored)

@@ -3,8 +3,15 @@
 namespace mic::base {
 
 nlohmann::json percent_metrics_json(const mic::NavMetrics& m) {
-  return {{"TL", m.tl},         {"OSR", 100 * m.osr}, {"SR", 100 * m.sr},
-          {"SPL", 100 * m.spl}, {"RGS", 100 * m.rgs}, {"RGSPL", 100 * m.rgspl}};
+  nlohmann::json out = nlohmann::json::object();
+  for (const MetricColumn& c : kMetrics) out[c.key] = c.scale * (m.*c.field);
+  return out;
+}
+
+nlohmann::json scored_metrics_json(const mic::NavMetrics& m) {
+  nlohmann::json out = percent_metrics_json(m);
+  out["episodes"] = m.episodes;
+  return out;
 }
 
 }  // namespace mic::base

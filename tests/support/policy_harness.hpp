@@ -64,7 +64,7 @@ inline EpisodeRun run_episode(const mic::core::World& world, const mic::core::Ep
   agent.policy_name = "policy";
   agent.perceiver = std::shared_ptr<const mic::Perceiver>(&perceiver, [](const mic::Perceiver*) {});
   agent.perceiver_name = "perceiver";
-  const mic::core::EpisodeResult r = mic::core::run_episode(world, episode, max_actions, agent);
+  const mic::core::EpisodeRecord r = mic::core::run_episode(world, episode, max_actions, agent);
   EXPECT_EQ(r.error, "") << episode.instr_id;
   EpisodeRun run;
   for (const auto& s : r.steps) run.viewpoints.push_back(s.viewpoint);

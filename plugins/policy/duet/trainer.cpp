@@ -9,6 +9,7 @@
 #include "mic/base/evenly_spaced.hpp"
 #include "mic/base/hash.hpp"
 #include "mic/base/io.hpp"
+#include "mic/base/metrics_json.hpp"
 #include "train_rollout.hpp"
 
 namespace mic_duet {
@@ -23,11 +24,6 @@ std::string in(const std::string& folder, const std::string& file) { return (fs:
 
 std::uint64_t mix(std::uint64_t seed, std::int64_t iteration, const char* what) {
   return mic::fnv1a(std::string(what) + "/" + std::to_string(iteration), mic::kFnv1aOffset ^ seed);
-}
-
-nlohmann::json metrics_json(const mic::NavMetrics& m) {
-  return {{"TL", m.tl},         {"OSR", 100 * m.osr},     {"SR", 100 * m.sr}, {"SPL", 100 * m.spl},
-          {"RGS", 100 * m.rgs}, {"RGSPL", 100 * m.rgspl}, {"episodes", m.episodes}};
 }
 
 // DUET's ReverieObjectNavBatch._next_minibatch over the shuffled training
@@ -170,7 +166,7 @@ double FineTuner::validate(nlohmann::json& record) {
   }
   const double n = static_cast<double>(std::max<std::size_t>(1, m.episodes));
   m.tl /= n, m.osr /= n, m.sr /= n, m.spl /= n, m.rgs /= n, m.rgspl /= n;
-  record[p_.select_on] = metrics_json(m);
+  record[p_.select_on] = mic::base::scored_metrics_json(m);
   return 100 * m.spl;
 }
 

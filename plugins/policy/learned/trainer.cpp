@@ -14,6 +14,7 @@
 #include "dataset.hpp"
 #include "mic/base/io.hpp"
 #include "mic/base/hash.hpp"
+#include "mic/base/metrics_json.hpp"
 #include "mic/formats/npy.hpp"
 #include "mic/torch_device/device.hpp"
 
@@ -58,11 +59,6 @@ std::vector<std::string> spread(const std::vector<std::string>& ids, int count) 
   std::vector<std::string> out;
   for (int i = 0; i < count; ++i) out.push_back(ids[i * ids.size() / count]);
   return out;
-}
-
-nlohmann::json metrics_json(const mic::NavMetrics& m) {
-  return {{"TL", m.tl},         {"OSR", 100 * m.osr},     {"SR", 100 * m.sr}, {"SPL", 100 * m.spl},
-          {"RGS", 100 * m.rgs}, {"RGSPL", 100 * m.rgspl}, {"episodes", m.episodes}};
 }
 
 std::uint64_t round_seed(std::uint64_t seed, int round, const char* what) {
@@ -329,7 +325,7 @@ void Trainer::run(const std::vector<std::string>& train_ids, Progress progress, 
       const std::vector<std::string> ids = spread(world_.episodes(split), p_.val_episodes);
       if (ids.empty()) continue;
       const mic::NavMetrics m = validate(world_, a_, split, ids, spec_, 128, StopRule{kRoundStopThreshold});
-      record[split] = metrics_json(m);
+      record[split] = mic::base::scored_metrics_json(m);
       line += std::string(" | ") + split + " SR " + std::to_string(100 * m.sr) + " SPL " + std::to_string(100 * m.spl) +
               " RGS " + std::to_string(100 * m.rgs);
       if (p_.select_on == split) score = m.spl;
@@ -370,7 +366,7 @@ void Trainer::choose_stop_rule() {
   for (const double t : kStopThresholds) {
     if (ids.empty()) break;
     const mic::NavMetrics m = validate(world_, a_, p_.select_on, ids, spec_, 128, StopRule{t});
-    nlohmann::json record = metrics_json(m);
+    nlohmann::json record = mic::base::scored_metrics_json(m);
     record["stop_threshold"] = t;
     sweep.push_back(record);
     line += " " + number(t) + ": " + number(100 * m.spl);

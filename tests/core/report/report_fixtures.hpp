@@ -48,9 +48,9 @@ inline std::shared_ptr<const core::World> two_floor_world() {
 // A record that decided at the trajectory indexes `decisions` of the walk
 // `walk` (viewpoint numbers), moving to the next decision's viewpoint, then
 // (when `stop_obj` > -2) stopping there with that object.
-inline core::EpisodeResult walked(const std::vector<int>& walk, const std::vector<int>& decisions, int stop_obj,
+inline core::EpisodeRecord walked(const std::vector<int>& walk, const std::vector<int>& decisions, int stop_obj,
                                   const std::string& end_reason) {
-  core::EpisodeResult r;
+  core::EpisodeRecord r;
   r.instr_id = "7_50_0";
   for (int i : walk) r.trajectory.push_back({vp(i), 0.0, 0.0});
   for (size_t s = 0; s < decisions.size(); ++s) {

@@ -9,7 +9,7 @@ namespace {
 using namespace mic::core::report;
 using mic::report_test::walked;
 
-Outcome outcome_of(const mic::core::EpisodeResult& r) {
+Outcome outcome_of(const mic::core::EpisodeRecord& r) {
   const auto world = mic::report_test::two_floor_world();
   return episode_facts(*world, world->episodes("val_seen").front(), r).outcome;
 }

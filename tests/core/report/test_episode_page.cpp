@@ -17,26 +17,26 @@ struct PageFixture {
   PageFixture() {
     cell.name = "hli+gosp";
     cell.folder = "hli+gosp-abc";
-    EpisodeRecord rec;
-    rec.result = walked({0, 1, 2, 3}, {0, 3}, 60, "stop");  // a global move v0 -> v3, then the wrong object
-    rec.result.steps[0].candidates = {"v1", "v3"};
-    rec.result.steps[0].perception.toward_candidates = {{{"door", 0.4}}, {{"washer", 0.9}}};
-    mic::Instruction replanned = rec.result.w;
+    EpisodeEntry rec;
+    rec.record = walked({0, 1, 2, 3}, {0, 3}, 60, "stop");  // a global move v0 -> v3, then the wrong object
+    rec.record.steps[0].candidates = {"v1", "v3"};
+    rec.record.steps[0].perception.toward_candidates = {{{"door", 0.4}}, {{"washer", 0.9}}};
+    mic::Instruction replanned = rec.record.w;
     replanned.goal = {"washing machine", "laundry room", {}, "gosp"};
-    rec.result.w_history.push_back({1, replanned});
-    rec.result.prompts = {{"gosp/object", "Instruction: <b>Empty</b>", "washing machine", false},
+    rec.record.w_history.push_back({1, replanned});
+    rec.record.prompts = {{"gosp/object", "Instruction: <b>Empty</b>", "washing machine", false},
                           {"sodp/steps", "Scene: laundry", "Step 1: stop", true}};
-    rec.result.prompt_steps = {-1, 1};
-    rec.result.prompt_answers = {"model", "cache"};
+    rec.record.prompt_steps = {-1, 1};
+    rec.record.prompt_answers = {"model", "cache"};
     rec.prompt_extras = {nlohmann::json{{"prompt_tokens", 12}}, nlohmann::json::object()};
     rec.has_timings = true;
-    rec.result.timings = {0.5, 0.1, 0.2, 0.15, 0.05};
+    rec.record.timings = {0.5, 0.1, 0.2, 0.15, 0.05};
     cell.episodes.push_back(rec);
     cell.by_id["7_50_0"] = 0;
   }
   EpisodePanel panel() const {
     const auto& ep = world->episodes("val_seen").front();
-    return {&cell, &cell.episodes[0], episode_facts(*world, ep, cell.episodes[0].result)};
+    return {&cell, &cell.episodes[0], episode_facts(*world, ep, cell.episodes[0].record)};
   }
   std::string page() const {
     const auto& ep = world->episodes("val_seen").front();
@@ -72,10 +72,10 @@ TEST(EpisodePage, ShowsStepsWPromptsAndTimings) {
 
 TEST(EpisodePage, OldRecordsWithoutStepsOrTimingsStillRender) {
   PageFixture fx;
-  fx.cell.episodes[0].result.prompt_steps.clear();
+  fx.cell.episodes[0].record.prompt_steps.clear();
   fx.cell.episodes[0].has_timings = false;
-  fx.cell.episodes[0].result.prompt_answers.clear();
-  for (auto& s : fx.cell.episodes[0].result.steps) s.candidates.clear();
+  fx.cell.episodes[0].record.prompt_answers.clear();
+  for (auto& s : fx.cell.episodes[0].record.steps) s.candidates.clear();
   const std::string html = fx.page();
   EXPECT_NE(html.find("does not say at which step each prompt was made"), std::string::npos);
   EXPECT_NE(html.find("cache use not recorded"), std::string::npos);
@@ -88,7 +88,7 @@ TEST(EpisodePage, OldRecordsWithoutStepsOrTimingsStillRender) {
 // a record from before the labels says it cannot tell.
 TEST(EpisodePage, ARecordNoLanguageModelAnsweredIsNotAModelCall) {
   PageFixture fx;
-  auto& r = fx.cell.episodes[0].result;
+  auto& r = fx.cell.episodes[0].record;
   r.prompts.push_back({"sodp-retrieval/demonstration", "Empty the washing machine", "[train #3] ...", false});
   r.prompt_steps.push_back(-1);
   r.prompt_answers.push_back("none");

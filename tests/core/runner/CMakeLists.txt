@@ -1,7 +1,7 @@
 # The runner's tests. They run on a fixture world the tests write and on
 # fixture plugins (fixtures/), built into this folder, not the real plugin
 # folder, so that `mic plugins` never lists them.
-mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp test_report.cpp test_episode_record.cpp
+mic_test(test_runner test_experiment.cpp test_runner.cpp test_cli.cpp test_failures.cpp test_report.cpp
          test_code_identity.cpp test_episode_keys.cpp
          test_lm_accounting.cpp test_lm_cache_runs.cpp LIBS mic_runner)
 mic_test(test_table test_table.cpp LIBS mic_runner)

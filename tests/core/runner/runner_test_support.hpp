@@ -135,14 +135,8 @@ inline nlohmann::json run_content(const std::filesystem::path& out) {
     const std::string folder = c.at("folder").get<std::string>();
     const auto dir = out / folder;
     json records = json::array();
-    for (auto r : mic::core::read_episode_log(dir / "episodes.jsonl")) {
-      r.erase("timings");
-      r.erase("lm");  // model calls vs cache answers depend on the cache
-      for (auto& p : r["prompts"]) {
-        for (const char* k : {"cached", "cost", "seconds", "answered_by"}) p.erase(k);
-      }
-      records.push_back(r);
-    }
+    // Without what differs between identical runs (timings, cache use, costs).
+    for (const auto& r : mic::core::read_episode_log(dir / "episodes.jsonl")) records.push_back(r.to_json(false));
     // The log is in finishing order; compare in canonical order.
     std::sort(records.begin(), records.end(),
               [](const json& a, const json& b) { return a["instr_id"] < b["instr_id"]; });

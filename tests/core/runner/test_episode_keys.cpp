@@ -46,7 +46,7 @@ TEST(EpisodeKeys, NoStringAPluginReceivesNamesTheTargetObject) {
   std::set<std::string> targets;
   for (const auto& c : result.cells) {
     for (const auto& r : mic::core::read_episode_log(c.dir / "episodes.jsonl")) {
-      const std::string id = r["instr_id"];
+      const std::string& id = r.instr_id;
       targets.insert(id.substr(0, id.rfind('_')));
     }
   }

@@ -121,7 +121,7 @@ TEST(Failures, EmptyCompletionsAreWarnedAboutAndNotCached) {
   EXPECT_NE(broken.log.find("empty completion(s)"), std::string::npos) << broken.log;
   size_t recorded_empty = 0;
   for (const auto& rec : mic::core::read_episode_log(broken.result.cells[1].dir / "episodes.jsonl")) {
-    for (const auto& p : rec["prompts"]) recorded_empty += p["completion"] == "" ? 1 : 0;
+    for (const auto& p : rec.prompts) recorded_empty += p.completion.empty() ? 1 : 0;
   }
   EXPECT_GT(recorded_empty, 0u) << "the empty answers are recorded with their episodes";
   const size_t calls = mic::testing::lm_calls(dir);
@@ -130,7 +130,7 @@ TEST(Failures, EmptyCompletionsAreWarnedAboutAndNotCached) {
   auto fixed = run(dir, exp, "out2");
   EXPECT_GT(mic::testing::lm_calls(dir), calls) << "the prompts were asked again";
   for (const auto& rec : mic::core::read_episode_log(fixed.result.cells[1].dir / "episodes.jsonl")) {
-    for (const auto& p : rec["prompts"]) EXPECT_NE(p["completion"], "") << rec["instr_id"] << ": replayed from the cache";
+    for (const auto& p : rec.prompts) EXPECT_NE(p.completion, "") << rec.instr_id << ": replayed from the cache";
   }
 }
 
@@ -211,7 +211,7 @@ TEST(Failures, ANativeCrashIsTheEpisodesErrorTheRestRunsAndARerunDoesNotLoop) {
     if (!e.is_directory()) continue;
     EXPECT_EQ(logged(e.path()), 12u) << e.path();
     for (const auto& rec : mic::core::read_episode_log(e.path() / "episodes.jsonl"))
-      if (!rec["error"].get<std::string>().empty()) errors[rec["instr_id"]] = rec["error"];
+      if (rec.failed()) errors[rec.instr_id] = rec.error;
   }
   ASSERT_EQ(errors.size(), 3u);
   EXPECT_NE(errors["102_12_1"].find("signal 11 (SIGSEGV) in policy test-walker"), std::string::npos)
@@ -228,7 +228,7 @@ std::map<std::string, std::string> episode_errors(const fs::path& out) {
   for (const auto& e : fs::directory_iterator(out)) {
     if (!e.is_directory() || !fs::exists(e.path() / "episodes.jsonl")) continue;
     for (const auto& rec : mic::core::read_episode_log(e.path() / "episodes.jsonl"))
-      if (!rec["error"].get<std::string>().empty()) errors[rec["instr_id"]] = rec["error"];
+      if (rec.failed()) errors[rec.instr_id] = rec.error;
   }
   return errors;
 }

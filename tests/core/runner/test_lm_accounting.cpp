@@ -43,7 +43,8 @@ mic::core::RunResult run(const fs::path& dir, const std::string& out, std::ostri
 // Checks every record of a cell against its prompts; returns the cell's sum.
 LmUsage check_cell(const fs::path& cell_dir) {
   LmUsage sum;
-  for (const auto& r : mic::core::read_episode_log(cell_dir / "episodes.jsonl")) {
+  for (const auto& record : mic::core::read_episode_log(cell_dir / "episodes.jsonl")) {
+    const nlohmann::json r = record.to_json();  // the fields as the log writes them
     const LmUsage u = LmUsage::of_record(r);
     std::uint64_t prompt_tokens = 0, completion_tokens = 0;
     for (const auto& p : r.at("prompts")) {
@@ -192,9 +193,10 @@ TEST(LmAccounting, TheClosingLinesTheTableTheReportAndTheRecordsAgree) {
   // The records: every prompt labelled; the demonstrations by no model.
   std::uint64_t model = 0, cache = 0, none = 0, episodes = 0;
   for (const auto& c : r.cells) {
-    for (const auto& rec : mic::core::read_episode_log(c.dir / "episodes.jsonl")) {
+    for (const auto& record : mic::core::read_episode_log(c.dir / "episodes.jsonl")) {
       ++episodes;
-      for (const auto& p : rec.at("prompts")) {
+      const nlohmann::json written = record.to_json();  // the fields as the log writes them
+      for (const auto& p : written.at("prompts")) {
         const std::string by = p.at("answered_by").get<std::string>();
         (by == "model" ? model : by == "cache" ? cache : none) += 1;
         if (by != "model") EXPECT_EQ(p.at("cost").get<double>(), 0.0) << p.dump();

@@ -71,9 +71,9 @@ TEST(Report, RowsShowEachCellsMetricsAndInstructionsAreEscaped) {
     const json m = mic::base::read_json(cell.dir / "metrics.json");
     std::vector<std::string> shown;
     seeds.emplace_back();
-    for (const char* k : mic::core::kMetricKeys) {
-      shown.push_back(two_digits(m.at(k).get<double>()));
-      seeds.back().push_back(m.at(k).get<double>());
+    for (const auto& metric : mic::base::kMetrics) {
+      shown.push_back(two_digits(m.at(metric.key).get<double>()));
+      seeds.back().push_back(m.at(metric.key).get<double>());
     }
     EXPECT_NE(html.find("<td>" + cell.name + "</td>" + metric_cells(shown)), std::string::npos) << cell.name << "\n" << html;
   }

@@ -45,10 +45,10 @@ TEST(Runner, JobsDoNotChangeResults) {
   EXPECT_EQ(sub[11]["instr_id"], "105_16_1");
   // The LM planner wrote W_G and W_S and its prompts were recorded.
   const auto records = mic::core::read_episode_log(one.cells[2].dir / "episodes.jsonl");
-  EXPECT_EQ(records[0]["w"]["goal"]["object"].get<std::string>().rfind("answer ", 0), 0u) << records[0]["w"].dump();
-  EXPECT_FALSE(records[0]["w"]["steps"].empty());
-  EXPECT_FALSE(records[0]["prompts"].empty());
-  EXPECT_FALSE(records[0]["steps"].empty());
+  EXPECT_EQ(records[0].w.goal.object.rfind("answer ", 0), 0u) << records[0].w.goal.object;
+  EXPECT_FALSE(records[0].w.steps.empty());
+  EXPECT_FALSE(records[0].prompts.empty());
+  EXPECT_FALSE(records[0].steps.empty());
   // Seed groups: a mean +- std row per planner.
   const auto table = mic::core::read_matrix_table(dir / "jobs1");
   ASSERT_EQ(table.rows.size(), 6u);
@@ -102,15 +102,15 @@ TEST(Runner, FailingPolicyIsReportedPerEpisodeAndCounted) {
   const json sub = mic::base::read_json(r.cells[0].dir / "submission.json");
   EXPECT_EQ(sub.size(), 12u) << "failed episodes are submitted, never dropped";
   for (const auto& rec : mic::core::read_episode_log(r.cells[0].dir / "episodes.jsonl")) {
-    const std::string id = rec["instr_id"];
-    const std::string error = rec["error"];
+    const std::string& id = rec.instr_id;
+    const std::string& error = rec.error;
     if (id == "100_13_0") {
       EXPECT_NE(error.find("policy test-walker(fail_on=100_13_0,invalid_on=102_12_0 102_12_1): act threw: test-walker: told to fail"),
                 std::string::npos) << error;
     } else if (id.rfind("102_", 0) == 0) {
       EXPECT_NE(error.find("invalid action from policy"), std::string::npos) << error;
       EXPECT_NE(error.find("no-such-viewpoint"), std::string::npos) << error;
-      EXPECT_EQ(rec["end_reason"], "error");
+      EXPECT_EQ(rec.end_reason, "error");
     } else {
       EXPECT_EQ(error, "") << id;
     }
@@ -239,7 +239,7 @@ TEST(Runner, ATrainablePolicyGetsThePreparedModelDirOrItsCellFails) {
   ASSERT_EQ(r.cells.size(), 3u);
   EXPECT_TRUE(r.cells[0].finished);
   for (const auto& rec : mic::core::read_episode_log(r.cells[0].dir / "episodes.jsonl"))
-    EXPECT_EQ(rec["actions"], 0) << "the prepared model (0 steps) acted, not the configured 3";
+    EXPECT_EQ(rec.actions, 0) << "the prepared model (0 steps) acted, not the configured 3";
   EXPECT_FALSE(r.cells[1].finished);
   EXPECT_NE(r.cells[1].error.find("preparing its policy's model failed: no training data"), std::string::npos)
       << r.cells[1].error;

@@ -19,7 +19,7 @@ json config(const std::string& name, const std::string& planner, int seed, const
 // A summary whose six metrics are `base` + 0, 1, ..., 5 (TL, OSR, ... RGSPL).
 json summary(double base, size_t episodes = 10, size_t failed = 0) {
   json m;
-  for (size_t k = 0; k < 6; ++k) m[mic::core::kMetricKeys[k]] = base + static_cast<double>(k);
+  for (size_t k = 0; k < 6; ++k) m[mic::base::kMetrics[k].key] = base + static_cast<double>(k);
   return {{"split", "val_seen"}, {"episodes", episodes}, {"failed_episodes", failed}, {"metrics", m}};
 }
 
@@ -51,8 +51,8 @@ TEST(MatrixTable, SeedGroupsGetTheirMeanAndSampleStdAndOtherCellsDoNot) {
   // squares 4200 / 9, over n - 1 = 2: sqrt(700 / 3) = 15.2753 (the
   // population std would be sqrt(1400 / 9) = 12.47).
   for (size_t k = 0; k < 6; ++k) {
-    EXPECT_NEAR(g.mean[k], 64.0 / 3 + static_cast<double>(k), 1e-12) << mic::core::kMetricKeys[k];
-    EXPECT_NEAR(g.std[k], std::sqrt(700.0 / 3), 1e-12) << mic::core::kMetricKeys[k];
+    EXPECT_NEAR(g.mean[k], 64.0 / 3 + static_cast<double>(k), 1e-12) << mic::base::kMetrics[k].key;
+    EXPECT_NEAR(g.std[k], std::sqrt(700.0 / 3), 1e-12) << mic::base::kMetrics[k].key;
   }
   const std::string md = t.markdown();
   EXPECT_NE(md.find("| **hli** (mean ± std, 3 seeds) | 21.33 ± 15.28 | 22.33 ± 15.28 | 23.33 ± 15.28 | 24.33 ± 15.28 | "

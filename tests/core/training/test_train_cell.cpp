@@ -71,8 +71,8 @@ fs::path cell_dir(const fs::path& out, const std::string& name) {
 std::set<int> actions_of(const fs::path& cell) {
   std::set<int> out;
   for (const auto& r : mic::core::read_episode_log(cell / "episodes.jsonl")) {
-    EXPECT_EQ(r["error"], "") << r.dump();
-    out.insert(r["actions"].get<int>());
+    EXPECT_EQ(r.error, "") << r.instr_id;
+    out.insert(r.actions);
   }
   return out;
 }

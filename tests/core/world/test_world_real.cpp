@@ -36,7 +36,7 @@ std::vector<SubmissionEntry> as_submission(const std::vector<RefEpisode>& eps,
   return out;
 }
 
-void expect_same(const Metrics& m, const RefMetrics& r) {
+void expect_same(const mic::NavMetrics& m, const RefMetrics& r) {
   EXPECT_NEAR(m.tl, r.tl, 1e-9);
   EXPECT_NEAR(m.osr, r.osr, 1e-12);
   EXPECT_NEAR(m.sr, r.sr, 1e-12);

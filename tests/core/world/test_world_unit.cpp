@@ -10,6 +10,7 @@
 
 #include "error_of.hpp"
 #include "mic/base/io.hpp"
+#include "mic/base/metrics_json.hpp"
 #include "world/evaluation.hpp"
 #include "world_fixtures.hpp"
 
@@ -454,7 +455,7 @@ TEST(WorldEvaluation, MetricsWorkedOutByHand) {
   ASSERT_EQ(report.warnings.size(), 2u);
   EXPECT_NE(report.warnings[0].find("99_1_0"), std::string::npos);
   EXPECT_NE(report.warnings[1].find("2_9_1"), std::string::npos);  // predicts 9, not visible at A
-  const Metrics& m = report.metrics;
+  const mic::NavMetrics& m = report.metrics;
   EXPECT_EQ(m.episodes, 4u);
   EXPECT_DOUBLE_EQ(m.tl, (7 + (5 + kSqrt10) + 3 + 14) / 4.0);
   EXPECT_DOUBLE_EQ(m.osr, 0.5);
@@ -462,7 +463,7 @@ TEST(WorldEvaluation, MetricsWorkedOutByHand) {
   EXPECT_DOUBLE_EQ(m.spl, (1 + 7 / (5 + kSqrt10)) / 4.0);
   EXPECT_DOUBLE_EQ(m.rgs, 0.5);
   EXPECT_DOUBLE_EQ(m.rgspl, (1 + 5 / 14.0) / 4.0);
-  json j = m.to_json();
+  json j = mic::base::percent_metrics_json(m);
   EXPECT_EQ(j.size(), 6u);
   EXPECT_DOUBLE_EQ(j.at("SR").get<double>(), 50.0);
   EXPECT_DOUBLE_EQ(j.at("TL").get<double>(), m.tl);

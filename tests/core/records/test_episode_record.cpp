@@ -1,16 +1,16 @@
-// An episode record (core/runner/episode_loop.cpp) keeps what the report
+// An episode record (core/records/episode_record.cpp) keeps what the report
 // pages show: each step's candidates and the step each prompt was made at;
 // records written before these fields existed still read.
 #include <gtest/gtest.h>
 
-#include "runner/episode_loop.hpp"
+#include "records/episode_record.hpp"
 
 namespace {
-using mic::core::EpisodeResult;
+using mic::core::EpisodeRecord;
 using nlohmann::json;
 
-EpisodeResult sample() {
-  EpisodeResult r;
+EpisodeRecord sample() {
+  EpisodeRecord r;
   r.instr_id = "1_2_0";
   r.trajectory = {{"a", 0, 0}, {"b", 0.5, 0}};
   r.actions = 1;
@@ -31,7 +31,7 @@ TEST(EpisodeRecord, CandidatesAndPromptStepsRoundTrip) {
   const json j = sample().to_json();
   EXPECT_EQ(j["steps"][0]["candidates"], json({"b", "c"}));
   EXPECT_EQ(j["prompts"][1]["step"], 1);
-  const EpisodeResult back = EpisodeResult::from_json(j);
+  const EpisodeRecord back = EpisodeRecord::from_json(j);
   EXPECT_EQ(back.steps[0].candidates, (std::vector<std::string>{"b", "c"}));
   EXPECT_EQ(back.steps[1].candidates, (std::vector<std::string>{"a"}));
   EXPECT_EQ(back.prompt_steps, (std::vector<int>{-1, 1}));
@@ -42,11 +42,11 @@ TEST(EpisodeRecord, OlderRecordsWithoutThemStillRead) {
   json j = sample().to_json();
   for (auto& s : j["steps"]) s.erase("candidates");
   for (auto& p : j["prompts"]) p.erase("step");
-  const EpisodeResult back = EpisodeResult::from_json(j);
+  const EpisodeRecord back = EpisodeRecord::from_json(j);
   EXPECT_TRUE(back.steps[0].candidates.empty());
   EXPECT_TRUE(back.prompt_steps.empty());
   EXPECT_EQ(back.prompts.size(), 2u);
   // Half-tagged prompts (not something mic writes) are read as untagged, never misaligned.
   j["prompts"][1]["step"] = 1;
-  EXPECT_TRUE(EpisodeResult::from_json(j).prompt_steps.empty());
+  EXPECT_TRUE(EpisodeRecord::from_json(j).prompt_steps.empty());
 }
