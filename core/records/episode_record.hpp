@@ -1,8 +1,8 @@
 // The episode record: what one episode did, as episodes.jsonl keeps it, one
 // JSON object a line. This is the one type and the one codec of a record:
-// the runner writes it (runner/episode_loop.hpp fills it), and scoring,
-// resume, merge, the table, the report and the Python module read it
-// (records/episode_log.hpp reads a log).
+// the stepper fills it (runner/episode_loop.hpp), the runner appends it, and
+// scoring, resume, merge, the report and the Python module read it
+// (records/episode_log.hpp reads a log; tables read the scored summaries).
 #pragma once
 
 #include <string>

@@ -3,7 +3,8 @@
 //   <out>/experiment.json            what ran: cells, hashes, shard (manifest)
 //   <out>/table.md, table.csv        the matrix table (when every cell is done)
 //   <out>/<cell>-<hash>/config.json  the resolved cell config (hashed), its episode ids
-//   <out>/<cell>-<hash>/episodes.jsonl   append-only, one fsync'd line per finished episode
+//   <out>/<cell>-<hash>/episodes.jsonl   append-only, one fsync'd record per finished episode
+//                                        (records/episode_log.hpp)
 //   <out>/<cell>-<hash>/submission.json  the official REVERIE submission (canonical order)
 //   <out>/<cell>-<hash>/metrics.json     {"TL", "OSR", "SR", "SPL", "RGS", "RGSPL"}
 //   <out>/<cell>-<hash>/summary.json     metrics + counts, failures, per-episode scores, timings,
