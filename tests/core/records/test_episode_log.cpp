@@ -84,8 +84,8 @@ TEST(Records, ATornLastLineIsDroppedAndCutOffOnRepair) {
 TEST(Records, IdsOnlyReadingEqualsTheFullReadingsIds) {
   std::string text;
   for (const char* id : {"5_1_0", "3_2_1", "9_9_2", "1_0_0"}) text += line_with_id(id) + "\n";
-  // An "instr_id" below the top level is not the record's.
-  text += R"({"steps":[{"instr_id":"nested"}],"instr_id":"4_4_4","trajectory":[]})" "\n";
+  // An "instr_id" below the top level (here after the record's) is not the record's.
+  text += R"({"instr_id":"4_4_4","steps":[{"instr_id":"nested"}],"trajectory":[]})" "\n";
   const fs::path log = write_log("ids", text);
   std::vector<std::string> rejected;
   const auto full = ids_of(read_episode_log(log, false, &rejected));
