@@ -107,7 +107,7 @@ std::string steps_html(const EpisodeRecord& r, const EpisodeFacts& f, const std:
 // Who answered prompt k, in the words of lm/lm_usage.hpp's one definition.
 std::string answered_by(const EpisodeEntry& rec, size_t k) {
   const EpisodeRecord& r = rec.record;
-  if (!rec.has_timings) return "cache use not recorded";
+  if (!rec.record.has_timings) return "cache use not recorded";
   if (k < r.prompt_answers.size()) {
     const std::string& a = r.prompt_answers[k];
     if (a == "model") return "model call";
@@ -138,7 +138,7 @@ std::string prompts_html(const EpisodeEntry& rec, const std::string& id) {
 }
 
 std::string timings_html(const EpisodeEntry& rec) {
-  if (!rec.has_timings) return "<p class='meta'>No timings in this record.</p>";
+  if (!rec.record.has_timings) return "<p class='meta'>No timings in this record.</p>";
   const EpisodeTimings& t = rec.record.timings;
   std::ostringstream s;
   s << "<h3>Timings</h3><table><tr><th>total</th><th>planners</th><th>perceiver</th><th>policy</th><th>environment</th></tr><tr>";

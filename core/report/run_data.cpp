@@ -22,10 +22,9 @@ namespace {
 // cost and seconds.
 EpisodeEntry entry_of(EpisodeRecord record) {
   EpisodeEntry e;
-  e.has_timings = record.has_timings;
   for (const auto& p : record.prompts) {
     json extra = {{"prompt_tokens", p.prompt_tokens}, {"completion_tokens", p.completion_tokens}};
-    if (e.has_timings) {
+    if (record.has_timings) {
       extra["cost"] = p.cost;
       extra["seconds"] = p.seconds;
     }

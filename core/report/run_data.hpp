@@ -21,7 +21,6 @@ namespace mic::core::report {
 struct EpisodeEntry {
   EpisodeRecord record;
   std::vector<nlohmann::json> prompt_extras;
-  bool has_timings = false;  // the record's (tests set it)
 };
 
 struct CellRun {

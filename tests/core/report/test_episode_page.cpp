@@ -29,7 +29,7 @@ struct PageFixture {
     rec.record.prompt_steps = {-1, 1};
     rec.record.prompt_answers = {"model", "cache"};
     rec.prompt_extras = {nlohmann::json{{"prompt_tokens", 12}}, nlohmann::json::object()};
-    rec.has_timings = true;
+    rec.record.has_timings = true;
     rec.record.timings = {0.5, 0.1, 0.2, 0.15, 0.05};
     cell.episodes.push_back(rec);
     cell.by_id["7_50_0"] = 0;
@@ -73,7 +73,7 @@ TEST(EpisodePage, ShowsStepsWPromptsAndTimings) {
 TEST(EpisodePage, OldRecordsWithoutStepsOrTimingsStillRender) {
   PageFixture fx;
   fx.cell.episodes[0].record.prompt_steps.clear();
-  fx.cell.episodes[0].has_timings = false;
+  fx.cell.episodes[0].record.has_timings = false;
   fx.cell.episodes[0].record.prompt_answers.clear();
   for (auto& s : fx.cell.episodes[0].record.steps) s.candidates.clear();
   const std::string html = fx.page();

@@ -177,3 +177,22 @@ TEST(MetricsJson, RatesInPercentAndExactlyTheSixKeys) {
   EXPECT_EQ(j, nlohmann::json({{"TL", 11.5}, {"OSR", 50.0}, {"SR", 25.0}, {"SPL", 12.5},
                                {"RGS", 100 * 0.2}, {"RGSPL", 100 * 0.1}}));
 }
+
+TEST(MetricsJson, TheTableNamesEachMetricsFieldUnitAndPerEpisodeScore) {
+  mic::NavMetrics m;
+  m.tl = 1, m.osr = 2, m.sr = 3, m.spl = 4, m.rgs = 5, m.rgspl = 6, m.episodes = 7;
+  std::vector<std::string> keys, episode_keys;
+  for (const auto& c : mic::base::kMetrics) {
+    keys.push_back(c.key);
+    episode_keys.push_back(c.episode_key);
+    EXPECT_EQ(std::string(c.unit), c.scale == 1 ? "m" : "%") << c.key;
+    EXPECT_EQ(c.binary, std::string(c.key) == "OSR" || std::string(c.key) == "SR" || std::string(c.key) == "RGS") << c.key;
+  }
+  EXPECT_EQ(keys, (std::vector<std::string>{"TL", "OSR", "SR", "SPL", "RGS", "RGSPL"}));
+  EXPECT_EQ(episode_keys,
+            (std::vector<std::string>{"trajectory_length", "oracle_success", "success", "spl", "rgs", "rgspl"}));
+  // Each key reads its own field: TL 1 m, OSR 2 -> 200 %, ..., RGSPL 6 -> 600 %.
+  const nlohmann::json j = mic::base::scored_metrics_json(m);
+  EXPECT_EQ(j, nlohmann::json({{"TL", 1.0}, {"OSR", 200.0}, {"SR", 300.0}, {"SPL", 400.0}, {"RGS", 500.0},
+                               {"RGSPL", 600.0}, {"episodes", 7}}));
+}
