@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "report/html.hpp"
+#include "runner/report.hpp"
 
 namespace mic::core::report {
 
@@ -36,27 +37,12 @@ std::string scores_line(const EpisodeFacts& f, const EpisodeRecord& r) {
   return s.str();
 }
 
-std::string w_block(const mic::Instruction& w) {
-  std::ostringstream s;
-  s << "<div><b>W<sub>I</sub></b> " << esc(w.high_level) << "</div>";
-  const std::string goal = mic::render_goal(w.goal);
-  if (!goal.empty()) s << "<div><b>W<sub>G</sub></b> " << esc(goal) << " <small>(" << esc(w.goal.source) << ")</small></div>";
-  const auto steps = mic::rendered_steps(w);
-  if (!steps.empty()) {
-    s << "<div><b>W<sub>S</sub></b><ol>";
-    for (size_t k = 0; k < steps.size(); ++k)
-      s << "<li>" << esc(steps[k]) << " <small>(" << esc(w.steps[k].origin) << ")</small></li>";
-    s << "</ol></div>";
-  }
-  return s.str();
-}
-
 std::string w_history_html(const EpisodeRecord& r, const std::string& id) {
   std::ostringstream s;
   s << "<h3>W as it stood</h3><table><tr><th>from</th><th>W = [W<sub>I</sub>, W<sub>G</sub>, W<sub>S</sub>]</th></tr>";
   for (const auto& h : r.w_history) {
     s << "<tr id='" << id << "w" << h.step << "'><td>" << (h.step < 0 ? std::string("begin") : "step " + std::to_string(h.step))
-      << "</td><td>" << w_block(h.w) << "</td></tr>";
+      << "</td><td>" << w_html(h.w) << "</td></tr>";
   }
   s << "</table>";
   return s.str();

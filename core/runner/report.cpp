@@ -113,22 +113,6 @@ std::string table_html(const MatrixTable& t, const std::map<std::string, std::st
   return s.str();
 }
 
-// W in its one rendering (mic::render_goal, mic::rendered_steps).
-std::string w_html(const mic::Instruction& w) {
-  std::ostringstream s;
-  s << "<div class='w'><div><b>W<sub>I</sub></b> " << esc(w.high_level) << "</div>";
-  const std::string goal = mic::render_goal(w.goal);
-  if (!goal.empty()) s << "<div><b>W<sub>G</sub></b> " << esc(goal) << " <small>(" << esc(w.goal.source) << ")</small></div>";
-  if (!w.steps.empty()) {
-    s << "<div><b>W<sub>S</sub></b><ol>";
-    const std::vector<std::string> steps = mic::rendered_steps(w);
-    for (std::size_t k = 0; k < w.steps.size(); ++k)
-      s << "<li>" << esc(steps[k]) << " <small>(" << esc(w.steps[k].origin) << ")</small></li>";
-    s << "</ol></div>";
-  }
-  return s.str() + "</div>";
-}
-
 // LM usage per finished cell (summary.json's "lm") and in all, in the words
 // of lm/lm_usage.hpp's one definition: model calls, prompts answered by a
 // model, paid tokens and seconds, answers from the cache, and the cost paid
@@ -175,6 +159,21 @@ std::string lm_usage_html(const fs::path& out, const json& manifest) {
 }
 
 }  // namespace
+
+std::string w_html(const mic::Instruction& w) {
+  std::ostringstream s;
+  s << "<div><b>W<sub>I</sub></b> " << esc(w.high_level) << "</div>";
+  const std::string goal = mic::render_goal(w.goal);
+  if (!goal.empty()) s << "<div><b>W<sub>G</sub></b> " << esc(goal) << " <small>(" << esc(w.goal.source) << ")</small></div>";
+  const std::vector<std::string> steps = mic::rendered_steps(w);
+  if (!steps.empty()) {
+    s << "<div><b>W<sub>S</sub></b><ol>";
+    for (std::size_t k = 0; k < steps.size(); ++k)
+      s << "<li>" << esc(steps[k]) << " <small>(" << esc(w.steps[k].origin) << ")</small></li>";
+    s << "</ol></div>";
+  }
+  return s.str();
+}
 
 std::string render_report(const fs::path& out, const ReportOptions& options) {
   const json manifest = read_json(out / "experiment.json");
@@ -233,7 +232,7 @@ std::string render_report(const fs::path& out, const ReportOptions& options) {
       s << "<div class='cell'>" << esc(name) << "</div><div class='meta'>" << r.actions << " action(s), ended: "
         << esc(r.end_reason) << ", predicted object " << r.pred_obj_id << ", " << r.prompts.size() << " prompt(s)</div>";
       if (r.failed()) s << "<div class='err-text'>" << esc(r.error) << "</div>";
-      s << w_html(r.w);
+      s << "<div class='w'>" << w_html(r.w) << "</div>";
     }
     s << "</div>\n";
   }

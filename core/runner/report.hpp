@@ -25,4 +25,9 @@ struct ReportOptions {
 
 std::string render_report(const std::filesystem::path& out, const ReportOptions& options = {});
 
+// W_I, W_G and W_S as HTML <div>s, in their one rendering (mic::render_goal,
+// mic::rendered_steps) with each part's origin: the index's sample
+// episodes and the episode pages.
+std::string w_html(const mic::Instruction& w);
+
 }  // namespace mic::core
