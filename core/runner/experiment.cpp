@@ -6,6 +6,7 @@
 #include <set>
 
 #include "mic/base/io.hpp"
+#include "records/episode_record.hpp"
 #include "runner/code_identity.hpp"
 #include "runner/experiment_axes.hpp"
 #include "runner/experiment_parser.hpp"
@@ -354,9 +355,9 @@ json plugin_json(const PluginChoice& pc, const Experiment& ex) {
 json resolved_config(const CellConfig& cell, const Experiment& ex) {
   json planners = json::array();
   for (const auto& pc : cell.planners) planners.push_back(plugin_json(pc, ex));
-  // "format": the plugin ABI, so results of another contract (another W
-  // and record layout) never share a folder with these.
-  json j = {{"format", MIC_PLUGIN_ABI_VERSION},
+  // "format": the record format (records/episode_record.hpp), so records of
+  // another layout never share a folder with these.
+  json j = {{"format", kRecordFormat},
             {"mic", MIC_VERSION},
             {"split", cell.split},
             {"episodes", cell.episodes.to_json()},
